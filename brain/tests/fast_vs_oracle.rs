@@ -1,0 +1,93 @@
+//! Contract: the bit-plane network gives the same spikes and activations as the
+//! cell-by-cell oracle, step for step, on random chromosomes, 2-D and 3-D,
+//! both presets and both gatings.
+
+use cambrain_brain::oracle::initial_activations;
+use cambrain_brain::{grow, Chromosome, Dims, FastNet, Gating, IoLayout, Network, OracleNet, Preset, SignalParams};
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+
+fn check(dims: Dims, density: f64, params: SignalParams, seed: u64, steps: usize) -> Result<(), TestCaseError> {
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    let chromo = Chromosome::random(dims, density, &mut rng);
+    let io = IoLayout::border(dims, dims.y().min(9), dims.y().min(4)).unwrap();
+    let grown = grow(&chromo, &io).unwrap();
+    let init = initial_activations(&grown, &params, &mut rng);
+    let mut oracle = OracleNet::new(&grown, params);
+    let mut fast = FastNet::new(&grown, params);
+    oracle.reset(&init);
+    fast.reset(&init);
+    let mut total = 0u32;
+    for t in 0..steps {
+        let inputs: u32 = rng.random::<u32>() & ((1 << io.inputs.len()) - 1);
+        let a = oracle.step(inputs);
+        let b = fast.step(inputs);
+        prop_assert_eq!(a, b, "output spikes differ at step {}", t);
+        prop_assert_eq!(oracle.activations(), fast.activations(), "activations differ at step {}", t);
+        total += a.count_ones();
+    }
+    // Reset must clear every signal in both.
+    oracle.reset(&init);
+    fast.reset(&init);
+    for t in 0..20 {
+        prop_assert_eq!(oracle.step(1), fast.step(1), "after reset, step {}", t);
+    }
+    let _ = total;
+    Ok(())
+}
+
+fn params(codi: bool, signal_gating: bool, threshold: u32) -> SignalParams {
+    SignalParams {
+        preset: if codi { Preset::Codi } else { Preset::Paper },
+        threshold,
+        gating: if signal_gating { Gating::Signal } else { Gating::Growth },
+        random_init: true,
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn fast_equals_oracle_2d(x in 3u32..30, y in 4u32..30, density in 0.02f64..0.3,
+                             codi in any::<bool>(), sg in any::<bool>(), thr in 0u32..4, seed in any::<u64>()) {
+        check(Dims::new(x, y, 1).unwrap(), density, params(codi, sg, thr), seed, 150)?;
+    }
+
+    #[test]
+    fn fast_equals_oracle_3d(x in 3u32..12, y in 4u32..12, z in 2u32..10, density in 0.02f64..0.3,
+                             codi in any::<bool>(), sg in any::<bool>(), thr in 0u32..4, seed in any::<u64>()) {
+        check(Dims::new(x, y, z).unwrap(), density, params(codi, sg, thr), seed, 120)?;
+    }
+}
+
+#[test]
+fn fast_equals_oracle_on_the_default_and_cbm_spaces() {
+    for (dims, steps) in [(Dims::new(24, 24, 1).unwrap(), 600), (Dims::new(24, 24, 24).unwrap(), 60)] {
+        for codi in [false, true] {
+            for seed in 0..3 {
+                check(dims, 0.08, params(codi, false, 2), seed, steps).unwrap();
+            }
+        }
+    }
+}
+
+/// Outputs must actually fire in these runs, or the comparison above says little.
+#[test]
+fn random_networks_do_fire_their_outputs() {
+    let dims = Dims::new(24, 24, 1).unwrap();
+    let mut fired = 0;
+    for seed in 0..10u64 {
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        let chromo = Chromosome::random(dims, 0.08, &mut rng);
+        let io = IoLayout::border(dims, 9, 4).unwrap();
+        let grown = grow(&chromo, &io).unwrap();
+        let mut net = FastNet::new(&grown, SignalParams::default());
+        net.reset(&vec![0; dims.cells()]);
+        for _ in 0..500 {
+            fired += net.step(0x1ff).count_ones();
+        }
+    }
+    assert!(fired > 0, "no output spike in 10 random networks");
+}

@@ -9,7 +9,7 @@ use rand_pcg::Pcg64Mcg;
 use sha2::{Digest, Sha256};
 
 fn run(cfg: BrainConfig) -> String {
-    let mut rng = Pcg64Mcg::seed_from_u64(20011);
+    let mut rng = Pcg64Mcg::seed_from_u64(1);
     let chromo = Chromosome::random(cfg.space().unwrap(), 0.08, &mut rng);
     let grown = grow_for(&cfg, &chromo, 8).unwrap();
     let mut h = Sha256::new();
@@ -19,7 +19,7 @@ fn run(cfg: BrainConfig) -> String {
     let init = initial_activations(&grown, &cfg.signal, &mut rng);
     let mut c = Controller::new(FastNet::new(&grown, cfg.signal), cfg.io, 8);
     c.reset(&init);
-    let thr: Vec<u64> = (0..8).map(|k| spike_threshold(k as f64 / 8.0)).collect();
+    let thr: Vec<u64> = (0..8).map(|k| spike_threshold(0.3 + k as f64 / 16.0)).collect();
     let mut spikes = 0;
     for _ in 0..200 {
         let (l, r) = c.robot_step(&thr, &mut rng);
@@ -35,7 +35,7 @@ fn run(cfg: BrainConfig) -> String {
 
 #[test]
 fn golden_paper_2d() {
-    assert_eq!(run(BrainConfig::default()), "3ea7528347da3251ba162be6481c4bd9579adbdf879369ee32ed46fd0de02bd5");
+    assert_eq!(run(BrainConfig::default()), "9033880feba8ddeb43738222ce0a36f87fc4c963291115e8da76c40e2e648c7f");
 }
 
 #[test]
@@ -45,5 +45,5 @@ fn golden_codi_3d() {
         signal: SignalParams::codi(),
         ..BrainConfig::default()
     };
-    assert_eq!(run(cfg), "e40fecd37eda73f0356b0f4b72c9e034d61182320633703a7bf50c3d1bd7a296");
+    assert_eq!(run(cfg), "91e107fe6d6f1196ca83523075c9de6aef0e6abfbd8178d2abdb80fad2928a3e");
 }

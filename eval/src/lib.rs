@@ -1,1 +1,335 @@
-//! placeholder
+//! The evaluator: a chromosome, a task and a seed give a fitness, bit for bit.
+//!
+//! A [`Task`] names an arena, how start poses are chosen, which sensors feed
+//! the module, the fitness function, and how many steps and trials to run.
+//! [`evaluate`] grows the chromosome once, then runs each trial: the robot
+//! reads its sensors, the brain turns them into wheel speeds over K CA steps,
+//! the robot moves, and the step is scored (spec 5.8).
+//!
+//! # The one design decision
+//! Every random draw comes from a stream derived from `(seed, trial, purpose)`
+//! ([`stream`]): start pose, brain (initial activations and input spikes) and
+//! simulator noise each have their own. So a trial's result depends on nothing
+//! but its inputs: not on which worker runs it, nor on what ran before.
+
+use std::sync::Arc;
+
+use cambrain_brain::io::{grow_for, spike_threshold};
+use cambrain_brain::oracle::initial_activations;
+use cambrain_brain::{BrainConfig, BrainError, Chromosome, Controller, FastNet};
+use cambrain_khepera::robot::MAX_SPEED;
+use cambrain_khepera::world::CELL_MM;
+use cambrain_khepera::{Pose, Robot, SensorReadings, World};
+use libm::sqrt;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+pub mod arenas;
+
+/// Changes whenever the same inputs could give a different fitness. Workers
+/// refuse a run whose evaluator version differs from theirs.
+pub const EVALUATOR_VERSION: &str = "cambrain-eval/1";
+
+/// What went wrong in an evaluation.
+#[derive(Debug, Error)]
+pub enum EvalError {
+    /// The brain could not be built.
+    #[error(transparent)]
+    Brain(#[from] BrainError),
+    /// No start pose could be found.
+    #[error("no collision-free start pose in region {region:?} of world {world} after {tries} tries")]
+    NoStartPose {
+        /// The world.
+        world: String,
+        /// The region searched, `[x0, y0, x1, y1]` mm.
+        region: [f64; 4],
+        /// Attempts made.
+        tries: u32,
+    },
+    /// A task field is out of range.
+    #[error("invalid task: {0}")]
+    BadTask(String),
+}
+
+/// Which sensors feed the module's input cells.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModuleInputs {
+    /// The 8 IR values, p = IR / 1023.
+    Ir,
+    /// The 8 light values, p = (500 - light) / 450.
+    Light,
+    /// The 8 light values, then the 8 IR values.
+    LightAndIr,
+}
+
+impl ModuleInputs {
+    /// Number of sensor input cells.
+    pub fn count(&self) -> usize {
+        match self {
+            ModuleInputs::Ir | ModuleInputs::Light => 8,
+            ModuleInputs::LightAndIr => 16,
+        }
+    }
+    fn probabilities(&self, s: &SensorReadings, out: &mut Vec<u64>) {
+        out.clear();
+        let ir = s.ir.iter().map(|&v| spike_threshold(v as f64 / 1023.0));
+        let light = s.light.iter().map(|&v| spike_threshold((500.0 - v as f64) / 450.0));
+        match self {
+            ModuleInputs::Ir => out.extend(ir),
+            ModuleInputs::Light => out.extend(light),
+            ModuleInputs::LightAndIr => out.extend(light.chain(ir)),
+        }
+    }
+}
+
+/// The per-step score (spec 5.8); a step with a collision scores 0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Fitness {
+    /// Floreano-Mondada: V * (1 - sqrt(dv)) * (1 - i), V = mean signed wheel
+    /// speed / 10 clipped at 0, dv = |L - R| / 20, i = max IR / 1023.
+    AvoidObstacle,
+    /// The same times lambda = (500 - min light) / 450.
+    FollowLight,
+}
+
+impl Fitness {
+    /// The score of one step with wheel speeds `l`, `r` and readings `s`.
+    pub fn step_score(&self, l: i32, r: i32, s: &SensorReadings) -> f64 {
+        let max = MAX_SPEED as f64;
+        let v = ((l + r) as f64 / 2.0 / max).max(0.0);
+        let dv = (l - r).abs() as f64 / (2.0 * max);
+        let i = s.max_ir() as f64 / 1023.0;
+        let base = v * (1.0 - sqrt(dv)) * (1.0 - i);
+        match self {
+            Fitness::AvoidObstacle => base,
+            Fitness::FollowLight => base * ((500.0 - s.min_light() as f64) / 450.0).clamp(0.0, 1.0),
+        }
+    }
+}
+
+/// How a trial's start pose is chosen.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum StartPoses {
+    /// Uniform over a region `[x0, y0, x1, y1]` mm, any heading, collision-free.
+    Random {
+        /// The region, mm.
+        region: [f64; 4],
+    },
+    /// Trial `t` starts at `poses[t % len]` (`[x mm, y mm, heading deg]`),
+    /// moved by up to `jitter_mm` and turned by up to `jitter_deg`.
+    Fixed {
+        /// The poses.
+        poses: Vec<[f64; 3]>,
+        /// Position jitter, mm.
+        jitter_mm: f64,
+        /// Heading jitter, degrees.
+        jitter_deg: f64,
+    },
+}
+
+/// Cells of clearance a start pose needs around the robot's centre (KSim's
+/// collision points are 15 cells out).
+const START_CLEARANCE_CELLS: u8 = 17;
+const START_TRIES: u32 = 10_000;
+
+impl StartPoses {
+    /// The start pose of a trial, drawn from `rng`.
+    pub fn draw<R: Rng>(&self, world: &World, trial: u32, rng: &mut R) -> Result<Pose, EvalError> {
+        match self {
+            StartPoses::Random { region } => {
+                for _ in 0..START_TRIES {
+                    let x = rng.random_range(region[0]..region[2]);
+                    let y = rng.random_range(region[1]..region[3]);
+                    let deg = rng.random_range(-180.0..180.0);
+                    if world.clearance((x / CELL_MM) as i32, (y / CELL_MM) as i32) >= START_CLEARANCE_CELLS {
+                        return Ok(Pose::from_degrees(x, y, deg));
+                    }
+                }
+                Err(EvalError::NoStartPose {
+                    world: world.name.clone(),
+                    region: *region,
+                    tries: START_TRIES,
+                })
+            }
+            StartPoses::Fixed { poses, jitter_mm, jitter_deg } => {
+                let [x, y, deg] = poses[trial as usize % poses.len()];
+                let j = |r: &mut R, w: f64| if w > 0.0 { r.random_range(-w..w) } else { 0.0 };
+                let (dx, dy, da) = (j(rng, *jitter_mm), j(rng, *jitter_mm), j(rng, *jitter_deg));
+                Ok(Pose::from_degrees(x + dx, y + dy, deg + da))
+            }
+        }
+    }
+}
+
+/// An evaluation task.
+#[derive(Clone, Debug)]
+pub struct Task {
+    /// The arena.
+    pub world: Arc<World>,
+    /// Start poses.
+    pub starts: StartPoses,
+    /// Sensors feeding the module.
+    pub inputs: ModuleInputs,
+    /// The per-step score.
+    pub fitness: Fitness,
+    /// Robot steps per trial.
+    pub steps: u32,
+    /// Trials; the fitness is their mean.
+    pub trials: u32,
+    /// KSim sensor and motor noise on or off.
+    pub noise: bool,
+}
+
+impl Task {
+    /// Checks the ranges.
+    pub fn validate(&self) -> Result<(), EvalError> {
+        if self.steps == 0 || self.trials == 0 {
+            return Err(EvalError::BadTask(format!(
+                "steps ({}) and trials ({}) must be at least 1",
+                self.steps, self.trials
+            )));
+        }
+        match &self.starts {
+            StartPoses::Fixed { poses, .. } if poses.is_empty() => Err(EvalError::BadTask("fixed start poses: the list is empty".into())),
+            StartPoses::Random { region } if !(region[0] < region[2] && region[1] < region[3]) => {
+                Err(EvalError::BadTask(format!("random start region {region:?} is empty (want [x0, y0, x1, y1] with x0 < x1, y0 < y1)")))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// What one trial did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TrialReport {
+    /// Mean step score.
+    pub fitness: f64,
+    /// Steps that ended in a collision.
+    pub collisions: u32,
+    /// Mean of (L + R) / 2 / 10 over the steps (signed).
+    pub mean_speed: f64,
+    /// The pose before every step and after the last one, if recorded.
+    pub poses: Vec<Pose>,
+}
+
+/// The result of an evaluation.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Evaluation {
+    /// Mean fitness over the trials.
+    pub fitness: f64,
+    /// Each trial.
+    pub trials: Vec<TrialReport>,
+}
+
+/// Purposes of the random streams of a trial.
+#[derive(Clone, Copy, Debug)]
+pub enum Stream {
+    /// The start pose.
+    Pose = 1,
+    /// Initial activations and input spikes.
+    Brain = 2,
+    /// Sensor and motor noise.
+    Sim = 3,
+}
+
+/// The RNG of stream `purpose` of trial `trial` under `seed` (SplitMix64 mixing).
+pub fn stream(seed: u64, trial: u32, purpose: Stream) -> Pcg64Mcg {
+    let mut z = seed;
+    for v in [trial as u64, purpose as u64] {
+        z = splitmix(z ^ splitmix(v.wrapping_add(0x632b_e59b_d9b4_e019)));
+    }
+    Pcg64Mcg::seed_from_u64(z)
+}
+
+/// SplitMix64's finaliser.
+pub fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// Evaluates `chromo` under `brain` on `task` with `seed`.
+pub fn evaluate(brain: &BrainConfig, chromo: &Chromosome, task: &Task, seed: u64) -> Result<Evaluation, EvalError> {
+    run(brain, chromo, task, seed, false)
+}
+
+/// As [`evaluate`], also recording every trial's poses.
+pub fn evaluate_traced(brain: &BrainConfig, chromo: &Chromosome, task: &Task, seed: u64) -> Result<Evaluation, EvalError> {
+    run(brain, chromo, task, seed, true)
+}
+
+fn run(brain: &BrainConfig, chromo: &Chromosome, task: &Task, seed: u64, record: bool) -> Result<Evaluation, EvalError> {
+    task.validate()?;
+    let n = task.inputs.count();
+    let grown = grow_for(brain, chromo, n)?;
+    let mut ctl = Controller::new(FastNet::new(&grown, brain.signal), brain.io, n);
+    let mut thr = Vec::with_capacity(n);
+    let mut out = Evaluation::default();
+    for t in 0..task.trials {
+        let pose = task.starts.draw(&task.world, t, &mut stream(seed, t, Stream::Pose))?;
+        let mut brain_rng = stream(seed, t, Stream::Brain);
+        let mut sim_rng = stream(seed, t, Stream::Sim);
+        ctl.reset(&initial_activations(&grown, &brain.signal, &mut brain_rng));
+        let mut robot = Robot::new(pose);
+        let mut rep = TrialReport::default();
+        let (mut score, mut speed) = (0.0, 0.0);
+        for _ in 0..task.steps {
+            if record {
+                rep.poses.push(robot.pose);
+            }
+            let s = robot.sense(&task.world, &mut sim_rng, task.noise);
+            task.inputs.probabilities(&s, &mut thr);
+            let (l, r) = ctl.robot_step(&thr, &mut brain_rng);
+            let bumped = robot.act(&task.world, l, r, &mut sim_rng, task.noise);
+            speed += (l + r) as f64 / 2.0 / MAX_SPEED as f64;
+            if bumped {
+                rep.collisions += 1;
+            } else {
+                score += task.fitness.step_score(l, r, &s);
+            }
+        }
+        if record {
+            rep.poses.push(robot.pose);
+        }
+        rep.fitness = score / task.steps as f64;
+        rep.mean_speed = speed / task.steps as f64;
+        out.trials.push(rep);
+    }
+    out.fitness = out.trials.iter().map(|r| r.fitness).sum::<f64>() / task.trials as f64;
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fitness_rewards_fast_straight_motion_away_from_obstacles() {
+        let open = SensorReadings::default();
+        assert_eq!(Fitness::AvoidObstacle.step_score(10, 10, &open), 1.0);
+        assert_eq!(Fitness::AvoidObstacle.step_score(-10, -10, &open), 0.0);
+        assert_eq!(Fitness::AvoidObstacle.step_score(10, -10, &open), 0.0);
+        assert!((Fitness::AvoidObstacle.step_score(10, 0, &open) - 0.5 * (1.0 - sqrt(0.5))).abs() < 1e-15);
+        let near = SensorReadings { ir: [0, 0, 1023, 0, 0, 0, 0, 0], light: [500; 8] };
+        assert_eq!(Fitness::AvoidObstacle.step_score(10, 10, &near), 0.0);
+        let dark = SensorReadings { ir: [0; 8], light: [500; 8] };
+        assert_eq!(Fitness::FollowLight.step_score(10, 10, &dark), 0.0);
+        let bright = SensorReadings { ir: [0; 8], light: [500, 500, 50, 500, 500, 500, 500, 500] };
+        assert_eq!(Fitness::FollowLight.step_score(10, 10, &bright), 1.0);
+    }
+
+    #[test]
+    fn streams_differ_by_trial_and_purpose() {
+        let a = stream(1, 0, Stream::Pose).random::<u64>();
+        assert_eq!(a, stream(1, 0, Stream::Pose).random::<u64>());
+        assert_ne!(a, stream(1, 1, Stream::Pose).random::<u64>());
+        assert_ne!(a, stream(1, 0, Stream::Sim).random::<u64>());
+        assert_ne!(a, stream(2, 0, Stream::Pose).random::<u64>());
+    }
+}

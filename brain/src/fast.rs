@@ -1,90 +1,239 @@
 //! Signalling on bit planes: the evaluation path.
 //!
 //! After growth the structure is fixed, so each rule becomes a mask. A plane
-//! is one bit per cell (`u64` words, cell index order). Per active slot `d` the
-//! network keeps the plane of values that arrived in slot `d` (`s1`, and `s2`
-//! for the value 2 that only `codi` dendrites produce). One step:
-//! 1. axons take their gate slot, dendrites OR (or saturate-add) their slots,
-//!    blank cells (`codi`) keep what arrived, neurons add their off-axis slots;
-//! 2. every cell's outgoing value for slot `d` is built from those planes and
-//!    shifted by the neighbour offset of `d` into the next step's `s1[d]`.
+//! is one bit per cell (`u64` words, cell index order). Per active slot `j` the
+//! network keeps the plane of values that arrived in that slot (`s1`, and `s2`
+//! for the value 2 that only `codi` dendrites produce). Neuron activations are
+//! bit-sliced counters: plane `b` holds bit `b` of every neuron's activation.
 //!
-//! Neurons are few, so their counters are plain integers; under the `paper`
-//! preset only neurons with an input this step are visited.
+//! One step, word column by word column (phase 1 is cell-local):
+//! 1. axons take their gate slot, dendrites OR (or saturate-add to 2) their
+//!    slots, blank cells (`codi`) keep what arrived, neurons add their off-axis
+//!    slots (and the gain) into their counters and fire above the threshold;
+//! 2. each cell's outgoing value for slot `j` is built from those planes, then
+//!    every slot's plane is shifted by its neighbour offset into the next `s1`.
 
 use crate::grow::{CellType, Grown, Role};
 use crate::params::{Gating, SignalParams};
-use crate::space::{opposite, Dims};
+use crate::space::{opposite, SLOTS};
 use crate::Network;
 
-#[derive(Clone, Debug)]
-struct Neuron {
-    cell: u32,
-    /// Bit j set: active slot number j is one of this neuron's inputs.
-    in_slots: u8,
-    /// Output number, for output neurons.
-    output: Option<u8>,
+/// Counter planes available; enough for thresholds up to 1000.
+const MAX_BITS: usize = 11;
+/// Words processed together (a group of `64 * L` cells), so that the
+/// compiler can use vector registers.
+const L: usize = 1;
+type V = [u64; L];
+const ZERO: V = [0; L];
+
+#[inline(always)]
+fn and(a: V, b: V) -> V {
+    std::array::from_fn(|l| a[l] & b[l])
+}
+#[inline(always)]
+fn or(a: V, b: V) -> V {
+    std::array::from_fn(|l| a[l] | b[l])
+}
+#[inline(always)]
+fn xor(a: V, b: V) -> V {
+    std::array::from_fn(|l| a[l] ^ b[l])
+}
+#[inline(always)]
+fn andnot(a: V, b: V) -> V {
+    std::array::from_fn(|l| a[l] & !b[l])
+}
+#[inline(always)]
+fn any(a: V) -> bool {
+    a.iter().fold(0, |x, &y| x | y) != 0
+}
+
+/// The masks of one group of `L` words, per slot.
+#[derive(Clone, Debug, Default)]
+struct Masks {
+    /// Cells that write slot `j`: axons (all, or per direction bit with
+    /// signal gating), neurons and input cells on their axis, dendrites on
+    /// their gate. Cell types are disjoint, so one mask serves all three.
+    emit: [V; SLOTS],
+    /// Dendrites writing slot `j` (for the value 2 of `codi`).
+    emit_dend: [V; SLOTS],
+    recv_axon: [V; SLOTS],
+    recv_dend: [V; SLOTS],
+    /// `recv_axon | recv_dend`: under `paper` an axon takes its gate slot and a
+    /// dendrite ORs all its slots, so one pass serves both.
+    recv_wire: [V; SLOTS],
+    recv_blank: [V; SLOTS],
+    recv_neuron: [V; SLOTS],
+    gain: V,
+    neurons: V,
+}
+
+/// The state of one group.
+#[derive(Clone, Debug, Default)]
+struct Group {
+    /// Bit-sliced neuron activations.
+    activ: [V; MAX_BITS],
+    /// Neurons that fired this step.
+    fire: V,
+    /// Input cells told to spike this step.
+    input_fire: V,
 }
 
 /// The bit-plane network.
 #[derive(Clone, Debug)]
 pub struct FastNet {
+    n: usize,
+    /// Words per plane, a multiple of `L`.
     words: usize,
-    /// Active slots (those along which the space has neighbours).
-    slots: Vec<usize>,
-    /// Neighbour offset of each active slot.
-    offsets: Vec<isize>,
-    gain: i32,
-    threshold: i32,
+    slots: usize,
+    threshold: u32,
+    /// Counter width: the smallest `B` with `2^(B-1) > threshold` and
+    /// `2^(B-1) >= ` one step's largest input.
+    bits: usize,
+    /// `2^(bits-1) - 1 - threshold`: what a counter holds at activation 0.
+    bias: u32,
+    /// Plane `b` is all ones where bit `b` of `bias` is set.
+    rest: [V; MAX_BITS],
     codi: bool,
-    // Masks, `[slot j][word]`.
-    emit_axon: Vec<u64>,
-    emit_neuron: Vec<u64>,
-    emit_dend: Vec<u64>,
-    recv_axon: Vec<u64>,
-    recv_dend: Vec<u64>,
-    recv_blank: Vec<u64>,
-    recv_neuron: Vec<u64>,
-    // State.
+    masks: Vec<Masks>,
+    groups: Vec<Group>,
+    /// What arrived in each slot, `[slot][word]`: value 1 (any non-zero
+    /// value in `paper`), and value 2 (`codi` only).
     s1: Vec<u64>,
     s2: Vec<u64>,
+    /// Outgoing values before the kick, `[slot][pad + word + pad]`; the
+    /// padding words stay zero, so the kick needs no bounds tests.
     out1: Vec<u64>,
-    relay: Vec<u64>,
-    axon: Vec<u64>,
-    dend1: Vec<u64>,
-    dend2: Vec<u64>,
-    fire: Vec<u64>,
-    neurons: Vec<Neuron>,
-    neuron_of_cell: Vec<u32>,
-    activ: Vec<i32>,
-    inputs: Vec<u32>,
-    n: usize,
+    out2: Vec<u64>,
+    pad: usize,
+    /// Per slot: word offset and bit offset of the kick (`slot` even: towards
+    /// higher indices, odd: lower; E, N, T are +, W, S, B are -).
+    shifts: [(usize, u32); SLOTS],
+    /// Group, lane and bit of each input and output cell.
+    inputs: Vec<(u32, u32, u64)>,
+    outputs: Vec<(u32, u32, u64)>,
 }
 
-fn set(plane: &mut [u64], i: usize) {
-    plane[i >> 6] |= 1 << (i & 63);
+/// Group, lane and bit of cell `i`.
+fn bit(i: usize) -> (usize, usize, u64) {
+    (i / (64 * L), (i / 64) % L, 1u64 << (i & 63))
 }
 
-fn get(plane: &[u64], i: usize) -> u64 {
-    plane[i >> 6] >> (i & 63) & 1
+fn where_is(i: usize) -> (u32, u32, u64) {
+    let (g, l, b) = bit(i);
+    (g as u32, l as u32, b)
 }
 
-/// `dst[c] = src[c + off]`, zero where `c + off` is outside.
-fn shift(dst: &mut [u64], src: &[u64], off: isize) {
-    let words = src.len();
-    let k = off.unsigned_abs();
-    let (q, r) = (k / 64, (k % 64) as u32);
-    if off > 0 {
-        for w in 0..words {
-            let lo = src.get(w + q).copied().unwrap_or(0);
-            let hi = src.get(w + q + 1).copied().unwrap_or(0);
-            dst[w] = if r == 0 { lo } else { lo >> r | hi << (64 - r) };
+/// Adds the 1-bit planes `carry` at bit `from` into the `B`-bit sliced counter `a`.
+#[inline(always)]
+fn add<const B: usize>(a: &mut [V; MAX_BITS], mut carry: V, from: usize) {
+    for plane in a.iter_mut().take(B).skip(from) {
+        let c = and(*plane, carry);
+        *plane = xor(*plane, carry);
+        carry = c;
+    }
+}
+
+/// The planes of one step, borrowed apart so the group loop can use them all.
+struct Planes<'a> {
+    s1: &'a [u64],
+    s2: &'a [u64],
+    out1: &'a mut [u64],
+    out2: &'a mut [u64],
+    words: usize,
+    /// Row length of `out1`/`out2` and where word 0 sits in a row.
+    stride: usize,
+    pad: usize,
+}
+
+fn load(plane: &[u64], at: usize) -> V {
+    plane[at..at + L].try_into().expect("a group is L words")
+}
+
+fn store(plane: &mut [u64], at: usize, v: V) {
+    plane[at..at + L].copy_from_slice(&v);
+}
+
+/// Phase 1 and the outgoing values of group `g`, for `NS` slots and `B`-bit
+/// counters.
+#[inline(always)]
+fn group<const NS: usize, const CODI: bool, const B: usize>(m: &Masks, c: &mut Group, rest: &[V; MAX_BITS], p: &mut Planes, g: usize) {
+    let (w, k) = (p.words, g * L);
+    let s: [V; NS] = std::array::from_fn(|j| load(p.s1, j * w + k));
+    let t: [V; NS] = std::array::from_fn(|j| if CODI { load(p.s2, j * w + k) } else { ZERO });
+    let mut heard = if CODI { m.gain } else { ZERO };
+    for j in 0..NS {
+        heard = or(heard, and(or(s[j], t[j]), m.recv_neuron[j]));
+    }
+    // A neuron with no input this step cannot fire: its activation is at most
+    // the threshold since its last step.
+    let mut fire = ZERO;
+    if any(heard) {
+        let a = &mut c.activ;
+        for j in 0..NS {
+            add::<B>(a, and(s[j], m.recv_neuron[j]), 0);
+            if CODI {
+                add::<B>(a, and(t[j], m.recv_neuron[j]), 1);
+            }
         }
-    } else {
-        for w in 0..words {
-            let lo = w.checked_sub(q).map_or(0, |i| src[i]);
-            let below = w.checked_sub(q + 1).map_or(0, |i| src[i]);
-            dst[w] = if r == 0 { lo } else { lo << r | below >> (64 - r) };
+        if CODI {
+            add::<B>(a, m.gain, 0);
+        }
+        // Counters hold activation + bias: the top bit is set exactly when the
+        // activation exceeds the threshold. A neuron that fires goes back to
+        // the bias (activation 0).
+        fire = and(a[B - 1], m.neurons);
+        for (plane, r) in a.iter_mut().zip(rest).take(B) {
+            *plane = or(andnot(*plane, fire), and(fire, *r));
+        }
+    }
+    let (mut wire, mut ge1, mut ge2) = (ZERO, ZERO, ZERO);
+    for j in 0..NS {
+        if CODI {
+            wire = or(wire, and(s[j], m.recv_axon[j]));
+            let v1 = and(s[j], m.recv_dend[j]);
+            let v2 = and(t[j], m.recv_dend[j]);
+            ge2 = or(ge2, or(v2, and(ge1, v1)));
+            ge1 = or(ge1, or(v1, v2));
+        } else {
+            wire = or(wire, and(s[j], m.recv_wire[j]));
+        }
+    }
+    c.fire = fire;
+    // Axon, neuron and dendrite bits are at cells of different types.
+    let act = or(or(wire, or(fire, c.input_fire)), andnot(ge1, ge2));
+    for j in 0..NS {
+        let at = j * p.stride + p.pad + k;
+        let o = and(act, m.emit[j]);
+        if CODI {
+            // A blank cell passes on what arrived (values 0 or 1).
+            store(p.out1, at, or(o, and(s[j], m.recv_blank[j])));
+            store(p.out2, at, and(ge2, m.emit_dend[j]));
+        } else {
+            store(p.out1, at, o);
+        }
+    }
+}
+
+/// The kick on bit planes: slot `j` of cell `c` receives what cell `c + off_j`
+/// wrote into slot `j`. `(x << 1) << (63 - r)` is `x << (64 - r)` for `r` in
+/// `1..=63` and 0 for `r = 0`, so no shift amount needs a test.
+#[inline(always)]
+fn kick<const NS: usize>(s: &mut [u64], out: &[u64], shifts: &[(usize, u32); SLOTS], words: usize, pad: usize) {
+    let stride = words + 2 * pad;
+    for j in 0..NS {
+        let (q, r) = shifts[j];
+        let row = &out[j * stride..(j + 1) * stride];
+        let dst = &mut s[j * words..(j + 1) * words];
+        if j % 2 == 0 {
+            let src = &row[pad + q..pad + q + words + 1];
+            for w in 0..words {
+                dst[w] = src[w] >> r | (src[w + 1] << 1) << (63 - r);
+            }
+        } else {
+            let src = &row[pad - q - 1..pad - q + words];
+            for w in 0..words {
+                dst[w] = src[w + 1] << r | (src[w] >> 1) >> (63 - r);
+            }
         }
     }
 }
@@ -92,242 +241,205 @@ fn shift(dst: &mut [u64], src: &[u64], off: isize) {
 impl FastNet {
     /// Compiles `grown` for `params`.
     pub fn new(grown: &Grown, params: SignalParams) -> Self {
-        let dims: Dims = grown.dims;
+        let dims = grown.dims;
         let n = dims.cells();
-        let words = n.div_ceil(64);
-        let slots = dims.active_slots();
-        let ns = slots.len();
-        let plane = || vec![0u64; words];
-        let planes = || vec![0u64; words * ns];
-        let mut net = FastNet {
-            words,
-            offsets: slots.iter().map(|&s| dims.offset(s)).collect(),
-            slots: slots.clone(),
-            gain: params.gain(),
-            threshold: params.fire_threshold(),
-            codi: params.dendrite_cap() > 1,
-            emit_axon: planes(),
-            emit_neuron: planes(),
-            emit_dend: planes(),
-            recv_axon: planes(),
-            recv_dend: planes(),
-            recv_blank: planes(),
-            recv_neuron: planes(),
-            s1: planes(),
-            s2: planes(),
-            out1: plane(),
-            relay: planes(),
-            axon: plane(),
-            dend1: plane(),
-            dend2: plane(),
-            fire: plane(),
-            neurons: Vec::new(),
-            neuron_of_cell: vec![u32::MAX; n],
-            activ: Vec::new(),
-            inputs: grown.io.inputs.iter().map(|&i| i as u32).collect(),
-            n,
-        };
+        let groups = n.div_ceil(64 * L);
+        let words = groups * L;
+        let active = dims.active_slots();
+        let threshold = params.fire_threshold().max(0) as u32;
+        // A counter holds activation + bias with bias = 2^(B-1) - 1 - threshold,
+        // so it reaches 2^(B-1) exactly when the activation exceeds the
+        // threshold, and never 2^B: activation <= threshold + one step's input.
+        let max_step = params.gain() as u32 + active.len() as u32 * params.dendrite_cap() as u32;
+        let half = (threshold + 1).max(max_step).next_power_of_two();
+        let bits = half.trailing_zeros() as usize + 1;
+        assert!(bits <= MAX_BITS, "threshold {threshold} is beyond what SignalParams::validate allows");
+        let bias = half - 1 - threshold;
+        let rest = std::array::from_fn(|b| if bias >> b & 1 == 1 { [!0u64; L] } else { ZERO });
+        // Slots run in the order E, W, N, S, T, B with inactive pairs left
+        // empty, so even slots shift towards higher indices and odd ones lower.
+        let mut shifts = [(0usize, 0u32); SLOTS];
+        for &s in &active {
+            let k = dims.offset(s).unsigned_abs();
+            shifts[s] = (k / 64, (k % 64) as u32);
+        }
+        let pad = shifts.iter().map(|&(q, _)| q + 1).max().unwrap_or(1);
+        let mut masks = vec![Masks::default(); groups];
         for i in 0..n {
+            let (g, l, b) = bit(i);
+            let m = &mut masks[g];
             let gate = grown.gates[i] as usize;
-            let mut in_slots = 0u8;
-            for (j, &s) in slots.iter().enumerate() {
-                let at = j * words;
-                let valid = dims.neighbour(i, s).is_some();
-                match grown.types[i] {
-                    CellType::Blank => {
-                        if valid && params.blank_relay() {
-                            set(&mut net.recv_blank[at..], i);
-                        }
+            let role = grown.roles[i];
+            if grown.types[i] == CellType::Neuron && !matches!(role, Role::Input(_)) {
+                m.neurons[l] |= b;
+                if params.gain() > 0 {
+                    m.gain[l] |= b;
+                }
+            }
+            for &j in &active {
+                let valid = dims.neighbour(i, j).is_some();
+                let on_axis = j == gate || j == opposite(gate);
+                let mark = |p: &mut [V; SLOTS], yes: bool| {
+                    if yes {
+                        p[j][l] |= b;
                     }
+                };
+                match grown.types[i] {
+                    CellType::Blank => mark(&mut m.recv_blank, valid && params.blank_relay()),
                     CellType::Axon => {
-                        if params.gating == Gating::Growth || grown.dirs[i] >> s & 1 == 1 {
-                            set(&mut net.emit_axon[at..], i);
-                        }
-                        if valid && s == gate {
-                            set(&mut net.recv_axon[at..], i);
-                        }
+                        mark(&mut m.emit, params.gating == Gating::Growth || grown.dirs[i] >> j & 1 == 1);
+                        mark(&mut m.recv_axon, valid && j == gate);
                     }
                     CellType::Dendrite => {
-                        if s == gate {
-                            set(&mut net.emit_dend[at..], i);
-                        }
-                        if valid {
-                            set(&mut net.recv_dend[at..], i);
-                        }
+                        mark(&mut m.emit, j == gate);
+                        mark(&mut m.emit_dend, j == gate);
+                        mark(&mut m.recv_dend, valid);
                     }
                     CellType::Neuron => {
-                        let on_axis = s == gate || s == opposite(gate);
-                        match grown.roles[i] {
-                            Role::Input(_) | Role::Plain if on_axis => set(&mut net.emit_neuron[at..], i),
-                            _ => {}
-                        }
-                        let listens = match grown.roles[i] {
-                            Role::Input(_) => false,
-                            Role::Output(_) => true,
-                            Role::Plain => !on_axis,
+                        let (emits, listens) = match role {
+                            Role::Input(_) => (on_axis, false),
+                            Role::Output(_) => (false, true),
+                            Role::Plain => (on_axis, !on_axis),
                         };
-                        if valid && listens {
-                            set(&mut net.recv_neuron[at..], i);
-                            in_slots |= 1 << j;
-                        }
+                        mark(&mut m.emit, emits);
+                        mark(&mut m.recv_neuron, valid && listens);
                     }
                 }
             }
-            if grown.types[i] == CellType::Neuron && !matches!(grown.roles[i], Role::Input(_)) {
-                net.neuron_of_cell[i] = net.neurons.len() as u32;
-                net.neurons.push(Neuron {
-                    cell: i as u32,
-                    in_slots,
-                    output: match grown.roles[i] {
-                        Role::Output(k) => Some(k),
-                        _ => None,
-                    },
-                });
-            }
         }
-        net.activ = vec![0; net.neurons.len()];
-        net
-    }
-
-    /// Number of neurons, output neurons included.
-    pub fn neuron_count(&self) -> usize {
-        self.neurons.len()
-    }
-
-    fn update_neuron(&mut self, id: usize, fired: &mut u32) {
-        let (words, codi) = (self.words, self.codi);
-        let nr = &self.neurons[id];
-        let c = nr.cell as usize;
-        let mut sum = self.gain;
-        let mut m = nr.in_slots;
-        while m != 0 {
-            let j = m.trailing_zeros() as usize;
-            m &= m - 1;
-            sum += get(&self.s1[j * words..], c) as i32;
-            if codi {
-                sum += 2 * get(&self.s2[j * words..], c) as i32;
-            }
+        for m in &mut masks {
+            m.recv_wire = std::array::from_fn(|j| or(m.recv_axon[j], m.recv_dend[j]));
         }
-        let a = &mut self.activ[id];
-        *a += sum;
-        if *a > self.threshold {
-            *a = 0;
-            match nr.output {
-                Some(k) => *fired |= 1 << k,
-                None => set(&mut self.fire, c),
-            }
+        FastNet {
+            n,
+            words,
+            slots: if dims.z() > 1 { 6 } else { 4 },
+            threshold,
+            bits,
+            bias,
+            rest,
+            codi: params.dendrite_cap() > 1,
+            masks,
+            groups: vec![Group::default(); groups],
+            s1: vec![0; words * SLOTS],
+            s2: vec![0; words * SLOTS],
+            out1: vec![0; (words + 2 * pad) * SLOTS],
+            out2: vec![0; (words + 2 * pad) * SLOTS],
+            pad,
+            shifts,
+            inputs: grown.io.inputs.iter().map(|&i| where_is(i)).collect(),
+            outputs: grown.io.outputs.iter().map(|&i| where_is(i)).collect(),
         }
     }
 
-    /// Phase 1: every cell's new value from what arrived.
-    fn absorb(&mut self, inputs: u32) -> u32 {
-        let w = self.words;
-        let ns = self.slots.len();
-        self.axon.fill(0);
-        self.dend1.fill(0);
-        self.dend2.fill(0);
-        self.fire.fill(0);
-        for j in 0..ns {
-            let r = j * w..(j + 1) * w;
-            let (s1, s2) = (&self.s1[r.clone()], &self.s2[r.clone()]);
-            let (ra, rd) = (&self.recv_axon[r.clone()], &self.recv_dend[r.clone()]);
-            for k in 0..w {
-                self.axon[k] |= s1[k] & ra[k];
-                let v1 = s1[k] & rd[k];
-                if self.codi {
-                    // Saturating add to 2: dend2 = "at least 2", dend1 = "at least 1".
-                    let v2 = s2[k] & rd[k];
-                    self.dend2[k] |= v2 | (self.dend1[k] & v1);
-                    self.dend1[k] |= v1 | v2;
-                } else {
-                    self.dend1[k] |= v1;
-                }
-            }
-            if self.codi {
-                for k in 0..w {
-                    self.relay[j * w + k] = self.s1[j * w + k] & self.recv_blank[j * w + k];
-                }
-            }
+    /// Counter widths other than the common ones.
+    fn step_any<const NS: usize>(&mut self, codi: bool, bits: usize) {
+        match (codi, bits) {
+            (false, ..=2) => self.step_with::<NS, false, 2>(),
+            (false, 3) => self.step_with::<NS, false, 3>(),
+            (false, 4) => self.step_with::<NS, false, 4>(),
+            (false, 5) => self.step_with::<NS, false, 5>(),
+            (false, 6) => self.step_with::<NS, false, 6>(),
+            (false, 7) => self.step_with::<NS, false, 7>(),
+            (false, 8) => self.step_with::<NS, false, 8>(),
+            (false, 9) => self.step_with::<NS, false, 9>(),
+            (false, 10) => self.step_with::<NS, false, 10>(),
+            (false, _) => self.step_with::<NS, false, MAX_BITS>(),
+            (true, 6) => self.step_with::<NS, true, 6>(),
+            (true, _) => self.step_with::<NS, true, MAX_BITS>(),
         }
-        if self.codi {
-            for k in 0..w {
-                self.dend1[k] &= !self.dend2[k];
-            }
-        }
-        let mut fired = 0;
-        if self.gain != 0 {
-            for id in 0..self.neurons.len() {
-                self.update_neuron(id, &mut fired);
-            }
-        } else {
-            for k in 0..w {
-                let mut any = 0;
-                for j in 0..ns {
-                    any |= (self.s1[j * w + k] | self.s2[j * w + k]) & self.recv_neuron[j * w + k];
-                }
-                while any != 0 {
-                    let c = k * 64 + any.trailing_zeros() as usize;
-                    any &= any - 1;
-                    let id = self.neuron_of_cell[c] as usize;
-                    self.update_neuron(id, &mut fired);
-                }
-            }
-        }
-        for (k, &cell) in self.inputs.iter().enumerate() {
-            if inputs >> k & 1 == 1 {
-                set(&mut self.fire, cell as usize);
-            }
-        }
-        fired
     }
 
-    /// Phase 2: outgoing values, kicked into the next step's slots.
-    fn emit(&mut self) {
-        let w = self.words;
-        for j in 0..self.slots.len() {
-            let r = j * w..(j + 1) * w;
-            let (ea, en, ed) = (&self.emit_axon[r.clone()], &self.emit_neuron[r.clone()], &self.emit_dend[r.clone()]);
-            let relay = &self.relay[r.clone()];
-            for k in 0..w {
-                let mut o = (self.axon[k] & ea[k]) | (self.fire[k] & en[k]) | (self.dend1[k] & ed[k]);
-                if self.codi {
-                    o |= relay[k];
-                }
-                self.out1[k] = o;
-            }
-            shift(&mut self.s1[r.clone()], &self.out1, self.offsets[j]);
-            if self.codi {
-                for k in 0..w {
-                    self.out1[k] = self.dend2[k] & ed[k];
-                }
-                shift(&mut self.s2[r], &self.out1, self.offsets[j]);
-            }
+    fn step_with<const NS: usize, const CODI: bool, const B: usize>(&mut self) {
+        let (words, pad) = (self.words, self.pad);
+        let mut p = Planes {
+            s1: &self.s1,
+            s2: &self.s2,
+            out1: &mut self.out1,
+            out2: &mut self.out2,
+            words,
+            stride: words + 2 * pad,
+            pad,
+        };
+        let rest = &self.rest;
+        for (g, (m, c)) in self.masks.iter().zip(self.groups.iter_mut()).enumerate() {
+            group::<NS, CODI, B>(m, c, rest, &mut p, g);
+        }
+        kick::<NS>(&mut self.s1, &self.out1, &self.shifts, words, pad);
+        if CODI {
+            kick::<NS>(&mut self.s2, &self.out2, &self.shifts, words, pad);
         }
     }
 }
 
 impl Network for FastNet {
     fn reset(&mut self, init: &[i32]) {
-        for (a, nr) in self.activ.iter_mut().zip(&self.neurons) {
-            *a = init[nr.cell as usize];
+        for c in &mut self.groups {
+            *c = Group::default();
         }
-        for p in [&mut self.s1, &mut self.s2, &mut self.relay] {
-            p.fill(0);
+        self.s1.fill(0);
+        self.s2.fill(0);
+        for (i, &v) in init.iter().enumerate().take(self.n) {
+            let (g, l, b) = bit(i);
+            if self.masks[g].neurons[l] & b != 0 {
+                let v = v.clamp(0, self.threshold as i32) as u32 + self.bias;
+                for (p, plane) in self.groups[g].activ.iter_mut().enumerate().take(self.bits) {
+                    if v >> p & 1 == 1 {
+                        plane[l] |= b;
+                    }
+                }
+            }
         }
     }
 
     fn step(&mut self, inputs: u32) -> u32 {
-        let fired = self.absorb(inputs);
-        self.emit();
+        let mut rest = inputs;
+        while rest != 0 {
+            let k = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            if let Some(&(g, l, b)) = self.inputs.get(k) {
+                self.groups[g as usize].input_fire[l as usize] |= b;
+            }
+        }
+        // 2-D spaces run the four in-plane slots, others all six (slots without
+        // neighbours have empty masks); counters run at the smallest width
+        // that holds them.
+        match (self.slots == 4, self.codi, self.bits) {
+            (true, false, 3) => self.step_with::<4, false, 3>(),
+            (true, false, 4) => self.step_with::<4, false, 4>(),
+            (true, true, 6) => self.step_with::<4, true, 6>(),
+            (false, false, 4) => self.step_with::<6, false, 4>(),
+            (false, true, 6) => self.step_with::<6, true, 6>(),
+            (true, codi, b) => self.step_any::<4>(codi, b),
+            (false, codi, b) => self.step_any::<6>(codi, b),
+        }
+        let mut rest = inputs;
+        while rest != 0 {
+            let k = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            if let Some(&(g, l, _)) = self.inputs.get(k) {
+                self.groups[g as usize].input_fire[l as usize] = 0;
+            }
+        }
+        let mut fired = 0;
+        for (k, &(g, l, b)) in self.outputs.iter().enumerate() {
+            fired |= ((self.groups[g as usize].fire[l as usize] & b != 0) as u32) << k;
+        }
         fired
     }
 
     fn activations(&self) -> Vec<i32> {
-        let mut v = vec![0; self.n];
-        for (a, nr) in self.activ.iter().zip(&self.neurons) {
-            v[nr.cell as usize] = *a;
-        }
-        v
+        (0..self.n)
+            .map(|i| {
+                let (g, l, b) = bit(i);
+                if self.masks[g].neurons[l] & b == 0 {
+                    return 0;
+                }
+                let a = &self.groups[g].activ;
+                let v: i32 = (0..self.bits).map(|p| ((a[p][l] & b != 0) as i32) << p).sum();
+                v - self.bias as i32
+            })
+            .collect()
     }
 }
 
@@ -335,17 +447,46 @@ impl Network for FastNet {
 mod tests {
     use super::*;
 
+    fn plane(bits_at: &[usize], words: usize) -> Vec<u64> {
+        let mut p = vec![0; words];
+        for &i in bits_at {
+            p[i / 64] |= 1 << (i % 64);
+        }
+        p
+    }
+
+    fn ones(p: &[u64]) -> Vec<usize> {
+        (0..p.len() * 64).filter(|&i| p[i / 64] >> (i % 64) & 1 == 1).collect()
+    }
+
     #[test]
-    fn shift_moves_bits_across_words_both_ways() {
-        let mut src = vec![0u64; 3];
-        set(&mut src, 70);
-        set(&mut src, 130);
-        let mut dst = vec![0u64; 3];
-        shift(&mut dst, &src, 5);
-        assert_eq!((get(&dst, 65), get(&dst, 125), dst.iter().map(|w| w.count_ones()).sum::<u32>()), (1, 1, 2));
-        shift(&mut dst, &src, -64);
-        assert_eq!((get(&dst, 134), dst.iter().map(|w| w.count_ones()).sum::<u32>()), (1, 1));
-        shift(&mut dst, &src, 71);
-        assert_eq!((get(&dst, 59), dst.iter().map(|w| w.count_ones()).sum::<u32>()), (1, 1));
+    fn kick_moves_bits_across_words_both_ways() {
+        // Slot 0 shifts by +off (receives from higher indices), slot 1 by -off.
+        for (off, slot, want) in [(5, 0, vec![65, 125]), (64, 1, vec![134]), (71, 0, vec![59]), (1, 1, vec![71, 131]), (65, 1, vec![135]), (64, 0, vec![6, 66]), (128, 0, vec![2])] {
+            let (words, pad) = (3, 3);
+            let stride = words + 2 * pad;
+            let mut out = vec![0u64; stride * SLOTS];
+            for (w, v) in plane(&[70, 130], words).into_iter().enumerate() {
+                out[slot * stride + pad + w] = v;
+            }
+            let mut shifts = [(0usize, 0u32); SLOTS];
+            shifts[slot] = (off / 64, (off % 64) as u32);
+            let mut s = vec![!0u64; words * SLOTS];
+            kick::<2>(&mut s, &out, &shifts, words, pad);
+            assert_eq!(ones(&s[slot * words..(slot + 1) * words]), want, "offset {off} slot {slot}");
+        }
+    }
+
+    #[test]
+    fn bit_sliced_counters_add() {
+        let mut a = [ZERO; MAX_BITS];
+        let lane0 = |x: u64| -> V { std::array::from_fn(|l| if l == 0 { x } else { 0 }) };
+        for _ in 0..5 {
+            add::<4>(&mut a, lane0(0b01), 0);
+        }
+        add::<4>(&mut a, lane0(0b11), 1);
+        // Cell 0: 5 + 2 = 7; cell 1: 2.
+        assert_eq!((a[0][0] & 1, a[1][0] & 1, a[2][0] & 1), (1, 1, 1));
+        assert_eq!((a[0][0] >> 1 & 1, a[1][0] >> 1 & 1, a[2][0] >> 1 & 1), (0, 1, 0));
     }
 }

@@ -174,11 +174,12 @@ pub fn grow(chromo: &Chromosome, io: &IoLayout) -> Result<Grown, BrainError> {
     }
     let mut buf = vec![[0u8; SLOTS]; n];
     let mut next = buf.clone();
+    let nbrs = neighbours(dims);
     // Each step either fills a cell or ends growth, so n + 1 steps always suffice.
     loop {
         g.growth_steps += 1;
         let changed = growth_rules(&mut g, chromo, &mut buf);
-        kick(dims, &buf, &mut next);
+        kick(&nbrs, &buf, &mut next);
         std::mem::swap(&mut buf, &mut next);
         if !changed {
             break;
@@ -258,12 +259,22 @@ fn emit_masked(b: &mut [u8; SLOTS], dirs: u8, sig: u8) {
     }
 }
 
+/// Marks a missing neighbour in a [`neighbours`] table.
+pub(crate) const NONE: u32 = u32::MAX;
+
+/// Every cell's neighbour on each side, [`NONE`] at the borders.
+pub(crate) fn neighbours(dims: Dims) -> Vec<[u32; SLOTS]> {
+    (0..dims.cells())
+        .map(|i| std::array::from_fn(|d| dims.neighbour(i, d).map_or(NONE, |n| n as u32)))
+        .collect()
+}
+
 /// Moves every buffer one cell: slot `d` of a cell takes slot `d` of its
 /// neighbour on side `d`; slots facing a border get 0.
-pub(crate) fn kick<V: Copy + Default>(dims: Dims, from: &[[V; SLOTS]], to: &mut [[V; SLOTS]]) {
-    for (i, slots) in to.iter_mut().enumerate() {
+pub(crate) fn kick<V: Copy + Default>(nbrs: &[[u32; SLOTS]], from: &[[V; SLOTS]], to: &mut [[V; SLOTS]]) {
+    for (slots, nb) in to.iter_mut().zip(nbrs) {
         for (d, v) in slots.iter_mut().enumerate() {
-            *v = dims.neighbour(i, d).map_or(V::default(), |nb| from[nb][d]);
+            *v = if nb[d] == NONE { V::default() } else { from[nb[d] as usize][d] };
         }
     }
 }

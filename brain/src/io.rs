@@ -87,12 +87,17 @@ impl<N: Network> Controller<N> {
         debug_assert_eq!(thresholds.len(), self.sensors);
         self.counts.iter_mut().for_each(|c| *c = 0);
         let bias = if self.io.bias { 1u32 << self.sensors } else { 0 };
+        let (pairs, odd) = (thresholds.chunks_exact(2), thresholds.len() % 2 == 1);
+        let last = thresholds.last().copied().unwrap_or(0);
         for _ in 0..self.io.ca_steps_per_robot_step {
+            // One 64-bit draw serves two inputs (low half first).
             let mut bits = bias;
-            for (k, &t) in thresholds.iter().enumerate() {
-                if t > 0 && (rng.next_u32() as u64) < t {
-                    bits |= 1 << k;
-                }
+            for (pair, ts) in pairs.clone().enumerate() {
+                let r = rng.next_u64();
+                bits |= (((r & 0xffff_ffff) < ts[0]) as u32) << (2 * pair) | (((r >> 32) < ts[1]) as u32) << (2 * pair + 1);
+            }
+            if odd {
+                bits |= (((rng.next_u64() & 0xffff_ffff) < last) as u32) << (thresholds.len() - 1);
             }
             let fired = self.net.step(bits);
             for (k, c) in self.counts.iter_mut().enumerate() {

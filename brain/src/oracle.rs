@@ -16,7 +16,7 @@
 
 use rand::Rng;
 
-use crate::grow::{kick, CellType, Grown, Role};
+use crate::grow::{kick, neighbours, CellType, Grown, Role};
 use crate::params::{Gating, SignalParams};
 use crate::space::{opposite, SLOTS};
 use crate::Network;
@@ -42,6 +42,7 @@ pub fn initial_activations<R: Rng>(grown: &Grown, params: &SignalParams, rng: &m
 #[derive(Clone, Debug)]
 pub struct OracleNet {
     grown: Grown,
+    nbrs: Vec<[u32; SLOTS]>,
     params: SignalParams,
     activ: Vec<i32>,
     buf: Vec<[u8; SLOTS]>,
@@ -54,6 +55,7 @@ impl OracleNet {
         let n = grown.types.len();
         Self {
             grown: grown.clone(),
+            nbrs: neighbours(grown.dims),
             params,
             activ: vec![0; n],
             buf: vec![[0; SLOTS]; n],
@@ -127,7 +129,7 @@ impl Network for OracleNet {
         for i in 0..self.buf.len() {
             self.cell_rule(i, inputs, &mut fired);
         }
-        kick(self.grown.dims, &self.buf, &mut self.next);
+        kick(&self.nbrs, &self.buf, &mut self.next);
         std::mem::swap(&mut self.buf, &mut self.next);
         fired
     }

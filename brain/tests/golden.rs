@@ -45,5 +45,5 @@ fn golden_codi_3d() {
         signal: SignalParams::codi(),
         ..BrainConfig::default()
     };
-    assert_eq!(run(cfg), "91e107fe6d6f1196ca83523075c9de6aef0e6abfbd8178d2abdb80fad2928a3e");
+    assert_eq!(run(cfg), "6865e949df654eb393445d30e03ca21a82d8174306a2a2c7e6c92b211a1286f0");
 }

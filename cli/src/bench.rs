@@ -1,0 +1,158 @@
+//! `cambrain bench`: speed on this machine, side by side in one run.
+//!
+//! Every figure is measured on one core by running a loop for a fixed wall
+//! time. Ratios taken within the run (fast / oracle) are what to compare
+//! between machines; absolute rates move with the machine's load.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+use cambrain_brain::oracle::initial_activations;
+use cambrain_brain::{grow, BrainConfig, Chromosome, Dims, FastNet, IoLayout, Network, OracleNet, SignalParams};
+use cambrain_eval::arenas::{default_avoid_task, obstacle_arena};
+use cambrain_eval::evaluate;
+use cambrain_khepera::{Object, ObjectKind, Pose, Robot, World};
+use clap::Args as ClapArgs;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde_json::{json, Map, Value};
+
+#[derive(ClapArgs, Debug)]
+pub struct Args {
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Wall time per measurement, in seconds.
+    #[arg(long, default_value_t = 1.5)]
+    seconds: f64,
+    /// Measure only evaluations (for profiling).
+    #[arg(long, hide = true)]
+    evals_only: bool,
+}
+
+/// Runs `f` (which does `unit` units of work per call) until `budget` has
+/// passed; returns units per second.
+fn rate(budget: Duration, unit: f64, mut f: impl FnMut()) -> f64 {
+    f(); // warm up
+    let start = Instant::now();
+    let mut n = 0u64;
+    while n == 0 || start.elapsed() < budget {
+        f();
+        n += 1;
+    }
+    n as f64 * unit / start.elapsed().as_secs_f64()
+}
+
+fn ca_rates(dims: Dims, params: SignalParams, budget: Duration) -> (f64, f64) {
+    let mut rng = Pcg64Mcg::seed_from_u64(7);
+    let chromo = Chromosome::random(dims, 0.08, &mut rng);
+    let io = IoLayout::border(dims, 9, 4).expect("the bench spaces fit 9 inputs and 4 outputs");
+    let grown = grow(&chromo, &io).expect("a random chromosome of the right length grows");
+    let init = initial_activations(&grown, &params, &mut rng);
+    let inputs: Vec<u32> = (0..1024).map(|_| rng.random::<u32>() & 0x1ff).collect();
+    let cells = dims.cells() as f64;
+    const STEPS: usize = 64;
+    let run = |net: &mut dyn Network| {
+        net.reset(&init);
+        let mut k = 0;
+        rate(budget, cells * STEPS as f64, || {
+            for _ in 0..STEPS {
+                black_box(net.step(inputs[k & 1023]));
+                k += 1;
+            }
+        })
+    };
+    let fast = run(&mut FastNet::new(&grown, params));
+    let oracle = run(&mut OracleNet::new(&grown, params));
+    (fast, oracle)
+}
+
+fn robot_rate(budget: Duration) -> f64 {
+    let mut objects = obstacle_arena().objects;
+    objects.push(Object { kind: ObjectKind::LampOn, x: 850, y: 150, alpha_deg: 0 });
+    let world = World::from_objects("bench", objects);
+    let mut rng = Pcg64Mcg::seed_from_u64(3);
+    let mut robot = Robot::new(Pose::from_degrees(150.0, 850.0, 30.0));
+    const STEPS: usize = 1000;
+    rate(budget, STEPS as f64, || {
+        for _ in 0..STEPS {
+            let s = robot.sense(&world, &mut rng, true);
+            let l = (s.ir[0] as i32 + s.ir[1] as i32 + s.ir[2] as i32) / 200 + (500 - s.light[1] as i32) / 100;
+            let r = (s.ir[3] as i32 + s.ir[4] as i32 + s.ir[5] as i32) / 200 + (500 - s.light[4] as i32) / 100;
+            robot.act(&world, 6 + l - r, 6 + r - l, &mut rng, true);
+        }
+    })
+}
+
+fn eval_rate(budget: Duration) -> f64 {
+    let task = default_avoid_task();
+    let cfg = BrainConfig::default();
+    let dims = cfg.space().expect("the default space is valid");
+    let mut rng = Pcg64Mcg::seed_from_u64(11);
+    let chromos: Vec<Chromosome> = (0..16).map(|_| Chromosome::random(dims, 0.08, &mut rng)).collect();
+    let mut k = 0;
+    rate(budget, 1.0, || {
+        let e = evaluate(&cfg, &chromos[k % chromos.len()], &task, k as u64).expect("the default task evaluates");
+        black_box(e.fitness);
+        k += 1;
+    })
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let budget = Duration::from_secs_f64(args.seconds.clamp(0.05, 60.0));
+    if args.evals_only {
+        println!("{}", json!({ "evaluations_per_s": eval_rate(budget) }));
+        return Ok(());
+    }
+    let d2 = Dims::new(24, 24, 1)?;
+    let d3 = Dims::new(24, 24, 24)?;
+    let say = |what: &str| {
+        if !args.json {
+            eprintln!("measuring {what} ...");
+        }
+    };
+    say("CA signalling, 24x24 2-D");
+    let (f2, o2) = ca_rates(d2, SignalParams::default(), budget);
+    say("CA signalling, 24x24x24 3-D");
+    let (f3, o3) = ca_rates(d3, SignalParams::default(), budget);
+    say("CA signalling, codi preset");
+    let (cf2, co2) = ca_rates(d2, SignalParams::codi(), budget);
+    let (cf3, co3) = ca_rates(d3, SignalParams::codi(), budget);
+    say("robot steps");
+    let robot = robot_rate(budget);
+    say("evaluations");
+    let evals = eval_rate(budget * 2);
+    let mut m = Map::new();
+    for (k, v) in [
+        ("ca_fast_cells_per_s_2d", f2),
+        ("ca_oracle_cells_per_s_2d", o2),
+        ("ca_fast_cells_per_s_3d", f3),
+        ("ca_oracle_cells_per_s_3d", o3),
+        ("ca_speedup_2d", f2 / o2),
+        ("ca_speedup_3d", f3 / o3),
+        ("ca_codi_speedup_2d", cf2 / co2),
+        ("ca_codi_speedup_3d", cf3 / co3),
+        ("robot_steps_per_s", robot),
+        ("evaluations_per_s", evals),
+    ] {
+        m.insert(k.into(), json!(v));
+    }
+    if args.json {
+        println!("{}", Value::Object(m));
+        return Ok(());
+    }
+    let pass = |ok: bool| if ok { "ok" } else { "BELOW TARGET" };
+    println!("{:<44}{:>14}{:>14}{:>10}   target", "measure (one core)", "fast", "oracle", "ratio");
+    for (name, f, o) in [
+        ("CA cell updates/s, 2-D 24x24 (paper)", f2, o2),
+        ("CA cell updates/s, 3-D 24x24x24 (paper)", f3, o3),
+        ("CA cell updates/s, 2-D 24x24 (codi)", cf2, co2),
+        ("CA cell updates/s, 3-D 24x24x24 (codi)", cf3, co3),
+    ] {
+        println!("{name:<44}{f:>14.3e}{o:>14.3e}{:>9.1}x   >= 20x {}", f / o, pass(f / o >= 20.0));
+    }
+    println!("{:<44}{robot:>14.3e}{:>24}   >= 1e6 {}", "robot steps/s (16 sensors, noise on)", "", pass(robot >= 1e6));
+    println!("{:<44}{evals:>14.1}{:>24}   >= 100 {}", "evaluations/s (default Avoiding Obstacle)", "", pass(evals >= 100.0));
+    Ok(())
+}

@@ -20,69 +20,42 @@ use crate::Network;
 
 /// Counter planes available; enough for thresholds up to 1000.
 const MAX_BITS: usize = 11;
-/// Words processed together (a group of `64 * L` cells), so that the
-/// compiler can use vector registers.
-const L: usize = 1;
-type V = [u64; L];
-const ZERO: V = [0; L];
-
-#[inline(always)]
-fn and(a: V, b: V) -> V {
-    std::array::from_fn(|l| a[l] & b[l])
-}
-#[inline(always)]
-fn or(a: V, b: V) -> V {
-    std::array::from_fn(|l| a[l] | b[l])
-}
-#[inline(always)]
-fn xor(a: V, b: V) -> V {
-    std::array::from_fn(|l| a[l] ^ b[l])
-}
-#[inline(always)]
-fn andnot(a: V, b: V) -> V {
-    std::array::from_fn(|l| a[l] & !b[l])
-}
-#[inline(always)]
-fn any(a: V) -> bool {
-    a.iter().fold(0, |x, &y| x | y) != 0
-}
-
-/// The masks of one group of `L` words, per slot.
+/// The masks of one word (64 cells), per slot.
 #[derive(Clone, Debug, Default)]
 struct Masks {
     /// Cells that write slot `j`: axons (all, or per direction bit with
     /// signal gating), neurons and input cells on their axis, dendrites on
     /// their gate. Cell types are disjoint, so one mask serves all three.
-    emit: [V; SLOTS],
+    emit: [u64; SLOTS],
     /// Dendrites writing slot `j` (for the value 2 of `codi`).
-    emit_dend: [V; SLOTS],
-    recv_axon: [V; SLOTS],
-    recv_dend: [V; SLOTS],
+    emit_dend: [u64; SLOTS],
+    recv_axon: [u64; SLOTS],
+    recv_dend: [u64; SLOTS],
     /// `recv_axon | recv_dend`: under `paper` an axon takes its gate slot and a
     /// dendrite ORs all its slots, so one pass serves both.
-    recv_wire: [V; SLOTS],
-    recv_blank: [V; SLOTS],
-    recv_neuron: [V; SLOTS],
-    gain: V,
-    neurons: V,
+    recv_wire: [u64; SLOTS],
+    recv_blank: [u64; SLOTS],
+    recv_neuron: [u64; SLOTS],
+    gain: u64,
+    neurons: u64,
 }
 
-/// The state of one group.
+/// The neuron state of one word.
 #[derive(Clone, Debug, Default)]
-struct Group {
+struct Neurons {
     /// Bit-sliced neuron activations.
-    activ: [V; MAX_BITS],
+    activ: [u64; MAX_BITS],
     /// Neurons that fired this step.
-    fire: V,
+    fire: u64,
     /// Input cells told to spike this step.
-    input_fire: V,
+    input_fire: u64,
 }
 
 /// The bit-plane network.
 #[derive(Clone, Debug)]
 pub struct FastNet {
     n: usize,
-    /// Words per plane, a multiple of `L`.
+    /// Words per plane.
     words: usize,
     slots: usize,
     threshold: u32,
@@ -92,10 +65,10 @@ pub struct FastNet {
     /// `2^(bits-1) - 1 - threshold`: what a counter holds at activation 0.
     bias: u32,
     /// Plane `b` is all ones where bit `b` of `bias` is set.
-    rest: [V; MAX_BITS],
+    rest: [u64; MAX_BITS],
     codi: bool,
     masks: Vec<Masks>,
-    groups: Vec<Group>,
+    neurons_of: Vec<Neurons>,
     /// What arrived in each slot, `[slot][word]`: value 1 (any non-zero
     /// value in `paper`), and value 2 (`codi` only).
     s1: Vec<u64>,
@@ -108,32 +81,27 @@ pub struct FastNet {
     /// Per slot: word offset and bit offset of the kick (`slot` even: towards
     /// higher indices, odd: lower; E, N, T are +, W, S, B are -).
     shifts: [(usize, u32); SLOTS],
-    /// Group, lane and bit of each input and output cell.
-    inputs: Vec<(u32, u32, u64)>,
-    outputs: Vec<(u32, u32, u64)>,
+    /// Word and bit of each input and output cell.
+    inputs: Vec<(usize, u64)>,
+    outputs: Vec<(usize, u64)>,
 }
 
-/// Group, lane and bit of cell `i`.
-fn bit(i: usize) -> (usize, usize, u64) {
-    (i / (64 * L), (i / 64) % L, 1u64 << (i & 63))
-}
-
-fn where_is(i: usize) -> (u32, u32, u64) {
-    let (g, l, b) = bit(i);
-    (g as u32, l as u32, b)
+/// Word and bit of cell `i`.
+fn bit(i: usize) -> (usize, u64) {
+    (i >> 6, 1u64 << (i & 63))
 }
 
 /// Adds the 1-bit planes `carry` at bit `from` into the `B`-bit sliced counter `a`.
 #[inline(always)]
-fn add<const B: usize>(a: &mut [V; MAX_BITS], mut carry: V, from: usize) {
-    for plane in a.iter_mut().take(B).skip(from) {
-        let c = and(*plane, carry);
-        *plane = xor(*plane, carry);
+fn add<const B: usize>(a: &mut [u64; MAX_BITS], mut carry: u64, from: usize) {
+    for plane in &mut a[from..B] {
+        let c = *plane & carry;
+        *plane ^= carry;
         carry = c;
     }
 }
 
-/// The planes of one step, borrowed apart so the group loop can use them all.
+/// The planes of one step, borrowed apart so the word loop can use them all.
 struct Planes<'a> {
     s1: &'a [u64],
     s2: &'a [u64],
@@ -145,34 +113,34 @@ struct Planes<'a> {
     pad: usize,
 }
 
-fn load(plane: &[u64], at: usize) -> V {
-    plane[at..at + L].try_into().expect("a group is L words")
-}
-
-fn store(plane: &mut [u64], at: usize, v: V) {
-    plane[at..at + L].copy_from_slice(&v);
-}
-
-/// Phase 1 and the outgoing values of group `g`, for `NS` slots and `B`-bit
+/// Phase 1 and the outgoing values of word `k`, for `NS` slots and `B`-bit
 /// counters.
 #[inline(always)]
-fn group<const NS: usize, const CODI: bool, const B: usize>(m: &Masks, c: &mut Group, rest: &[V; MAX_BITS], p: &mut Planes, g: usize) {
-    let (w, k) = (p.words, g * L);
-    let s: [V; NS] = std::array::from_fn(|j| load(p.s1, j * w + k));
-    let t: [V; NS] = std::array::from_fn(|j| if CODI { load(p.s2, j * w + k) } else { ZERO });
-    let mut heard = if CODI { m.gain } else { ZERO };
-    for j in 0..NS {
-        heard = or(heard, and(or(s[j], t[j]), m.recv_neuron[j]));
+// The slot loops index several parallel per-slot arrays at once.
+#[allow(clippy::needless_range_loop)]
+fn word<const NS: usize, const CODI: bool, const B: usize>(
+    m: &Masks,
+    c: &mut Neurons,
+    rest: &[u64; MAX_BITS],
+    p: &mut Planes,
+    k: usize,
+) {
+    let w = p.words;
+    let s: [u64; NS] = std::array::from_fn(|j| p.s1[j * w + k]);
+    let t: [u64; NS] = std::array::from_fn(|j| if CODI { p.s2[j * w + k] } else { 0 });
+    let mut heard = if CODI { m.gain } else { 0 };
+    for ((s, t), rn) in s.iter().zip(&t).zip(&m.recv_neuron) {
+        heard |= (s | t) & rn;
     }
     // A neuron with no input this step cannot fire: its activation is at most
     // the threshold since its last step.
-    let mut fire = ZERO;
-    if any(heard) {
+    let mut fire = 0;
+    if heard != 0 {
         let a = &mut c.activ;
         for j in 0..NS {
-            add::<B>(a, and(s[j], m.recv_neuron[j]), 0);
+            add::<B>(a, s[j] & m.recv_neuron[j], 0);
             if CODI {
-                add::<B>(a, and(t[j], m.recv_neuron[j]), 1);
+                add::<B>(a, t[j] & m.recv_neuron[j], 1);
             }
         }
         if CODI {
@@ -181,35 +149,35 @@ fn group<const NS: usize, const CODI: bool, const B: usize>(m: &Masks, c: &mut G
         // Counters hold activation + bias: the top bit is set exactly when the
         // activation exceeds the threshold. A neuron that fires goes back to
         // the bias (activation 0).
-        fire = and(a[B - 1], m.neurons);
+        fire = a[B - 1] & m.neurons;
         for (plane, r) in a.iter_mut().zip(rest).take(B) {
-            *plane = or(andnot(*plane, fire), and(fire, *r));
+            *plane = (*plane & !fire) | (fire & r);
         }
     }
-    let (mut wire, mut ge1, mut ge2) = (ZERO, ZERO, ZERO);
+    let (mut wire, mut ge1, mut ge2) = (0u64, 0u64, 0u64);
     for j in 0..NS {
         if CODI {
-            wire = or(wire, and(s[j], m.recv_axon[j]));
-            let v1 = and(s[j], m.recv_dend[j]);
-            let v2 = and(t[j], m.recv_dend[j]);
-            ge2 = or(ge2, or(v2, and(ge1, v1)));
-            ge1 = or(ge1, or(v1, v2));
+            wire |= s[j] & m.recv_axon[j];
+            let v1 = s[j] & m.recv_dend[j];
+            let v2 = t[j] & m.recv_dend[j];
+            ge2 |= v2 | (ge1 & v1);
+            ge1 |= v1 | v2;
         } else {
-            wire = or(wire, and(s[j], m.recv_wire[j]));
+            wire |= s[j] & m.recv_wire[j];
         }
     }
     c.fire = fire;
     // Axon, neuron and dendrite bits are at cells of different types.
-    let act = or(or(wire, or(fire, c.input_fire)), andnot(ge1, ge2));
+    let act = wire | fire | c.input_fire | (ge1 & !ge2);
     for j in 0..NS {
         let at = j * p.stride + p.pad + k;
-        let o = and(act, m.emit[j]);
+        let o = act & m.emit[j];
         if CODI {
             // A blank cell passes on what arrived (values 0 or 1).
-            store(p.out1, at, or(o, and(s[j], m.recv_blank[j])));
-            store(p.out2, at, and(ge2, m.emit_dend[j]));
+            p.out1[at] = o | (s[j] & m.recv_blank[j]);
+            p.out2[at] = ge2 & m.emit_dend[j];
         } else {
-            store(p.out1, at, o);
+            p.out1[at] = o;
         }
     }
 }
@@ -220,20 +188,22 @@ fn group<const NS: usize, const CODI: bool, const B: usize>(m: &Masks, c: &mut G
 #[inline(always)]
 fn kick<const NS: usize>(s: &mut [u64], out: &[u64], shifts: &[(usize, u32); SLOTS], words: usize, pad: usize) {
     let stride = words + 2 * pad;
-    for j in 0..NS {
-        let (q, r) = shifts[j];
-        let row = &out[j * stride..(j + 1) * stride];
-        let dst = &mut s[j * words..(j + 1) * words];
-        if j % 2 == 0 {
-            let src = &row[pad + q..pad + q + words + 1];
-            for w in 0..words {
-                dst[w] = src[w] >> r | (src[w + 1] << 1) << (63 - r);
-            }
-        } else {
-            let src = &row[pad - q - 1..pad - q + words];
-            for w in 0..words {
-                dst[w] = src[w + 1] << r | (src[w] >> 1) >> (63 - r);
-            }
+    // Where word 0's source words start in each slot's row.
+    let base: [usize; NS] = std::array::from_fn(|j| {
+        let q = shifts[j].0;
+        j * stride + if j % 2 == 0 { pad + q } else { pad - q - 1 }
+    });
+    let r: [u32; NS] = std::array::from_fn(|j| shifts[j].1);
+    let out = &out[..NS * stride];
+    let s = &mut s[..NS * words];
+    for w in 0..words {
+        for j in 0..NS {
+            let (lo, hi) = (out[base[j] + w], out[base[j] + w + 1]);
+            s[j * words + w] = if j % 2 == 0 {
+                lo >> r[j] | (hi << 1) << (63 - r[j])
+            } else {
+                hi << r[j] | (lo >> 1) >> (63 - r[j])
+            };
         }
     }
 }
@@ -243,8 +213,7 @@ impl FastNet {
     pub fn new(grown: &Grown, params: SignalParams) -> Self {
         let dims = grown.dims;
         let n = dims.cells();
-        let groups = n.div_ceil(64 * L);
-        let words = groups * L;
+        let words = n.div_ceil(64);
         let active = dims.active_slots();
         let threshold = params.fire_threshold().max(0) as u32;
         // A counter holds activation + bias with bias = 2^(B-1) - 1 - threshold,
@@ -253,9 +222,12 @@ impl FastNet {
         let max_step = params.gain() as u32 + active.len() as u32 * params.dendrite_cap() as u32;
         let half = (threshold + 1).max(max_step).next_power_of_two();
         let bits = half.trailing_zeros() as usize + 1;
-        assert!(bits <= MAX_BITS, "threshold {threshold} is beyond what SignalParams::validate allows");
+        assert!(
+            bits <= MAX_BITS,
+            "threshold {threshold} is beyond what SignalParams::validate allows"
+        );
         let bias = half - 1 - threshold;
-        let rest = std::array::from_fn(|b| if bias >> b & 1 == 1 { [!0u64; L] } else { ZERO });
+        let rest = std::array::from_fn(|b| if bias >> b & 1 == 1 { !0u64 } else { 0 });
         // Slots run in the order E, W, N, S, T, B with inactive pairs left
         // empty, so even slots shift towards higher indices and odd ones lower.
         let mut shifts = [(0usize, 0u32); SLOTS];
@@ -264,30 +236,33 @@ impl FastNet {
             shifts[s] = (k / 64, (k % 64) as u32);
         }
         let pad = shifts.iter().map(|&(q, _)| q + 1).max().unwrap_or(1);
-        let mut masks = vec![Masks::default(); groups];
+        let mut masks = vec![Masks::default(); words];
         for i in 0..n {
-            let (g, l, b) = bit(i);
-            let m = &mut masks[g];
+            let (w, b) = bit(i);
+            let m = &mut masks[w];
             let gate = grown.gates[i] as usize;
             let role = grown.roles[i];
             if grown.types[i] == CellType::Neuron && !matches!(role, Role::Input(_)) {
-                m.neurons[l] |= b;
+                m.neurons |= b;
                 if params.gain() > 0 {
-                    m.gain[l] |= b;
+                    m.gain |= b;
                 }
             }
             for &j in &active {
                 let valid = dims.neighbour(i, j).is_some();
                 let on_axis = j == gate || j == opposite(gate);
-                let mark = |p: &mut [V; SLOTS], yes: bool| {
+                let mark = |p: &mut [u64; SLOTS], yes: bool| {
                     if yes {
-                        p[j][l] |= b;
+                        p[j] |= b;
                     }
                 };
                 match grown.types[i] {
                     CellType::Blank => mark(&mut m.recv_blank, valid && params.blank_relay()),
                     CellType::Axon => {
-                        mark(&mut m.emit, params.gating == Gating::Growth || grown.dirs[i] >> j & 1 == 1);
+                        mark(
+                            &mut m.emit,
+                            params.gating == Gating::Growth || grown.dirs[i] >> j & 1 == 1,
+                        );
                         mark(&mut m.recv_axon, valid && j == gate);
                     }
                     CellType::Dendrite => {
@@ -308,7 +283,7 @@ impl FastNet {
             }
         }
         for m in &mut masks {
-            m.recv_wire = std::array::from_fn(|j| or(m.recv_axon[j], m.recv_dend[j]));
+            m.recv_wire = std::array::from_fn(|j| m.recv_axon[j] | m.recv_dend[j]);
         }
         FastNet {
             n,
@@ -320,15 +295,15 @@ impl FastNet {
             rest,
             codi: params.dendrite_cap() > 1,
             masks,
-            groups: vec![Group::default(); groups],
+            neurons_of: vec![Neurons::default(); words],
             s1: vec![0; words * SLOTS],
             s2: vec![0; words * SLOTS],
             out1: vec![0; (words + 2 * pad) * SLOTS],
             out2: vec![0; (words + 2 * pad) * SLOTS],
             pad,
             shifts,
-            inputs: grown.io.inputs.iter().map(|&i| where_is(i)).collect(),
-            outputs: grown.io.outputs.iter().map(|&i| where_is(i)).collect(),
+            inputs: grown.io.inputs.iter().map(|&i| bit(i)).collect(),
+            outputs: grown.io.outputs.iter().map(|&i| bit(i)).collect(),
         }
     }
 
@@ -362,8 +337,8 @@ impl FastNet {
             pad,
         };
         let rest = &self.rest;
-        for (g, (m, c)) in self.masks.iter().zip(self.groups.iter_mut()).enumerate() {
-            group::<NS, CODI, B>(m, c, rest, &mut p, g);
+        for (k, (m, c)) in self.masks.iter().zip(self.neurons_of.iter_mut()).enumerate() {
+            word::<NS, CODI, B>(m, c, rest, &mut p, k);
         }
         kick::<NS>(&mut self.s1, &self.out1, &self.shifts, words, pad);
         if CODI {
@@ -374,18 +349,18 @@ impl FastNet {
 
 impl Network for FastNet {
     fn reset(&mut self, init: &[i32]) {
-        for c in &mut self.groups {
-            *c = Group::default();
+        for c in &mut self.neurons_of {
+            *c = Neurons::default();
         }
         self.s1.fill(0);
         self.s2.fill(0);
         for (i, &v) in init.iter().enumerate().take(self.n) {
-            let (g, l, b) = bit(i);
-            if self.masks[g].neurons[l] & b != 0 {
+            let (w, b) = bit(i);
+            if self.masks[w].neurons & b != 0 {
                 let v = v.clamp(0, self.threshold as i32) as u32 + self.bias;
-                for (p, plane) in self.groups[g].activ.iter_mut().enumerate().take(self.bits) {
+                for (p, plane) in self.neurons_of[w].activ.iter_mut().enumerate().take(self.bits) {
                     if v >> p & 1 == 1 {
-                        plane[l] |= b;
+                        *plane |= b;
                     }
                 }
             }
@@ -397,8 +372,8 @@ impl Network for FastNet {
         while rest != 0 {
             let k = rest.trailing_zeros() as usize;
             rest &= rest - 1;
-            if let Some(&(g, l, b)) = self.inputs.get(k) {
-                self.groups[g as usize].input_fire[l as usize] |= b;
+            if let Some(&(w, b)) = self.inputs.get(k) {
+                self.neurons_of[w].input_fire |= b;
             }
         }
         // 2-D spaces run the four in-plane slots, others all six (slots without
@@ -417,13 +392,13 @@ impl Network for FastNet {
         while rest != 0 {
             let k = rest.trailing_zeros() as usize;
             rest &= rest - 1;
-            if let Some(&(g, l, _)) = self.inputs.get(k) {
-                self.groups[g as usize].input_fire[l as usize] = 0;
+            if let Some(&(w, _)) = self.inputs.get(k) {
+                self.neurons_of[w].input_fire = 0;
             }
         }
         let mut fired = 0;
-        for (k, &(g, l, b)) in self.outputs.iter().enumerate() {
-            fired |= ((self.groups[g as usize].fire[l as usize] & b != 0) as u32) << k;
+        for (k, &(w, b)) in self.outputs.iter().enumerate() {
+            fired |= ((self.neurons_of[w].fire & b != 0) as u32) << k;
         }
         fired
     }
@@ -431,12 +406,12 @@ impl Network for FastNet {
     fn activations(&self) -> Vec<i32> {
         (0..self.n)
             .map(|i| {
-                let (g, l, b) = bit(i);
-                if self.masks[g].neurons[l] & b == 0 {
+                let (w, b) = bit(i);
+                if self.masks[w].neurons & b == 0 {
                     return 0;
                 }
-                let a = &self.groups[g].activ;
-                let v: i32 = (0..self.bits).map(|p| ((a[p][l] & b != 0) as i32) << p).sum();
+                let a = &self.neurons_of[w].activ;
+                let v: i32 = (0..self.bits).map(|p| ((a[p] & b != 0) as i32) << p).sum();
                 v - self.bias as i32
             })
             .collect()
@@ -462,7 +437,15 @@ mod tests {
     #[test]
     fn kick_moves_bits_across_words_both_ways() {
         // Slot 0 shifts by +off (receives from higher indices), slot 1 by -off.
-        for (off, slot, want) in [(5, 0, vec![65, 125]), (64, 1, vec![134]), (71, 0, vec![59]), (1, 1, vec![71, 131]), (65, 1, vec![135]), (64, 0, vec![6, 66]), (128, 0, vec![2])] {
+        for (off, slot, want) in [
+            (5, 0, vec![65, 125]),
+            (64, 1, vec![134]),
+            (71, 0, vec![59]),
+            (1, 1, vec![71, 131]),
+            (65, 1, vec![135]),
+            (64, 0, vec![6, 66]),
+            (128, 0, vec![2]),
+        ] {
             let (words, pad) = (3, 3);
             let stride = words + 2 * pad;
             let mut out = vec![0u64; stride * SLOTS];
@@ -473,20 +456,23 @@ mod tests {
             shifts[slot] = (off / 64, (off % 64) as u32);
             let mut s = vec![!0u64; words * SLOTS];
             kick::<2>(&mut s, &out, &shifts, words, pad);
-            assert_eq!(ones(&s[slot * words..(slot + 1) * words]), want, "offset {off} slot {slot}");
+            assert_eq!(
+                ones(&s[slot * words..(slot + 1) * words]),
+                want,
+                "offset {off} slot {slot}"
+            );
         }
     }
 
     #[test]
     fn bit_sliced_counters_add() {
-        let mut a = [ZERO; MAX_BITS];
-        let lane0 = |x: u64| -> V { std::array::from_fn(|l| if l == 0 { x } else { 0 }) };
+        let mut a = [0u64; MAX_BITS];
         for _ in 0..5 {
-            add::<4>(&mut a, lane0(0b01), 0);
+            add::<4>(&mut a, 0b01, 0);
         }
-        add::<4>(&mut a, lane0(0b11), 1);
-        // Cell 0: 5 + 2 = 7; cell 1: 2.
-        assert_eq!((a[0][0] & 1, a[1][0] & 1, a[2][0] & 1), (1, 1, 1));
-        assert_eq!((a[0][0] >> 1 & 1, a[1][0] >> 1 & 1, a[2][0] >> 1 & 1), (0, 1, 0));
+        add::<4>(&mut a, 0b11, 1);
+        // Cell 0: 5 + 2 = 7 (bits 1, 1, 1); cell 1: 2 (bits 0, 1, 0).
+        assert_eq!((a[0] & 1, a[1] & 1, a[2] & 1), (1, 1, 1));
+        assert_eq!((a[0] >> 1 & 1, a[1] >> 1 & 1, a[2] >> 1 & 1), (0, 1, 0));
     }
 }

@@ -274,7 +274,11 @@ pub(crate) fn neighbours(dims: Dims) -> Vec<[u32; SLOTS]> {
 pub(crate) fn kick<V: Copy + Default>(nbrs: &[[u32; SLOTS]], from: &[[V; SLOTS]], to: &mut [[V; SLOTS]]) {
     for (slots, nb) in to.iter_mut().zip(nbrs) {
         for (d, v) in slots.iter_mut().enumerate() {
-            *v = if nb[d] == NONE { V::default() } else { from[nb[d] as usize][d] };
+            *v = if nb[d] == NONE {
+                V::default()
+            } else {
+                from[nb[d] as usize][d]
+            };
         }
     }
 }
@@ -357,7 +361,12 @@ mod tests {
         // Seeds at (0,1) and (2,1) with a N-S axis (gate 2): each sends dendrite
         // growth east/west into (1,1), which stays blank.
         let d = Dims::new(3, 3, 1).unwrap();
-        let g = grow_bytes(3, 3, 1, &[(d.index(0, 1, 0), NS_BIT | 2), (d.index(2, 1, 0), NS_BIT | 2)]);
+        let g = grow_bytes(
+            3,
+            3,
+            1,
+            &[(d.index(0, 1, 0), NS_BIT | 2), (d.index(2, 1, 0), NS_BIT | 2)],
+        );
         assert_eq!(g.types[d.index(1, 1, 0)], Blank);
         assert_eq!(g.types[d.index(0, 2, 0)], Axon);
         assert_eq!(g.types[d.index(0, 0, 0)], Axon);

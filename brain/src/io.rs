@@ -94,7 +94,8 @@ impl<N: Network> Controller<N> {
             let mut bits = bias;
             for (pair, ts) in pairs.clone().enumerate() {
                 let r = rng.next_u64();
-                bits |= (((r & 0xffff_ffff) < ts[0]) as u32) << (2 * pair) | (((r >> 32) < ts[1]) as u32) << (2 * pair + 1);
+                bits |=
+                    (((r & 0xffff_ffff) < ts[0]) as u32) << (2 * pair) | (((r >> 32) < ts[1]) as u32) << (2 * pair + 1);
             }
             if odd {
                 bits |= (((rng.next_u64() & 0xffff_ffff) < last) as u32) << (thresholds.len() - 1);

@@ -42,12 +42,7 @@ impl Dims {
         if ok(x) && ok(y) && ok(z) {
             Ok(Self { x, y, z })
         } else {
-            Err(BrainError::BadDims {
-                x,
-                y,
-                z,
-                max: MAX_SIDE,
-            })
+            Err(BrainError::BadDims { x, y, z, max: MAX_SIDE })
         }
     }
 

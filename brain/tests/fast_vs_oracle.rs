@@ -24,7 +24,12 @@ fn check(dims: Dims, density: f64, params: SignalParams, seed: u64, steps: usize
         let a = oracle.step(inputs);
         let b = fast.step(inputs);
         prop_assert_eq!(a, b, "output spikes differ at step {}", t);
-        prop_assert_eq!(oracle.activations(), fast.activations(), "activations differ at step {}", t);
+        prop_assert_eq!(
+            oracle.activations(),
+            fast.activations(),
+            "activations differ at step {}",
+            t
+        );
         total += a.count_ones();
     }
     // Reset must clear every signal in both.
@@ -64,7 +69,10 @@ proptest! {
 
 #[test]
 fn fast_equals_oracle_on_the_default_and_cbm_spaces() {
-    for (dims, steps) in [(Dims::new(24, 24, 1).unwrap(), 600), (Dims::new(24, 24, 24).unwrap(), 60)] {
+    for (dims, steps) in [
+        (Dims::new(24, 24, 1).unwrap(), 600),
+        (Dims::new(24, 24, 24).unwrap(), 60),
+    ] {
         for codi in [false, true] {
             for seed in 0..3 {
                 check(dims, 0.08, params(codi, false, 2), seed, steps).unwrap();

@@ -29,13 +29,19 @@ fn run(cfg: BrainConfig) -> String {
             spikes += n;
         }
     }
-    assert!(spikes > 0, "the golden network never fired an output: the hash would say little");
+    assert!(
+        spikes > 0,
+        "the golden network never fired an output: the hash would say little"
+    );
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
 #[test]
 fn golden_paper_2d() {
-    assert_eq!(run(BrainConfig::default()), "9033880feba8ddeb43738222ce0a36f87fc4c963291115e8da76c40e2e648c7f");
+    assert_eq!(
+        run(BrainConfig::default()),
+        "9033880feba8ddeb43738222ce0a36f87fc4c963291115e8da76c40e2e648c7f"
+    );
 }
 
 #[test]
@@ -45,5 +51,8 @@ fn golden_codi_3d() {
         signal: SignalParams::codi(),
         ..BrainConfig::default()
     };
-    assert_eq!(run(cfg), "6865e949df654eb393445d30e03ca21a82d8174306a2a2c7e6c92b211a1286f0");
+    assert_eq!(
+        run(cfg),
+        "6865e949df654eb393445d30e03ca21a82d8174306a2a2c7e6c92b211a1286f0"
+    );
 }

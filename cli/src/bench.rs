@@ -1,8 +1,10 @@
 //! `cambrain bench`: speed on this machine, side by side in one run.
 //!
 //! Every figure is measured on one core by running a loop for a fixed wall
-//! time. Ratios taken within the run (fast / oracle) are what to compare
-//! between machines; absolute rates move with the machine's load.
+//! time. Fast and oracle run in alternating short rounds, and the report
+//! gives the median over the rounds, so a ratio is taken under the same load.
+//! Ratios are what to compare between machines; absolute rates move with
+//! the machine's load.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -44,7 +46,7 @@ fn rate(budget: Duration, unit: f64, mut f: impl FnMut()) -> f64 {
     n as f64 * unit / start.elapsed().as_secs_f64()
 }
 
-fn ca_rates(dims: Dims, params: SignalParams, budget: Duration) -> (f64, f64) {
+fn ca_rates(dims: Dims, params: SignalParams, budget: Duration) -> (f64, f64, f64) {
     let mut rng = Pcg64Mcg::seed_from_u64(7);
     let chromo = Chromosome::random(dims, 0.08, &mut rng);
     let io = IoLayout::border(dims, 9, 4).expect("the bench spaces fit 9 inputs and 4 outputs");
@@ -53,7 +55,7 @@ fn ca_rates(dims: Dims, params: SignalParams, budget: Duration) -> (f64, f64) {
     let inputs: Vec<u32> = (0..1024).map(|_| rng.random::<u32>() & 0x1ff).collect();
     let cells = dims.cells() as f64;
     const STEPS: usize = 64;
-    let run = |net: &mut dyn Network| {
+    let run = |net: &mut dyn Network, budget: Duration| {
         net.reset(&init);
         let mut k = 0;
         rate(budget, cells * STEPS as f64, || {
@@ -63,14 +65,35 @@ fn ca_rates(dims: Dims, params: SignalParams, budget: Duration) -> (f64, f64) {
             }
         })
     };
-    let fast = run(&mut FastNet::new(&grown, params));
-    let oracle = run(&mut OracleNet::new(&grown, params));
-    (fast, oracle)
+    let (mut fast_net, mut oracle_net) = (FastNet::new(&grown, params), OracleNet::new(&grown, params));
+    let round = budget / ROUNDS as u32;
+    let (mut fast, mut oracle, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..ROUNDS {
+        let f = run(&mut fast_net, round);
+        let o = run(&mut oracle_net, round);
+        fast.push(f);
+        oracle.push(o);
+        ratio.push(f / o);
+    }
+    (median(fast), median(oracle), median(ratio))
+}
+
+/// Rounds of a side-by-side measurement.
+const ROUNDS: usize = 7;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
 }
 
 fn robot_rate(budget: Duration) -> f64 {
     let mut objects = obstacle_arena().objects;
-    objects.push(Object { kind: ObjectKind::LampOn, x: 850, y: 150, alpha_deg: 0 });
+    objects.push(Object {
+        kind: ObjectKind::LampOn,
+        x: 850,
+        y: 150,
+        alpha_deg: 0,
+    });
     let world = World::from_objects("bench", objects);
     let mut rng = Pcg64Mcg::seed_from_u64(3);
     let mut robot = Robot::new(Pose::from_degrees(150.0, 850.0, 30.0));
@@ -113,26 +136,26 @@ pub fn run(args: Args) -> Result<()> {
         }
     };
     say("CA signalling, 24x24 2-D");
-    let (f2, o2) = ca_rates(d2, SignalParams::default(), budget);
+    let (f2, o2, r2) = ca_rates(d2, SignalParams::default(), budget * 2);
     say("CA signalling, 24x24x24 3-D");
-    let (f3, o3) = ca_rates(d3, SignalParams::default(), budget);
+    let (f3, o3, r3) = ca_rates(d3, SignalParams::default(), budget * 2);
     say("CA signalling, codi preset");
-    let (cf2, co2) = ca_rates(d2, SignalParams::codi(), budget);
-    let (cf3, co3) = ca_rates(d3, SignalParams::codi(), budget);
+    let (cf2, co2, cr2) = ca_rates(d2, SignalParams::codi(), budget);
+    let (cf3, co3, cr3) = ca_rates(d3, SignalParams::codi(), budget);
     say("robot steps");
     let robot = robot_rate(budget);
     say("evaluations");
-    let evals = eval_rate(budget * 2);
+    let evals = median((0..3).map(|_| eval_rate(budget)).collect());
     let mut m = Map::new();
     for (k, v) in [
         ("ca_fast_cells_per_s_2d", f2),
         ("ca_oracle_cells_per_s_2d", o2),
         ("ca_fast_cells_per_s_3d", f3),
         ("ca_oracle_cells_per_s_3d", o3),
-        ("ca_speedup_2d", f2 / o2),
-        ("ca_speedup_3d", f3 / o3),
-        ("ca_codi_speedup_2d", cf2 / co2),
-        ("ca_codi_speedup_3d", cf3 / co3),
+        ("ca_speedup_2d", r2),
+        ("ca_speedup_3d", r3),
+        ("ca_codi_speedup_2d", cr2),
+        ("ca_codi_speedup_3d", cr3),
         ("robot_steps_per_s", robot),
         ("evaluations_per_s", evals),
     ] {
@@ -143,16 +166,30 @@ pub fn run(args: Args) -> Result<()> {
         return Ok(());
     }
     let pass = |ok: bool| if ok { "ok" } else { "BELOW TARGET" };
-    println!("{:<44}{:>14}{:>14}{:>10}   target", "measure (one core)", "fast", "oracle", "ratio");
-    for (name, f, o) in [
-        ("CA cell updates/s, 2-D 24x24 (paper)", f2, o2),
-        ("CA cell updates/s, 3-D 24x24x24 (paper)", f3, o3),
-        ("CA cell updates/s, 2-D 24x24 (codi)", cf2, co2),
-        ("CA cell updates/s, 3-D 24x24x24 (codi)", cf3, co3),
+    println!(
+        "{:<44}{:>14}{:>14}{:>10}   target",
+        "measure (one core)", "fast", "oracle", "ratio"
+    );
+    for (name, f, o, r, target) in [
+        ("CA cell updates/s, 2-D 24x24 (paper)", f2, o2, r2, Some(20.0)),
+        ("CA cell updates/s, 3-D 24x24x24 (paper)", f3, o3, r3, Some(20.0)),
+        ("CA cell updates/s, 2-D 24x24 (codi)", cf2, co2, cr2, None),
+        ("CA cell updates/s, 3-D 24x24x24 (codi)", cf3, co3, cr3, None),
     ] {
-        println!("{name:<44}{f:>14.3e}{o:>14.3e}{:>9.1}x   >= 20x {}", f / o, pass(f / o >= 20.0));
+        let t = target.map_or("(no target)".to_string(), |t: f64| format!(">= {t}x {}", pass(r >= t)));
+        println!("{name:<44}{f:>14.3e}{o:>14.3e}{r:>9.1}x   {t}");
     }
-    println!("{:<44}{robot:>14.3e}{:>24}   >= 1e6 {}", "robot steps/s (16 sensors, noise on)", "", pass(robot >= 1e6));
-    println!("{:<44}{evals:>14.1}{:>24}   >= 100 {}", "evaluations/s (default Avoiding Obstacle)", "", pass(evals >= 100.0));
+    println!(
+        "{:<44}{robot:>14.3e}{:>24}   >= 1e6 {}",
+        "robot steps/s (16 sensors, noise on)",
+        "",
+        pass(robot >= 1e6)
+    );
+    println!(
+        "{:<44}{evals:>14.1}{:>24}   >= 100 {}",
+        "evaluations/s (default Avoiding Obstacle)",
+        "",
+        pass(evals >= 100.0)
+    );
     Ok(())
 }

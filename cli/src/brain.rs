@@ -39,10 +39,13 @@ fn parse_dims(s: &str) -> Result<Dims, String> {
 pub fn run(cmd: Command) -> Result<()> {
     let Command::Grow { dims, codi_bytes, json } = cmd;
     let bytes = std::fs::read(&codi_bytes).with_context(|| format!("reading {}", codi_bytes.display()))?;
-    let chromo = Chromosome::from_codi_bytes(dims, &bytes).with_context(|| format!("chromosome {}", codi_bytes.display()))?;
+    let chromo =
+        Chromosome::from_codi_bytes(dims, &bytes).with_context(|| format!("chromosome {}", codi_bytes.display()))?;
     let g = grow(&chromo, &IoLayout::none())?;
     if json {
-        let cells: Vec<_> = (0..g.types.len()).map(|i| json!({ "type": g.types[i].name(), "gate": g.gate(i) })).collect();
+        let cells: Vec<_> = (0..g.types.len())
+            .map(|i| json!({ "type": g.types[i].name(), "gate": g.gate(i) }))
+            .collect();
         println!("{}", json!({ "dims": [dims.x(), dims.y(), dims.z()], "cells": cells }));
     } else {
         print_layers(&g);

@@ -54,14 +54,26 @@ fn parse_pose(s: &str) -> Result<Pose, String> {
 }
 
 pub fn run(cmd: Command) -> Result<()> {
-    let Command::Show { file, pose, no_noise, seed, png, svg, scale, json } = cmd;
+    let Command::Show {
+        file,
+        pose,
+        no_noise,
+        seed,
+        png,
+        svg,
+        scale,
+        json,
+    } = cmd;
     if !(1..=8).contains(&scale) {
         bail!("--scale {scale}: must be between 1 and 8");
     }
     let world = worldfile::load(&file)?;
     let robot = Robot::new(pose);
     let s = robot.sense(&world, &mut Pcg64Mcg::seed_from_u64(seed), !no_noise);
-    let scene = Scene { robot: Some(pose), trail: &[] };
+    let scene = Scene {
+        robot: Some(pose),
+        trail: &[],
+    };
     if let Some(out) = &png {
         write_png(&world, &scene, scale, out).with_context(|| format!("rendering {}", file.display()))?;
     }

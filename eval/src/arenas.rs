@@ -11,8 +11,18 @@ use crate::{Fitness, ModuleInputs, StartPoses, Task};
 /// arena of the default Avoiding Obstacle evaluation.
 pub fn obstacle_arena() -> World {
     let mut objects = wall_bricks();
-    let brick = |x, y, alpha_deg| Object { kind: ObjectKind::Brick, x, y, alpha_deg };
-    let cork = |x, y| Object { kind: ObjectKind::Cork, x, y, alpha_deg: 0 };
+    let brick = |x, y, alpha_deg| Object {
+        kind: ObjectKind::Brick,
+        x,
+        y,
+        alpha_deg,
+    };
+    let cork = |x, y| Object {
+        kind: ObjectKind::Cork,
+        x,
+        y,
+        alpha_deg: 0,
+    };
     objects.extend([
         brick(300, 300, 0),
         brick(350, 300, 0),
@@ -35,7 +45,9 @@ pub fn obstacle_arena() -> World {
 pub fn default_avoid_task() -> Task {
     Task {
         world: Arc::new(obstacle_arena()),
-        starts: StartPoses::Random { region: [60.0, 60.0, 940.0, 940.0] },
+        starts: StartPoses::Random {
+            region: [60.0, 60.0, 940.0, 940.0],
+        },
         inputs: ModuleInputs::Ir,
         fitness: Fitness::AvoidObstacle,
         steps: 800,

@@ -156,7 +156,11 @@ impl StartPoses {
                     tries: START_TRIES,
                 })
             }
-            StartPoses::Fixed { poses, jitter_mm, jitter_deg } => {
+            StartPoses::Fixed {
+                poses,
+                jitter_mm,
+                jitter_deg,
+            } => {
                 let [x, y, deg] = poses[trial as usize % poses.len()];
                 let j = |r: &mut R, w: f64| if w > 0.0 { r.random_range(-w..w) } else { 0.0 };
                 let (dx, dy, da) = (j(rng, *jitter_mm), j(rng, *jitter_mm), j(rng, *jitter_deg));
@@ -195,9 +199,13 @@ impl Task {
             )));
         }
         match &self.starts {
-            StartPoses::Fixed { poses, .. } if poses.is_empty() => Err(EvalError::BadTask("fixed start poses: the list is empty".into())),
+            StartPoses::Fixed { poses, .. } if poses.is_empty() => {
+                Err(EvalError::BadTask("fixed start poses: the list is empty".into()))
+            }
             StartPoses::Random { region } if !(region[0] < region[2] && region[1] < region[3]) => {
-                Err(EvalError::BadTask(format!("random start region {region:?} is empty (want [x0, y0, x1, y1] with x0 < x1, y0 < y1)")))
+                Err(EvalError::BadTask(format!(
+                    "random start region {region:?} is empty (want [x0, y0, x1, y1] with x0 < x1, y0 < y1)"
+                )))
             }
             _ => Ok(()),
         }
@@ -260,11 +268,22 @@ pub fn evaluate(brain: &BrainConfig, chromo: &Chromosome, task: &Task, seed: u64
 }
 
 /// As [`evaluate`], also recording every trial's poses.
-pub fn evaluate_traced(brain: &BrainConfig, chromo: &Chromosome, task: &Task, seed: u64) -> Result<Evaluation, EvalError> {
+pub fn evaluate_traced(
+    brain: &BrainConfig,
+    chromo: &Chromosome,
+    task: &Task,
+    seed: u64,
+) -> Result<Evaluation, EvalError> {
     run(brain, chromo, task, seed, true)
 }
 
-fn run(brain: &BrainConfig, chromo: &Chromosome, task: &Task, seed: u64, record: bool) -> Result<Evaluation, EvalError> {
+fn run(
+    brain: &BrainConfig,
+    chromo: &Chromosome,
+    task: &Task,
+    seed: u64,
+    record: bool,
+) -> Result<Evaluation, EvalError> {
     task.validate()?;
     let n = task.inputs.count();
     let grown = grow_for(brain, chromo, n)?;
@@ -316,11 +335,20 @@ mod tests {
         assert_eq!(Fitness::AvoidObstacle.step_score(-10, -10, &open), 0.0);
         assert_eq!(Fitness::AvoidObstacle.step_score(10, -10, &open), 0.0);
         assert!((Fitness::AvoidObstacle.step_score(10, 0, &open) - 0.5 * (1.0 - sqrt(0.5))).abs() < 1e-15);
-        let near = SensorReadings { ir: [0, 0, 1023, 0, 0, 0, 0, 0], light: [500; 8] };
+        let near = SensorReadings {
+            ir: [0, 0, 1023, 0, 0, 0, 0, 0],
+            light: [500; 8],
+        };
         assert_eq!(Fitness::AvoidObstacle.step_score(10, 10, &near), 0.0);
-        let dark = SensorReadings { ir: [0; 8], light: [500; 8] };
+        let dark = SensorReadings {
+            ir: [0; 8],
+            light: [500; 8],
+        };
         assert_eq!(Fitness::FollowLight.step_score(10, 10, &dark), 0.0);
-        let bright = SensorReadings { ir: [0; 8], light: [500, 500, 50, 500, 500, 500, 500, 500] };
+        let bright = SensorReadings {
+            ir: [0; 8],
+            light: [500, 500, 50, 500, 500, 500, 500, 500],
+        };
         assert_eq!(Fitness::FollowLight.step_score(10, 10, &bright), 1.0);
     }
 

@@ -9,7 +9,9 @@ use sha2::{Digest, Sha256};
 
 fn chromosomes(n: u64) -> Vec<Chromosome> {
     let dims = BrainConfig::default().space().unwrap();
-    (0..n).map(|s| Chromosome::random(dims, 0.08, &mut Pcg64Mcg::seed_from_u64(s))).collect()
+    (0..n)
+        .map(|s| Chromosome::random(dims, 0.08, &mut Pcg64Mcg::seed_from_u64(s)))
+        .collect()
 }
 
 #[test]
@@ -22,7 +24,11 @@ fn same_inputs_same_fitness_bit_for_bit() {
         assert_eq!(a.fitness.to_bits(), b.fitness.to_bits());
         assert_eq!(a, b);
         let traced = evaluate_traced(&cfg, &c, &task, 99).unwrap();
-        assert_eq!(traced.fitness.to_bits(), a.fitness.to_bits(), "recording must not change the result");
+        assert_eq!(
+            traced.fitness.to_bits(),
+            a.fitness.to_bits(),
+            "recording must not change the result"
+        );
         assert_eq!(traced.trials[0].poses.len(), 801);
     }
 }
@@ -38,7 +44,10 @@ fn golden_fitness_values() {
         h.update(e.fitness.to_bits().to_le_bytes());
         moved += e.trials.iter().any(|t| t.mean_speed != 0.0) as u32;
     }
-    assert!(moved > 0, "no random chromosome moved the robot: the hash would say little");
+    assert!(
+        moved > 0,
+        "no random chromosome moved the robot: the hash would say little"
+    );
     let hash: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
     assert_eq!(hash, "542a21aa1c862e6584cc5a4f365bd0c1283febec32aa7f520b41ef8e898369f2");
 }
@@ -64,9 +73,14 @@ fn bad_inputs_are_errors() {
     assert!(e.to_string().contains("100 segments"), "{e}");
     let mut t = task.clone();
     t.steps = 0;
-    assert!(matches!(evaluate(&BrainConfig::default(), &chromosomes(1)[0], &t, 1), Err(EvalError::BadTask(_))));
+    assert!(matches!(
+        evaluate(&BrainConfig::default(), &chromosomes(1)[0], &t, 1),
+        Err(EvalError::BadTask(_))
+    ));
     let mut t = task.clone();
-    t.starts = StartPoses::Random { region: [10.0, 10.0, 20.0, 20.0] };
+    t.starts = StartPoses::Random {
+        region: [10.0, 10.0, 20.0, 20.0],
+    };
     let e = evaluate(&BrainConfig::default(), &chromosomes(1)[0], &t, 1).unwrap_err();
     assert!(matches!(e, EvalError::NoStartPose { .. }), "{e}");
 }

@@ -65,7 +65,10 @@ impl Canvas {
 
 fn raster(world: &World, scene: &Scene, scale: usize) -> Canvas {
     let side = BITMAP_SIDE * scale;
-    let mut cv = Canvas { side, px: vec![BACKGROUND; side * side] };
+    let mut cv = Canvas {
+        side,
+        px: vec![BACKGROUND; side * side],
+    };
     let s = scale as f64 / CELL_MM;
     for l in world.lamps() {
         if l.on {
@@ -96,7 +99,10 @@ fn raster(world: &World, scene: &Scene, scale: usize) -> Canvas {
 
 /// Writes a PNG of `world` with `scene` at `scale` pixels per bitmap cell.
 pub fn write_png(world: &World, scene: &Scene, scale: usize, path: &Path) -> Result<(), WorldError> {
-    let io = |source| WorldError::Io { file: path.display().to_string(), source };
+    let io = |source| WorldError::Io {
+        file: path.display().to_string(),
+        source,
+    };
     let cv = raster(world, scene, scale.max(1));
     let file = std::fs::File::create(path).map_err(io)?;
     let mut enc = png::Encoder::new(BufWriter::new(file), cv.side as u32, cv.side as u32);
@@ -127,7 +133,13 @@ pub fn svg(world: &World, scene: &Scene) -> String {
                 while x < BITMAP_SIDE as i32 && world.bitmap.get(x, y) {
                     x += 1;
                 }
-                let _ = write!(s, r#"<rect x="{}" y="{}" width="{}" height="2"/>"#, start * 2, y * 2, (x - start) * 2);
+                let _ = write!(
+                    s,
+                    r#"<rect x="{}" y="{}" width="{}" height="2"/>"#,
+                    start * 2,
+                    y * 2,
+                    (x - start) * 2
+                );
             }
             x += 1;
         }
@@ -135,13 +147,30 @@ pub fn svg(world: &World, scene: &Scene) -> String {
     s.push_str("</g>\n");
     for l in world.lamps() {
         if l.on {
-            let _ = writeln!(s, r#"<circle cx="{}" cy="{}" r="250" fill="none" stroke="{}" stroke-width="2"/>"#, l.x, l.y, hex(REACH));
+            let _ = writeln!(
+                s,
+                r#"<circle cx="{}" cy="{}" r="250" fill="none" stroke="{}" stroke-width="2"/>"#,
+                l.x,
+                l.y,
+                hex(REACH)
+            );
         }
-        let _ = writeln!(s, r#"<circle cx="{}" cy="{}" r="8" fill="{}"/>"#, l.x, l.y, hex(if l.on { LAMP } else { LAMP_OFF }));
+        let _ = writeln!(
+            s,
+            r#"<circle cx="{}" cy="{}" r="8" fill="{}"/>"#,
+            l.x,
+            l.y,
+            hex(if l.on { LAMP } else { LAMP_OFF })
+        );
     }
     if !scene.trail.is_empty() {
         let pts: Vec<String> = scene.trail.iter().map(|p| format!("{:.1},{:.1}", p.x, p.y)).collect();
-        let _ = writeln!(s, r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="2"/>"#, pts.join(" "), hex(TRAIL));
+        let _ = writeln!(
+            s,
+            r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="2"/>"#,
+            pts.join(" "),
+            hex(TRAIL)
+        );
     }
     if let Some(p) = scene.robot {
         let r = ROBOT_DIAMETER_MM / 2.0;
@@ -163,5 +192,8 @@ pub fn svg(world: &World, scene: &Scene) -> String {
 
 /// Writes the SVG of `world` with `scene`.
 pub fn write_svg(world: &World, scene: &Scene, path: &Path) -> Result<(), WorldError> {
-    std::fs::write(path, svg(world, scene)).map_err(|source| WorldError::Io { file: path.display().to_string(), source })
+    std::fs::write(path, svg(world, scene)).map_err(|source| WorldError::Io {
+        file: path.display().to_string(),
+        source,
+    })
 }

@@ -29,14 +29,62 @@ struct Mount {
 const H: f64 = FRAC_1_SQRT_2;
 /// KSim's `CreateRobot`: 6 front sensors from left to right, 2 rear.
 const MOUNTS: [Mount; 8] = [
-    Mount { x: 9.5, y: 23.0, angle: PI / 2.0, cos: 0.0, sin: 1.0 },
-    Mount { x: 18.0, y: 17.5, angle: PI / 4.0, cos: H, sin: H },
-    Mount { x: 24.5, y: 5.5, angle: 0.0, cos: 1.0, sin: 0.0 },
-    Mount { x: 24.5, y: -5.5, angle: 0.0, cos: 1.0, sin: 0.0 },
-    Mount { x: 18.0, y: -17.5, angle: -PI / 4.0, cos: H, sin: -H },
-    Mount { x: 9.5, y: -23.0, angle: -PI / 2.0, cos: 0.0, sin: -1.0 },
-    Mount { x: -23.0, y: -9.5, angle: PI, cos: -1.0, sin: 0.0 },
-    Mount { x: -23.0, y: 9.5, angle: PI, cos: -1.0, sin: 0.0 },
+    Mount {
+        x: 9.5,
+        y: 23.0,
+        angle: PI / 2.0,
+        cos: 0.0,
+        sin: 1.0,
+    },
+    Mount {
+        x: 18.0,
+        y: 17.5,
+        angle: PI / 4.0,
+        cos: H,
+        sin: H,
+    },
+    Mount {
+        x: 24.5,
+        y: 5.5,
+        angle: 0.0,
+        cos: 1.0,
+        sin: 0.0,
+    },
+    Mount {
+        x: 24.5,
+        y: -5.5,
+        angle: 0.0,
+        cos: 1.0,
+        sin: 0.0,
+    },
+    Mount {
+        x: 18.0,
+        y: -17.5,
+        angle: -PI / 4.0,
+        cos: H,
+        sin: -H,
+    },
+    Mount {
+        x: 9.5,
+        y: -23.0,
+        angle: -PI / 2.0,
+        cos: 0.0,
+        sin: -1.0,
+    },
+    Mount {
+        x: -23.0,
+        y: -9.5,
+        angle: PI,
+        cos: -1.0,
+        sin: 0.0,
+    },
+    Mount {
+        x: -23.0,
+        y: 9.5,
+        angle: PI,
+        cos: -1.0,
+        sin: 0.0,
+    },
 ];
 
 /// IR sample points: lateral offset, forward offset (cells) and value, for
@@ -54,7 +102,16 @@ pub const LIGHT_DARK: i32 = 500;
 /// Light reading in front of a lamp.
 pub const LIGHT_BRIGHT: i32 = 50;
 /// Collision test points around the centre (cells), KSim `TestCollision`.
-const BUMP_OFFSETS: [(i32, i32); 8] = [(-15, 0), (-11, -11), (0, -15), (11, -11), (15, 0), (11, 11), (0, 15), (-11, 11)];
+const BUMP_OFFSETS: [(i32, i32); 8] = [
+    (-15, 0),
+    (-11, -11),
+    (0, -15),
+    (11, -11),
+    (15, 0),
+    (11, 11),
+    (0, 15),
+    (-11, 11),
+];
 
 /// Where the robot is: centre in mm (Y grows downwards) and heading in
 /// radians, counter-clockwise on screen, in `[-pi, pi]`.
@@ -71,14 +128,22 @@ pub struct Pose {
 impl Pose {
     /// A pose from mm and degrees.
     pub fn from_degrees(x: f64, y: f64, deg: f64) -> Self {
-        Self { x, y, alpha: norm_rad(deg.to_radians()) }
+        Self {
+            x,
+            y,
+            alpha: norm_rad(deg.to_radians()),
+        }
     }
 }
 
 impl Default for Pose {
     /// KSim's default pose: the centre of the arena, facing up.
     fn default() -> Self {
-        Self { x: 500.0, y: 500.0, alpha: PI / 2.0 }
+        Self {
+            x: 500.0,
+            y: 500.0,
+            alpha: PI / 2.0,
+        }
     }
 }
 
@@ -155,7 +220,10 @@ impl Robot {
     /// KSim's collision rule; returns whether it bumped.
     pub fn act<R: Rng>(&mut self, world: &World, left: i32, right: i32, rng: &mut R, noise: bool) -> bool {
         let saved = self.pose;
-        let (l, r) = (left.clamp(-MAX_SPEED, MAX_SPEED) as f64, right.clamp(-MAX_SPEED, MAX_SPEED) as f64);
+        let (l, r) = (
+            left.clamp(-MAX_SPEED, MAX_SPEED) as f64,
+            right.clamp(-MAX_SPEED, MAX_SPEED) as f64,
+        );
         let (n1, n2, n3) = if noise {
             (
                 0.9 + rng.random_range(0..200) as f64 / 1000.0,

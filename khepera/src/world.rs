@@ -264,7 +264,11 @@ fn clearance_map(b: &Bitmap) -> Vec<u8> {
     for y in 0..n {
         for x in 0..n {
             let edge = x.min(y).min(n - 1 - x).min(n - 1 - y) + 1;
-            let v = if b.get(x as i32, y as i32) { 0 } else { edge.min(255) as u8 };
+            let v = if b.get(x as i32, y as i32) {
+                0
+            } else {
+                edge.min(255) as u8
+            };
             d[y * n + x] = v;
         }
     }
@@ -272,8 +276,16 @@ fn clearance_map(b: &Bitmap) -> Vec<u8> {
         (x >= 0 && y >= 0 && (x as usize) < n && (y as usize) < n).then(|| y as usize * n + x as usize)
     };
     for pass in 0..2 {
-        let ys: Vec<usize> = if pass == 0 { (0..n).collect() } else { (0..n).rev().collect() };
-        let xs: Vec<usize> = if pass == 0 { (0..n).collect() } else { (0..n).rev().collect() };
+        let ys: Vec<usize> = if pass == 0 {
+            (0..n).collect()
+        } else {
+            (0..n).rev().collect()
+        };
+        let xs: Vec<usize> = if pass == 0 {
+            (0..n).collect()
+        } else {
+            (0..n).rev().collect()
+        };
         let dy: isize = if pass == 0 { -1 } else { 1 };
         for &y in &ys {
             for &x in &xs {
@@ -311,13 +323,29 @@ mod tests {
     #[test]
     fn bricks_cover_50_by_20_mm() {
         let mut b = Bitmap::default();
-        rasterise(&mut b, &Object { kind: ObjectKind::Brick, x: 500, y: 500, alpha_deg: 0 });
+        rasterise(
+            &mut b,
+            &Object {
+                kind: ObjectKind::Brick,
+                x: 500,
+                y: 500,
+                alpha_deg: 0,
+            },
+        );
         // 50 x 20 mm grown by 1 mm on each side (inclusive): cell centres within
         // 26 mm along and 11 mm across: cells 237..=262 by 244..=255.
         assert_eq!(b.count(), 26 * 12);
         assert!(b.get(237, 244) && b.get(262, 255) && !b.get(263, 250) && !b.get(250, 256));
         let mut b = Bitmap::default();
-        rasterise(&mut b, &Object { kind: ObjectKind::Brick, x: 500, y: 500, alpha_deg: 90 });
+        rasterise(
+            &mut b,
+            &Object {
+                kind: ObjectKind::Brick,
+                x: 500,
+                y: 500,
+                alpha_deg: 90,
+            },
+        );
         assert!(b.get(250, 262) && !b.get(256, 250));
     }
 }

@@ -80,7 +80,11 @@ impl<'a> Fields<'a> {
             file: self.file.to_string(),
             line,
             expected: expected.to_string(),
-            found: if found.is_empty() { "an empty field".into() } else { format!("{found:?}") },
+            found: if found.is_empty() {
+                "an empty field".into()
+            } else {
+                format!("{found:?}")
+            },
         }
     }
     fn next(&mut self, expected: &str) -> Result<(usize, &'a str), WorldError> {
@@ -117,16 +121,26 @@ pub fn parse(text: &str, file: &str) -> Result<World, WorldError> {
     let ints: Option<Vec<i64>> = parts.iter().map(|p| p.trim().parse().ok()).collect();
     let (has_objects, current) = match ints.as_deref() {
         Some([a, b]) if (0..=1).contains(a) => (*a == 1, *b as i32),
-        _ => return Err(syntax(1, "the header `hasObjects,currentObjectType` (two integers, the first 0 or 1)", Some(head))),
+        _ => {
+            return Err(syntax(
+                1,
+                "the header `hasObjects,currentObjectType` (two integers, the first 0 or 1)",
+                Some(head),
+            ))
+        }
     };
     let mut kit: [(String, i32); 3] = Default::default();
     for (k, slot) in kit.iter_mut().enumerate() {
         let name = line_at(1 + 2 * k).ok_or_else(|| syntax(2 + 2 * k, "a construction-kit object name", None))?;
-        let angle = line_at(2 + 2 * k).ok_or_else(|| syntax(3 + 2 * k, "a construction-kit heading in degrees", None))?;
-        let angle: i32 = angle
-            .trim()
-            .parse()
-            .map_err(|_| syntax(3 + 2 * k, "a construction-kit heading in degrees (an integer)", Some(angle)))?;
+        let angle =
+            line_at(2 + 2 * k).ok_or_else(|| syntax(3 + 2 * k, "a construction-kit heading in degrees", None))?;
+        let angle: i32 = angle.trim().parse().map_err(|_| {
+            syntax(
+                3 + 2 * k,
+                "a construction-kit heading in degrees (an integer)",
+                Some(angle),
+            )
+        })?;
         *slot = (name.trim().to_string(), angle);
     }
     let mut items = Vec::new();
@@ -164,7 +178,9 @@ pub fn parse(text: &str, file: &str) -> Result<World, WorldError> {
     while more {
         let n = objects.len() + 1;
         let kind_at = fields.items.get(fields.pos).map_or(fields.last_line, |f| f.0);
-        let code = fields.int(&format!("the type of object {n} (0 brick, 1 lamp on, 2 cork, 3 lamp off)"))?;
+        let code = fields.int(&format!(
+            "the type of object {n} (0 brick, 1 lamp on, 2 cork, 3 lamp off)"
+        ))?;
         let kind = ObjectKind::from_code(code)
             .ok_or_else(|| fields.err(kind_at, "an object type 0, 1, 2 or 3", &code.to_string()))?;
         let x = fields.int(&format!("the X (mm) of object {n}"))?;
@@ -213,7 +229,15 @@ pub fn write(world: &World) -> String {
     s.push('\n');
     let n = world.objects.len();
     for (k, o) in world.objects.iter().enumerate() {
-        let _ = writeln!(s, "{},{},{},{},{}", o.kind.code(), o.x, o.y, o.alpha_deg, (k + 1 < n) as u8);
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{}",
+            o.kind.code(),
+            o.x,
+            o.y,
+            o.alpha_deg,
+            (k + 1 < n) as u8
+        );
     }
     s
 }

@@ -39,7 +39,12 @@ fn every_shipped_world_loads_and_round_trips() {
     for f in files {
         let w = worldfile::load(&f).unwrap_or_else(|e| panic!("{e}"));
         assert!(w.bitmap.count() > 5_000, "{}: bitmap nearly empty", f.display());
-        assert!(w.objects.len() > 40, "{}: only {} objects", f.display(), w.objects.len());
+        assert!(
+            w.objects.len() > 40,
+            "{}: only {} objects",
+            f.display(),
+            w.objects.len()
+        );
         let again = worldfile::parse(&worldfile::write(&w), "round trip").unwrap();
         assert_eq!(again.bitmap, w.bitmap, "{}", f.display());
         assert_eq!(again.objects, w.objects, "{}", f.display());
@@ -51,14 +56,25 @@ fn every_shipped_world_loads_and_round_trips() {
 fn shipped_worlds_have_what_their_files_say() {
     let lamp = worldfile::load(&worlds_dir().join("lamp.world")).unwrap();
     assert_eq!(lamp.lamps().len(), 1);
-    assert_eq!((lamp.lamps()[0].x, lamp.lamps()[0].y, lamp.lamps()[0].on), (500.0, 500.0, true));
+    assert_eq!(
+        (lamp.lamps()[0].x, lamp.lamps()[0].y, lamp.lamps()[0].on),
+        (500.0, 500.0, true)
+    );
     assert_eq!(lamp.objects[0].kind, ObjectKind::LampOn);
     assert_eq!(lamp.objects.last().unwrap().kind, ObjectKind::Cork);
     // The file's bitmap has the wall bricks: x 0..20 mm is solid on the left.
     assert!(lamp.bitmap.get(5, 250) && lamp.bitmap.get(10, 250) && !lamp.bitmap.get(11, 250));
     // Objects on the bitmap's own line (some files do this) are read too.
     let lamps = worldfile::load(&worlds_dir().join("lamps.world")).unwrap();
-    assert_eq!(lamps.objects[0], Object { kind: ObjectKind::Brick, x: 25, y: 14, alpha_deg: 0 });
+    assert_eq!(
+        lamps.objects[0],
+        Object {
+            kind: ObjectKind::Brick,
+            x: 25,
+            y: 14,
+            alpha_deg: 0
+        }
+    );
 }
 
 #[test]
@@ -81,7 +97,12 @@ fn our_rasteriser_agrees_with_ksim_bitmaps() {
             }
         }
         let frac = differ as f64 / w.bitmap.count() as f64;
-        assert!(frac < 0.12, "{}: {differ} cells differ ({:.1} % of obstacle cells)", f.display(), 100.0 * frac);
+        assert!(
+            frac < 0.12,
+            "{}: {differ} cells differ ({:.1} % of obstacle cells)",
+            f.display(),
+            100.0 * frac
+        );
     }
 }
 
@@ -112,7 +133,9 @@ fn corrupt_world_files_get_errors_that_say_where() {
     // Junk after the last object.
     assert_syntax(&format!("{good}0,1,2,3,0\n"), 89, "end of the file");
     // A missing file names the file.
-    let e = worldfile::load(std::path::Path::new("/nonexistent/x.world")).unwrap_err().to_string();
+    let e = worldfile::load(std::path::Path::new("/nonexistent/x.world"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("/nonexistent/x.world"), "{e}");
     // Empty text.
     assert_syntax("", 1, "header");
@@ -139,7 +162,14 @@ fn ir_values_match_hand_computed_ksim_values() {
     // (262, 247); its centre ray samples cells x = 268, 272, 278, 284, 291 and
     // its side rays x = 264, 266, 270, 275, 282 (values 1023, 800, 600, 400, 60).
     let robot = Robot::new(Pose::from_degrees(500.0, 500.0, 0.0));
-    for (wall, want) in [(292, 0), (285, 40), (283, 160), (280, 160 + 60 + 60), (276, 650 + 60 + 60), (275, 650 + 400 + 400)] {
+    for (wall, want) in [
+        (292, 0),
+        (285, 40),
+        (283, 160),
+        (280, 160 + 60 + 60),
+        (276, 650 + 60 + 60),
+        (275, 650 + 400 + 400),
+    ] {
         let r = robot.sense(&wall_from(wall), &mut quiet(), false);
         assert_eq!(r.ir[2], want.min(1023), "wall at cell {wall}");
         assert_eq!(r.ir[0], 0, "the left sensor sees nothing");
@@ -159,7 +189,12 @@ fn ir_values_match_hand_computed_ksim_values() {
 fn light_values_match_hand_computed_ksim_values() {
     // A lamp 100 mm ahead of a robot facing +x, worked out with KSim's formula:
     // value = 500 - (int)(cos(1.5 angle) * (250 - r) / 250 * 450) within +-60 deg.
-    let lamp = |x, y| Object { kind: ObjectKind::LampOn, x, y, alpha_deg: 0 };
+    let lamp = |x, y| Object {
+        kind: ObjectKind::LampOn,
+        x,
+        y,
+        alpha_deg: 0,
+    };
     let w = World::new("lamp", Bitmap::default(), vec![lamp(600, 500)]);
     let r = Robot::new(Pose::from_degrees(500.0, 500.0, 0.0)).sense(&w, &mut quiet(), false);
     assert_eq!(r.light, [500, 480, 190, 189, 475, 500, 500, 500]);
@@ -168,7 +203,10 @@ fn light_values_match_hand_computed_ksim_values() {
     let r = Robot::new(Pose::from_degrees(300.0, 700.0, 90.0)).sense(&w, &mut quiet(), false);
     assert_eq!(r.light, [500, 461, 259, 258, 459, 500, 500, 500]);
     // A lamp that is off, or beyond 250 mm, gives darkness.
-    let off = Object { kind: ObjectKind::LampOff, ..lamp(600, 500) };
+    let off = Object {
+        kind: ObjectKind::LampOff,
+        ..lamp(600, 500)
+    };
     let w = World::new("off", Bitmap::default(), vec![off, lamp(900, 500)]);
     let r = Robot::new(Pose::from_degrees(500.0, 500.0, 0.0)).sense(&w, &mut quiet(), false);
     assert_eq!(r.light, [500; 8]);
@@ -191,7 +229,11 @@ fn motors_move_5_mm_per_step_at_full_speed_and_turn_by_the_speed_difference() {
     for _ in 0..10 {
         assert!(!r.act(&w, 10, 10, &mut quiet(), false));
     }
-    assert!((r.pose.x - 500.0).abs() < 1e-9 && (r.pose.y - 450.0).abs() < 1e-9, "{:?}", r.pose);
+    assert!(
+        (r.pose.x - 500.0).abs() < 1e-9 && (r.pose.y - 450.0).abs() < 1e-9,
+        "{:?}",
+        r.pose
+    );
     // Right wheel 10, left 0: 0.1 rad per step, 2.5 mm per step.
     let mut r = Robot::new(Pose::from_degrees(500.0, 500.0, 0.0));
     r.act(&w, 0, 10, &mut quiet(), false);
@@ -233,7 +275,10 @@ fn collisions_restore_the_pose_and_slide_off_side_contacts() {
     let start = Pose::from_degrees(531.0, 500.0, 90.0);
     let mut r = Robot::new(start);
     assert!(r.act(&w, 10, 10, &mut quiet(), false));
-    assert_eq!((r.pose.x, r.pose.y, r.pose.alpha), (start.x - 1.0, start.y, start.alpha));
+    assert_eq!(
+        (r.pose.x, r.pose.y, r.pose.alpha),
+        (start.x - 1.0, start.y, start.alpha)
+    );
 }
 
 #[test]
@@ -257,7 +302,13 @@ fn golden_trajectory() {
         let s = r.sense(&w, &mut rng, true);
         let left_push = (s.ir[0] as i32 + s.ir[1] as i32 + s.ir[2] as i32) / 200;
         let right_push = (s.ir[3] as i32 + s.ir[4] as i32 + s.ir[5] as i32) / 200;
-        bumps += r.act(&w, 6 + left_push - right_push, 6 + right_push - left_push, &mut rng, true) as u32;
+        bumps += r.act(
+            &w,
+            6 + left_push - right_push,
+            6 + right_push - left_push,
+            &mut rng,
+            true,
+        ) as u32;
         h.update(r.pose.x.to_le_bytes());
         h.update(r.pose.y.to_le_bytes());
         h.update(r.pose.alpha.to_le_bytes());
@@ -273,7 +324,11 @@ fn golden_trajectory() {
 #[test]
 fn walled_world_matches_ksim_default_walls() {
     let w = World::from_objects("walls", wall_bricks());
-    let pose = Pose { x: 500.0, y: 500.0, alpha: PI / 2.0 };
+    let pose = Pose {
+        x: 500.0,
+        y: 500.0,
+        alpha: PI / 2.0,
+    };
     let s = Robot::new(pose).sense(&w, &mut quiet(), false);
     assert_eq!(s.ir, [0; 8], "nothing near the centre");
     let s = Robot::new(Pose::from_degrees(500.0, 60.0, 90.0)).sense(&w, &mut quiet(), false);

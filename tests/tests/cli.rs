@@ -1,0 +1,214 @@
+//! The `cambrain` binary as a user runs it: `world show`, `brain grow`, `bench`.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use cambrain_khepera::{worldfile, Bitmap, World};
+use cambrain_tests::{cambrain_bin, ksim_worlds, scratch};
+use serde_json::Value;
+
+fn run(args: &[&str]) -> Output {
+    Command::new(cambrain_bin())
+        .args(args)
+        .output()
+        .expect("running cambrain")
+}
+
+fn ok_json(args: &[&str]) -> Value {
+    let out = run(args);
+    assert!(
+        out.status.success(),
+        "cambrain {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stdout)))
+}
+
+fn fails_with(args: &[&str], needle: &str) {
+    let out = run(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "cambrain {args:?} should fail");
+    assert!(err.contains(needle), "{needle:?} not in stderr of {args:?}: {err}");
+    assert!(!err.contains("panicked"), "cambrain {args:?} panicked: {err}");
+}
+
+fn ints(v: &Value, key: &str) -> Vec<i64> {
+    v[key]
+        .as_array()
+        .unwrap_or_else(|| panic!("no {key} in {v}"))
+        .iter()
+        .map(|x| x.as_i64().expect("integer"))
+        .collect()
+}
+
+/// A world file with an obstacle from cell column `x0` to the right edge.
+fn wall_world(dir: &Path, x0: i32) -> String {
+    let mut b = Bitmap::default();
+    for y in 0..500 {
+        for x in x0..500 {
+            b.set(x, y, true);
+        }
+    }
+    let path = dir.join(format!("wall{x0}.world"));
+    worldfile::save(&World::new("wall", b, vec![]), &path).unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn world_show_prints_ksim_readings_as_json() {
+    let dir = scratch("show");
+    // Worked out by hand from KSim's IR rule (see the khepera tests): a wall
+    // from cell 280 gives sensor 2 the centre value 160 and 60 from each side ray.
+    let v = ok_json(&[
+        "world",
+        "show",
+        &wall_world(&dir, 280),
+        "--pose",
+        "500,500,0",
+        "--no-noise",
+        "--json",
+    ]);
+    assert_eq!(ints(&v, "ir"), vec![0, 0, 280, 280, 0, 0, 0, 0]);
+    assert_eq!(ints(&v, "light"), vec![500; 8]);
+    // In a shipped world, with noise: 8 integers each, in range.
+    let lamp = ksim_worlds().join("lamp.world");
+    let v = ok_json(&["world", "show", lamp.to_str().unwrap(), "--pose", "430,500,0", "--json"]);
+    let (ir, light) = (ints(&v, "ir"), ints(&v, "light"));
+    assert_eq!((ir.len(), light.len()), (8, 8));
+    assert!(ir.iter().all(|&x| (0..=1023).contains(&x)), "{ir:?}");
+    assert!(light.iter().all(|&x| (40..=525).contains(&x)), "{light:?}");
+    assert!(light[2] < 400, "the lamp 70 mm ahead is bright: {light:?}");
+    // Same seed, same noisy reading.
+    assert_eq!(
+        v,
+        ok_json(&["world", "show", lamp.to_str().unwrap(), "--pose", "430,500,0", "--json"])
+    );
+}
+
+#[test]
+fn world_show_renders_png_and_svg() {
+    let dir = scratch("render");
+    let (png, svg) = (dir.join("w.png"), dir.join("w.svg"));
+    let lamp = ksim_worlds().join("lamp.world");
+    let out = run(&[
+        "world",
+        "show",
+        lamp.to_str().unwrap(),
+        "--png",
+        png.to_str().unwrap(),
+        "--svg",
+        svg.to_str().unwrap(),
+        "--scale",
+        "2",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table.contains("ir") && table.contains("light") && table.contains("1 lamps on"),
+        "{table}"
+    );
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).unwrap()));
+    let reader = decoder.read_info().unwrap();
+    assert_eq!((reader.info().width, reader.info().height), (1000, 1000));
+    let svg = std::fs::read_to_string(&svg).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("<circle") && svg.trim_end().ends_with("</svg>"));
+}
+
+#[test]
+fn world_show_reports_bad_files_and_flags() {
+    let dir = scratch("bad");
+    fails_with(&["world", "show", "/nonexistent/none.world"], "/nonexistent/none.world");
+    let good = std::fs::read_to_string(ksim_worlds().join("lamp.world")).unwrap();
+    let cut = dir.join("cut.world");
+    std::fs::write(&cut, &good[..3000]).unwrap();
+    fails_with(
+        &["world", "show", cut.to_str().unwrap()],
+        "cut.world:8: expected bitmap word",
+    );
+    let lamp = ksim_worlds().join("lamp.world");
+    fails_with(
+        &["world", "show", lamp.to_str().unwrap(), "--pose", "1,2"],
+        "expected X,Y,DEG",
+    );
+}
+
+#[test]
+fn brain_grow_prints_codica_cells() {
+    let dir = scratch("grow");
+    // A lone neuron seed (byte 0x40: seed, gate 0 = E-W axis) in the centre of
+    // a 3x3 space: axons east and west, dendrites north and south.
+    let f = dir.join("seed.bin");
+    let mut bytes = vec![0u8; 9];
+    bytes[4] = 0x40;
+    std::fs::write(&f, &bytes).unwrap();
+    let v = ok_json(&[
+        "brain",
+        "grow",
+        "--dims",
+        "3,3,1",
+        "--codi-bytes",
+        f.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(v["dims"], serde_json::json!([3, 3, 1]));
+    let cells = v["cells"].as_array().unwrap();
+    let at = |i: usize| {
+        (
+            cells[i]["type"].as_str().unwrap().to_string(),
+            cells[i]["gate"].as_i64(),
+        )
+    };
+    assert_eq!(at(4), ("neuron".into(), Some(0)));
+    assert_eq!(at(3), ("axon".into(), Some(0)), "west axon: its input is its east side");
+    assert_eq!(at(5), ("axon".into(), Some(1)));
+    assert_eq!(
+        at(7),
+        ("dendrite".into(), Some(2)),
+        "north dendrite writes slot N, which travels south"
+    );
+    assert_eq!(at(1), ("dendrite".into(), Some(3)));
+    assert_eq!(at(0), ("blank".into(), None));
+    // The picture form.
+    let out = run(&["brain", "grow", "--dims", "3,3,1", "--codi-bytes", f.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains(".d.\naNa\n.d."), "{text}");
+}
+
+#[test]
+fn brain_grow_rejects_bad_input() {
+    let dir = scratch("grow-bad");
+    let f = dir.join("short.bin");
+    std::fs::write(&f, [0u8; 8]).unwrap();
+    fails_with(
+        &["brain", "grow", "--dims", "3,3,1", "--codi-bytes", f.to_str().unwrap()],
+        "8 segments",
+    );
+    fails_with(
+        &["brain", "grow", "--dims", "0,3,1", "--codi-bytes", f.to_str().unwrap()],
+        "every side must be between 1 and 64",
+    );
+    fails_with(
+        &["brain", "grow", "--dims", "3,3", "--codi-bytes", f.to_str().unwrap()],
+        "expected X,Y,Z",
+    );
+    fails_with(
+        &["brain", "grow", "--dims", "3,3,1", "--codi-bytes", "/nonexistent/c.bin"],
+        "/nonexistent/c.bin",
+    );
+}
+
+#[test]
+fn bench_reports_every_key() {
+    let v = ok_json(&["bench", "--json", "--seconds", "0.05"]);
+    for key in [
+        "ca_fast_cells_per_s_2d",
+        "ca_oracle_cells_per_s_2d",
+        "ca_fast_cells_per_s_3d",
+        "ca_oracle_cells_per_s_3d",
+        "robot_steps_per_s",
+        "evaluations_per_s",
+    ] {
+        let x = v[key].as_f64().unwrap_or_else(|| panic!("no {key} in {v}"));
+        assert!(x.is_finite() && x > 0.0, "{key} = {x}");
+    }
+}

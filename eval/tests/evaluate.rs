@@ -84,3 +84,24 @@ fn bad_inputs_are_errors() {
     let e = evaluate(&BrainConfig::default(), &chromosomes(1)[0], &t, 1).unwrap_err();
     assert!(matches!(e, EvalError::NoStartPose { .. }), "{e}");
 }
+
+#[test]
+fn following_light_scores_nothing_in_the_dark() {
+    // The obstacle arena has no lamp: without noise every light reading is
+    // 500 and lambda is 0 at every step (with noise it would be up to 0.06).
+    let mut task = default_avoid_task();
+    task.noise = false;
+    task.fitness = cambrain_eval::Fitness::FollowLight;
+    task.inputs = cambrain_eval::ModuleInputs::Light;
+    let avoid = default_avoid_task();
+    let cfg = BrainConfig::default();
+    let mut scored = 0;
+    for (i, c) in chromosomes(12).iter().enumerate() {
+        assert_eq!(evaluate(&cfg, c, &task, i as u64).unwrap().fitness, 0.0);
+        scored += (evaluate(&cfg, c, &avoid, i as u64).unwrap().fitness > 0.0) as u32;
+    }
+    assert!(
+        scored > 0,
+        "no chromosome scored under Avoiding Obstacle either: the test would say little"
+    );
+}

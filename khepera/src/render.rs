@@ -197,3 +197,55 @@ pub fn write_svg(world: &World, scene: &Scene, path: &Path) -> Result<(), WorldE
         source,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn svg_draws_trail_robot_and_lamps() {
+        let w = World::from_objects(
+            "t",
+            vec![crate::Object {
+                kind: crate::ObjectKind::LampOn,
+                x: 300,
+                y: 300,
+                alpha_deg: 0,
+            }],
+        );
+        let trail = [
+            Pose::from_degrees(100.0, 100.0, 0.0),
+            Pose::from_degrees(150.0, 120.0, 0.0),
+        ];
+        let s = svg(
+            &w,
+            &Scene {
+                robot: Some(trail[1]),
+                trail: &trail,
+            },
+        );
+        assert!(s.contains(r#"<polyline points="100.0,100.0 150.0,120.0""#), "{s}");
+        assert!(s.contains(r#"cx="300" cy="300" r="250""#));
+        assert!(s.contains(r#"cx="150.0" cy="120.0" r="27.5""#));
+    }
+
+    #[test]
+    fn png_marks_obstacles_and_the_trail() {
+        let w = World::walled("walls");
+        let trail = [
+            Pose::from_degrees(200.0, 500.0, 0.0),
+            Pose::from_degrees(800.0, 500.0, 0.0),
+        ];
+        let cv = raster(
+            &w,
+            &Scene {
+                robot: None,
+                trail: &trail,
+            },
+            1,
+        );
+        assert_eq!(cv.px[0], OBSTACLE);
+        assert_eq!(cv.px[250 * 500 + 250], TRAIL);
+        assert_eq!(cv.px[100 * 500 + 250], BACKGROUND);
+    }
+}

@@ -25,15 +25,8 @@ pub enum Command {
 }
 
 fn parse_dims(s: &str) -> Result<Dims, String> {
-    let v: Vec<u32> = s
-        .split(',')
-        .map(|p| p.trim().parse::<u32>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| format!("dims {s:?}: expected X,Y,Z (three whole numbers of cells)"))?;
-    match v[..] {
-        [x, y, z] => Dims::new(x, y, z).map_err(|e| e.to_string()),
-        _ => Err(format!("dims {s:?}: expected X,Y,Z (three whole numbers of cells)")),
-    }
+    let v: Vec<u32> = crate::comma_list(s, 3, "X,Y,Z (three whole numbers of cells)")?;
+    Dims::new(v[0], v[1], v[2]).map_err(|e| e.to_string())
 }
 
 pub fn run(cmd: Command) -> Result<()> {

@@ -12,6 +12,20 @@ mod bench;
 mod brain;
 mod world;
 
+/// Parses `what` as comma-separated values: `X,Y,Z` and the like.
+fn comma_list<T: std::str::FromStr>(s: &str, n: usize, what: &str) -> Result<Vec<T>, String> {
+    let v: Vec<T> = s
+        .split(',')
+        .map(|p| p.trim().parse::<T>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("{s:?}: expected {what}"))?;
+    if v.len() == n {
+        Ok(v)
+    } else {
+        Err(format!("{s:?}: expected {what}"))
+    }
+}
+
 /// Evolve CAM-Brain behaviour modules for a simulated Khepera robot.
 #[derive(Parser, Debug)]
 #[command(name = "cambrain", version, about, long_about = None)]

@@ -42,14 +42,12 @@ pub enum Command {
 }
 
 fn parse_pose(s: &str) -> Result<Pose, String> {
-    let v: Vec<f64> = s
-        .split(',')
-        .map(|p| p.trim().parse::<f64>())
-        .collect::<Result<_, _>>()
-        .map_err(|_| format!("pose {s:?}: expected X,Y,DEG (three numbers, mm, mm, degrees)"))?;
-    match v[..] {
-        [x, y, d] if v.iter().all(|n| n.is_finite()) => Ok(Pose::from_degrees(x, y, d)),
-        _ => Err(format!("pose {s:?}: expected X,Y,DEG (three numbers, mm, mm, degrees)")),
+    let what = "X,Y,DEG (three numbers: mm, mm, degrees)";
+    let v: Vec<f64> = crate::comma_list(s, 3, what)?;
+    if v.iter().all(|n| n.is_finite()) {
+        Ok(Pose::from_degrees(v[0], v[1], v[2]))
+    } else {
+        Err(format!("{s:?}: expected {what}"))
     }
 }
 

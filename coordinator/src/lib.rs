@@ -1,5 +1,16 @@
 //! The cambrain coordinator: GA population, incremental task schedule,
 //! dispatch of genome batches to workers.
 //!
-//! Not yet written (next piece of work). It is empty on purpose; the
-//! evaluator it will dispatch is `cambrain-eval`.
+//! # Layout
+//! - [`ga`]: the genetic algorithm, a pure engine: a population in, fitness
+//!   values in, the next population out. No I/O, no clock, no threads.
+//!
+//! Dispatch over zenoh is not written yet (next piece of work).
+//!
+//! # The one design decision
+//! Every random draw of the GA comes from a stream named by
+//! `(run seed, stage, generation, purpose)`, and every evaluation seed from
+//! `(run seed, stage, generation, genome index)`. So the run's history is a
+//! function of the config and the seed alone, whatever evaluates it.
+
+pub mod ga;

@@ -320,8 +320,7 @@ mod tests {
         assert_eq!(w.clearance(-1, 3), 0);
     }
 
-    #[test]
-    fn bricks_cover_50_by_20_mm() {
+    fn brick_at_centre(alpha_deg: i32) -> Bitmap {
         let mut b = Bitmap::default();
         rasterise(
             &mut b,
@@ -329,23 +328,20 @@ mod tests {
                 kind: ObjectKind::Brick,
                 x: 500,
                 y: 500,
-                alpha_deg: 0,
+                alpha_deg,
             },
         );
+        b
+    }
+
+    #[test]
+    fn bricks_cover_50_by_20_mm() {
+        let b = brick_at_centre(0);
         // 50 x 20 mm grown by 1 mm on each side (inclusive): cell centres within
         // 26 mm along and 11 mm across: cells 237..=262 by 244..=255.
         assert_eq!(b.count(), 26 * 12);
         assert!(b.get(237, 244) && b.get(262, 255) && !b.get(263, 250) && !b.get(250, 256));
-        let mut b = Bitmap::default();
-        rasterise(
-            &mut b,
-            &Object {
-                kind: ObjectKind::Brick,
-                x: 500,
-                y: 500,
-                alpha_deg: 90,
-            },
-        );
+        let b = brick_at_centre(90);
         assert!(b.get(250, 262) && !b.get(256, 250));
     }
 }

@@ -1,0 +1,279 @@
+//! The genetic algorithm (spec 5.9): generational, tournament selection,
+//! elitism, two-point crossover, bit-flip mutation.
+//!
+//! A genome is a [`Chromosome`]: one segment per cell. Crossover cuts between
+//! segments; mutation flips each *used* bit of a segment with probability
+//! `mutation` (the NS bit and the direction bits the space can use: E, W, N,
+//! S in 2-D, also T, B in 3-D).
+
+use cambrain_brain::chromosome::{DIR_MASK, NS_BIT};
+use cambrain_brain::{Chromosome, Dims};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+/// GA parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GaParams {
+    /// Genomes per generation. Default 100.
+    pub population: usize,
+    /// Tournament size. Default 2.
+    pub tournament: usize,
+    /// Best genomes copied unchanged into the next generation. Default 2.
+    pub elitism: usize,
+    /// Probability that a child comes from two-point crossover (else a copy
+    /// of one parent). Default 0.8.
+    pub crossover: f64,
+    /// Probability of flipping each used bit. Default 0.005.
+    pub mutation: f64,
+    /// Probability that a cell of a random genome is a neuron seed. Default 0.08.
+    pub seed_density: f64,
+    /// Fraction of a stage's final population carried into the next stage
+    /// (the rest are mutated copies of them). Default 0.2.
+    pub carry: f64,
+}
+
+impl Default for GaParams {
+    fn default() -> Self {
+        Self {
+            population: 100,
+            tournament: 2,
+            elitism: 2,
+            crossover: 0.8,
+            mutation: 0.005,
+            seed_density: 0.08,
+            carry: 0.2,
+        }
+    }
+}
+
+/// Purposes of the GA's random streams.
+#[derive(Clone, Copy, Debug)]
+enum Purpose {
+    Init = 1,
+    Breed = 2,
+    Carry = 3,
+    Eval = 4,
+}
+
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+fn stream_seed(seed: u64, stage: u32, generation: u32, purpose: Purpose, index: u64) -> u64 {
+    [stage as u64, generation as u64, purpose as u64, index]
+        .iter()
+        .fold(mix(seed), |z, &v| mix(z ^ mix(v)))
+}
+
+fn rng(seed: u64, stage: u32, generation: u32, purpose: Purpose) -> Pcg64Mcg {
+    Pcg64Mcg::seed_from_u64(stream_seed(seed, stage, generation, purpose, 0))
+}
+
+/// The evaluation seed of genome `index` of a generation.
+pub fn eval_seed(seed: u64, stage: u32, generation: u32, index: usize) -> u64 {
+    stream_seed(seed, stage, generation, Purpose::Eval, index as u64)
+}
+
+/// The bits of a segment that mean something in `dims`.
+pub fn used_bits(dims: Dims) -> u8 {
+    let planar = 0b1111; // E, W, N, S
+    NS_BIT | if dims.is_2d() { planar } else { DIR_MASK }
+}
+
+/// The first generation of a run.
+pub fn initial(dims: Dims, params: &GaParams, seed: u64) -> Vec<Chromosome> {
+    let mut r = rng(seed, 0, 0, Purpose::Init);
+    let used = used_bits(dims);
+    (0..params.population)
+        .map(|_| {
+            let c = Chromosome::random(dims, params.seed_density, &mut r);
+            let segs = c.segments().iter().map(|s| s & used).collect();
+            Chromosome::from_segments(dims, segs).expect("same dims, bits 0-6 only")
+        })
+        .collect()
+}
+
+/// Indices of `fitness` from best to worst (ties: lower index first).
+pub fn ranking(fitness: &[f64]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..fitness.len()).collect();
+    idx.sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b)));
+    idx
+}
+
+fn mutate(c: &Chromosome, p: f64, r: &mut Pcg64Mcg) -> Chromosome {
+    let used = used_bits(c.dims());
+    let segs = c
+        .segments()
+        .iter()
+        .map(|&s| {
+            let mut s = s;
+            for b in 0..7 {
+                if used >> b & 1 == 1 && r.random_bool(p) {
+                    s ^= 1 << b;
+                }
+            }
+            s
+        })
+        .collect();
+    Chromosome::from_segments(c.dims(), segs).expect("mutation keeps bits 0-6")
+}
+
+fn crossover(a: &Chromosome, b: &Chromosome, r: &mut Pcg64Mcg) -> Chromosome {
+    let n = a.segments().len();
+    let (mut x, mut y) = (r.random_range(0..=n), r.random_range(0..=n));
+    if x > y {
+        std::mem::swap(&mut x, &mut y);
+    }
+    let segs = (0..n)
+        .map(|i| {
+            if (x..y).contains(&i) {
+                b.segments()[i]
+            } else {
+                a.segments()[i]
+            }
+        })
+        .collect();
+    Chromosome::from_segments(a.dims(), segs).expect("same dims")
+}
+
+/// The next generation from `pop` and its `fitness`.
+pub fn next_generation(
+    pop: &[Chromosome],
+    fitness: &[f64],
+    params: &GaParams,
+    seed: u64,
+    stage: u32,
+    generation: u32,
+) -> Vec<Chromosome> {
+    assert_eq!(pop.len(), fitness.len(), "one fitness per genome");
+    let mut r = rng(seed, stage, generation, Purpose::Breed);
+    let rank = ranking(fitness);
+    let mut next: Vec<Chromosome> = rank
+        .iter()
+        .take(params.elitism.min(pop.len()))
+        .map(|&i| pop[i].clone())
+        .collect();
+    let pick = |r: &mut Pcg64Mcg| -> usize {
+        (0..params.tournament.max(1))
+            .map(|_| r.random_range(0..pop.len()))
+            .reduce(|a, b| {
+                if fitness[b] > fitness[a] || (fitness[b] == fitness[a] && b < a) {
+                    b
+                } else {
+                    a
+                }
+            })
+            .expect("at least one contestant")
+    };
+    while next.len() < params.population {
+        let a = pick(&mut r);
+        let child = if r.random_bool(params.crossover) {
+            let b = pick(&mut r);
+            crossover(&pop[a], &pop[b], &mut r)
+        } else {
+            pop[a].clone()
+        };
+        next.push(mutate(&child, params.mutation, &mut r));
+    }
+    next
+}
+
+/// The first population of stage `stage` from the final population of the
+/// previous stage: its best `carry` fraction, then mutated copies of them.
+pub fn carry_over(pop: &[Chromosome], fitness: &[f64], params: &GaParams, seed: u64, stage: u32) -> Vec<Chromosome> {
+    let mut r = rng(seed, stage, 0, Purpose::Carry);
+    let rank = ranking(fitness);
+    let keep = ((pop.len() as f64 * params.carry).ceil() as usize).clamp(1, pop.len());
+    let best: Vec<&Chromosome> = rank.iter().take(keep).map(|&i| &pop[i]).collect();
+    let mut next: Vec<Chromosome> = best.iter().map(|c| (*c).clone()).collect();
+    let mut k = 0;
+    while next.len() < params.population {
+        next.push(mutate(best[k % best.len()], params.mutation, &mut r));
+        k += 1;
+    }
+    next
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dims() -> Dims {
+        Dims::new(8, 8, 1).unwrap()
+    }
+
+    #[test]
+    fn same_seed_same_generations() {
+        let p = GaParams {
+            population: 20,
+            ..GaParams::default()
+        };
+        let a = initial(dims(), &p, 5);
+        assert_eq!(a, initial(dims(), &p, 5));
+        assert_ne!(a, initial(dims(), &p, 6));
+        let fit: Vec<f64> = (0..20).map(|i| (i * 7 % 13) as f64).collect();
+        let n1 = next_generation(&a, &fit, &p, 5, 0, 0);
+        assert_eq!(n1, next_generation(&a, &fit, &p, 5, 0, 0));
+        assert_eq!(n1.len(), 20);
+    }
+
+    #[test]
+    fn elites_survive_and_only_used_bits_change() {
+        let p = GaParams {
+            population: 30,
+            mutation: 0.2,
+            ..GaParams::default()
+        };
+        let pop = initial(dims(), &p, 1);
+        let fit: Vec<f64> = (0..30).map(|i| i as f64).collect();
+        let next = next_generation(&pop, &fit, &p, 1, 0, 3);
+        assert_eq!(next[0], pop[29]);
+        assert_eq!(next[1], pop[28]);
+        for c in &next {
+            assert!(
+                c.segments().iter().all(|s| s & !used_bits(dims()) == 0),
+                "T/B bits set in a 2-D genome"
+            );
+        }
+    }
+
+    #[test]
+    fn selection_prefers_the_fitter() {
+        // Fitness = index; with plain copies, the mean index of the chosen
+        // parents of a 2-tournament is about 2/3 of the population.
+        let p = GaParams {
+            population: 300,
+            mutation: 0.0,
+            crossover: 0.0,
+            elitism: 0,
+            ..GaParams::default()
+        };
+        let pop = initial(dims(), &p, 2);
+        let fit: Vec<f64> = (0..300).map(|i| i as f64).collect();
+        let next = next_generation(&pop, &fit, &p, 2, 0, 0);
+        let parents: Vec<usize> = next
+            .iter()
+            .map(|c| pop.iter().position(|x| x == c).expect("a copy"))
+            .collect();
+        let mean = parents.iter().sum::<usize>() as f64 / parents.len() as f64 / 300.0;
+        assert!((0.6..0.73).contains(&mean), "mean parent rank {mean}");
+    }
+
+    #[test]
+    fn carry_over_keeps_the_best_fifth() {
+        let p = GaParams {
+            population: 10,
+            ..GaParams::default()
+        };
+        let pop = initial(dims(), &p, 3);
+        let fit: Vec<f64> = (0..10).map(|i| -(i as f64)).collect();
+        let next = carry_over(&pop, &fit, &p, 3, 1);
+        assert_eq!(next.len(), 10);
+        assert_eq!(&next[..2], &pop[..2]);
+    }
+}

@@ -68,7 +68,7 @@ proptest! {
 }
 
 #[test]
-fn fast_equals_oracle_on_the_default_and_cbm_spaces() {
+fn fast_equals_oracle_on_the_default_cbm_and_largest_required_spaces() {
     for (dims, steps) in [
         (Dims::new(24, 24, 1).unwrap(), 600),
         (Dims::new(24, 24, 24).unwrap(), 60),

@@ -17,7 +17,14 @@ fn main() {
     let pop: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(60);
     let gens: u32 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(20);
     let seed: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
-    let cfg = BrainConfig::default();
+    let mut cfg = BrainConfig::default();
+    if let Some(t) = std::env::var("PROBE_T").ok().and_then(|s| s.parse().ok()) {
+        cfg.signal.threshold = t;
+    }
+    if let Some(d) = std::env::var("PROBE_DIMS").ok() {
+        let v: Vec<u32> = d.split(',').map(|x| x.parse().expect("dims")).collect();
+        cfg.dims = [v[0], v[1], v[2]];
+    }
     let task = default_avoid_task();
     let params = GaParams {
         population: pop,

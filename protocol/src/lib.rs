@@ -1,6 +1,194 @@
 //! Wire types of the cambrain service.
 //!
-//! Not yet written: the distributed evolution (coordinator, workers, their
-//! messages over zenoh) is the next piece of work. This crate will hold the
-//! versioned serde + postcard messages and the key-expression builders, and
-//! nothing that speaks zenoh or tokio. Until then it is empty on purpose.
+//! Everything a coordinator and its workers send each other is a [`Message`]
+//! inside an envelope: the protocol version (a postcard varint, read first),
+//! then the message. [`decode`] checks the version before it reads anything
+//! else, so a peer of another version gets [`DecodeError::WrongVersion`], not
+//! a confusing parse error. What people and other programs read (progress,
+//! status, artifacts) is JSON ([`report`]). Key expressions are built by
+//! [`keys`], nowhere else.
+//!
+//! # The one design decision
+//! This crate knows no zenoh and no tokio: it is bytes in, typed values out,
+//! so every rule about the wire is tested without a network. Decoding never
+//! panics, whatever the bytes.
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use thiserror::Error;
+
+pub mod keys;
+pub mod report;
+
+/// The protocol version; a peer with another version is refused.
+pub const PROTOCOL_VERSION: u16 = 1;
+
+/// The largest encoded message accepted (bytes).
+pub const MAX_MESSAGE_BYTES: usize = 16 << 20;
+
+/// A content hash (SHA-256).
+pub type Hash = [u8; 32];
+
+/// The SHA-256 of `bytes`.
+pub fn hash(bytes: &[u8]) -> Hash {
+    Sha256::digest(bytes).into()
+}
+
+/// A hash as lower-case hex, as it appears in keys and file names.
+pub fn hex(h: &Hash) -> String {
+    h.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Worker -> coordinator: "my batch subscriber is declared; send me work".
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Ready {
+    /// The worker's id (its key segment).
+    pub worker: String,
+    /// Batches it can hold at once.
+    pub capacity: u32,
+    /// Its evaluator version (`cambrain_eval::EVALUATOR_VERSION`).
+    pub evaluator: String,
+}
+
+/// One genome to evaluate.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Genome {
+    /// Its index in the generation.
+    pub index: u32,
+    /// Its evaluation seed.
+    pub seed: u64,
+    /// Its chromosome segments, one byte per cell.
+    pub segments: Vec<u8>,
+}
+
+/// Coordinator -> worker: genomes to evaluate on a task.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Batch {
+    /// The run.
+    pub run: String,
+    /// The batch id, unique within the run.
+    pub batch: u64,
+    /// Stage and generation the genomes belong to.
+    pub stage: u32,
+    /// Generation within the stage.
+    pub generation: u32,
+    /// The evaluator version the run uses.
+    pub evaluator: String,
+    /// Content hash of the task (fetched once and cached by the worker).
+    pub task: Hash,
+    /// The genomes.
+    pub genomes: Vec<Genome>,
+}
+
+/// Worker -> coordinator: the fitness of every genome of a batch.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Results {
+    /// The run.
+    pub run: String,
+    /// The batch answered.
+    pub batch: u64,
+    /// Stage of the batch.
+    pub stage: u32,
+    /// Generation of the batch.
+    pub generation: u32,
+    /// The worker that evaluated it.
+    pub worker: String,
+    /// `(genome index, fitness)`, in batch order.
+    pub fitness: Vec<(u32, f64)>,
+}
+
+/// Everything on the wire.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Message {
+    /// See [`Ready`].
+    Ready(Ready),
+    /// See [`Batch`].
+    Batch(Batch),
+    /// See [`Results`].
+    Results(Results),
+}
+
+/// Why bytes could not be read as a message.
+#[derive(Debug, Error, Clone, PartialEq, Eq)]
+pub enum DecodeError {
+    /// The sender speaks another protocol version.
+    #[error(
+        "protocol version {got}, but this program speaks version {want}: run the same cambrain version everywhere"
+    )]
+    WrongVersion {
+        /// The sender's version.
+        got: u16,
+        /// Ours.
+        want: u16,
+    },
+    /// Too large to accept.
+    #[error("message of {0} bytes is larger than the {MAX_MESSAGE_BYTES} accepted")]
+    TooLarge(usize),
+    /// Not a message of this protocol.
+    #[error("malformed message ({len} bytes): {why}")]
+    Malformed {
+        /// Length of what arrived.
+        len: usize,
+        /// What the decoder said.
+        why: String,
+    },
+}
+
+/// The envelope bytes of `msg`.
+pub fn encode(msg: &Message) -> Vec<u8> {
+    let mut out = postcard::to_allocvec(&PROTOCOL_VERSION).expect("a u16 always encodes");
+    out.extend(postcard::to_allocvec(msg).expect("messages always encode"));
+    out
+}
+
+/// Reads an envelope: the version first, then the message.
+pub fn decode(bytes: &[u8]) -> Result<Message, DecodeError> {
+    let malformed = |why: String| DecodeError::Malformed { len: bytes.len(), why };
+    if bytes.len() > MAX_MESSAGE_BYTES {
+        return Err(DecodeError::TooLarge(bytes.len()));
+    }
+    let (version, rest) = postcard::take_from_bytes::<u16>(bytes).map_err(|e| malformed(format!("no version: {e}")))?;
+    if version != PROTOCOL_VERSION {
+        return Err(DecodeError::WrongVersion {
+            got: version,
+            want: PROTOCOL_VERSION,
+        });
+    }
+    let (msg, tail) = postcard::take_from_bytes::<Message>(rest).map_err(|e| malformed(e.to_string()))?;
+    if !tail.is_empty() {
+        return Err(malformed(format!("{} bytes after the message", tail.len())));
+    }
+    Ok(msg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrong_version_is_named_before_the_body_is_read() {
+        let mut bytes = postcard::to_allocvec(&7u16).unwrap();
+        bytes.extend([0xff; 20]);
+        assert_eq!(
+            decode(&bytes),
+            Err(DecodeError::WrongVersion {
+                got: 7,
+                want: PROTOCOL_VERSION
+            })
+        );
+        let e = decode(&bytes).unwrap_err().to_string();
+        assert!(e.contains("version 7") && e.contains("version 1"), "{e}");
+    }
+
+    #[test]
+    fn trailing_bytes_and_empty_input_are_malformed() {
+        let mut b = encode(&Message::Ready(Ready {
+            worker: "w".into(),
+            capacity: 2,
+            evaluator: "e".into(),
+        }));
+        b.push(0);
+        assert!(matches!(decode(&b), Err(DecodeError::Malformed { .. })));
+        assert!(matches!(decode(&[]), Err(DecodeError::Malformed { .. })));
+    }
+}

@@ -1,0 +1,40 @@
+//! What people and other programs read: progress, status (JSON).
+
+use serde::{Deserialize, Serialize};
+
+/// One generation's progress, put on `cambrain/<run>/progress` and kept as
+/// the latest status snapshot.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// The run.
+    pub run: String,
+    /// The module being evolved.
+    pub module: String,
+    /// Stage index within the module's schedule.
+    pub stage: u32,
+    /// The stage's name.
+    pub stage_name: String,
+    /// Generation within the stage.
+    pub generation: u32,
+    /// Best fitness of the generation.
+    pub best: f64,
+    /// Mean fitness of the generation.
+    pub mean: f64,
+    /// Evaluations so far in the run.
+    pub evaluations: u64,
+    /// Evaluations per second over the last generation.
+    pub evaluations_per_s: f64,
+    /// Workers alive.
+    pub workers: u32,
+    /// Spot checks that disagreed.
+    pub spot_check_failures: u32,
+    /// Messages refused (malformed, wrong version, unknown or duplicate).
+    pub rejected_messages: u64,
+}
+
+impl Progress {
+    /// The JSON text.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("progress always serialises")
+    }
+}

@@ -21,7 +21,7 @@ fn main() {
     if let Some(t) = std::env::var("PROBE_T").ok().and_then(|s| s.parse().ok()) {
         cfg.signal.threshold = t;
     }
-    if let Some(d) = std::env::var("PROBE_DIMS").ok() {
+    if let Ok(d) = std::env::var("PROBE_DIMS") {
         let v: Vec<u32> = d.split(',').map(|x| x.parse().expect("dims")).collect();
         cfg.dims = [v[0], v[1], v[2]];
     }

@@ -1,4 +1,6 @@
-//! Arenas built in code: the default evaluation arena.
+//! Arenas built in code: the incremental stages' corridors and the goal arena
+//! of the default Avoiding Obstacle evaluation. `worlds/` holds them as KSim
+//! world files (a test keeps the files and this code in step).
 
 use std::sync::Arc;
 
@@ -7,16 +9,114 @@ use cambrain_khepera::{Object, ObjectKind, World};
 
 use crate::{Fitness, ModuleInputs, StartPoses, Task};
 
-/// A walled 1000 x 1000 mm arena with a few bricks and corks inside: the
-/// arena of the default Avoiding Obstacle evaluation.
-pub fn obstacle_arena() -> World {
-    let mut objects = wall_bricks();
-    let brick = |x, y, alpha_deg| Object {
+/// Inner width of the corridors, mm (2.5 robot diameters).
+pub const CORRIDOR_MM: i32 = 140;
+/// A brick is 20 mm thick: a wall's bricks sit this far outside the corridor.
+const HALF_BRICK: i32 = 10;
+
+fn brick(x: i32, y: i32, alpha_deg: i32) -> Object {
+    Object {
         kind: ObjectKind::Brick,
         x,
         y,
         alpha_deg,
-    };
+    }
+}
+
+/// Bricks along an axis-aligned segment, 50 mm apart, covering it end to end.
+fn wall(a: (i32, i32), b: (i32, i32), out: &mut Vec<Object>) {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    assert!(dx == 0 || dy == 0, "corridor walls are axis-aligned");
+    let len = dx.abs().max(dy.abs());
+    let n = (len + 49) / 50;
+    for k in 0..n.max(1) {
+        // Centres spread so the first and last bricks end at a and b.
+        let t = if n <= 1 {
+            0.5
+        } else {
+            (25 + k * (len - 50) / (n - 1).max(1)) as f64 / len.max(1) as f64
+        };
+        let x = a.0 + (dx as f64 * t).round() as i32;
+        let y = a.1 + (dy as f64 * t).round() as i32;
+        out.push(brick(x, y, if dx == 0 { 90 } else { 0 }));
+    }
+}
+
+/// A corridor of inner width [`CORRIDOR_MM`] along an axis-aligned centre
+/// line, closed at both ends, inside KSim's walled arena.
+pub fn corridor(name: &str, centre: &[(i32, i32)]) -> World {
+    let mut objects = wall_bricks();
+    let h = CORRIDOR_MM / 2 + HALF_BRICK;
+    // Offset lines: at each vertex move by h along the left normals of the
+    // segments meeting there (Y grows downwards).
+    let dir = |a: (i32, i32), b: (i32, i32)| ((b.0 - a.0).signum(), (b.1 - a.1).signum());
+    let n = centre.len();
+    for side in [1, -1] {
+        let mut pts = Vec::with_capacity(n);
+        for i in 0..n {
+            let din = if i > 0 {
+                dir(centre[i - 1], centre[i])
+            } else {
+                dir(centre[0], centre[1])
+            };
+            let dout = if i + 1 < n { dir(centre[i], centre[i + 1]) } else { din };
+            // Left normal of (dx, dy) on screen is (dy, -dx).
+            let (nx, ny) = if din == dout {
+                (din.1, -din.0)
+            } else {
+                (din.1 + dout.1, -din.0 - dout.0)
+            };
+            let ext = |d: (i32, i32), s: i32| (d.0 * s, d.1 * s);
+            let mut p = (centre[i].0 + side * h * nx, centre[i].1 + side * h * ny);
+            // Close the ends: extend the end points outwards by h.
+            if i == 0 {
+                let e = ext(din, -h);
+                p = (p.0 + e.0, p.1 + e.1);
+            }
+            if i + 1 == n {
+                let e = ext(dout, h);
+                p = (p.0 + e.0, p.1 + e.1);
+            }
+            pts.push(p);
+        }
+        for w in pts.windows(2) {
+            wall(w[0], w[1], &mut objects);
+        }
+    }
+    // End caps.
+    for (end, d) in [
+        (centre[0], dir(centre[1], centre[0])),
+        (centre[n - 1], dir(centre[n - 2], centre[n - 1])),
+    ] {
+        let c = (end.0 + d.0 * h, end.1 + d.1 * h);
+        let (nx, ny) = (d.1, -d.0);
+        wall((c.0 - nx * h, c.1 - ny * h), (c.0 + nx * h, c.1 + ny * h), &mut objects);
+    }
+    World::from_objects(name, objects)
+}
+
+/// Stage 1 of Avoiding Obstacle: a straight corridor, bottom to top.
+pub fn straight_corridor() -> World {
+    corridor("corridor-straight", &[(500, 900), (500, 100)])
+}
+
+/// Stage 2: straight up, then a right turn.
+pub fn right_turn_corridor() -> World {
+    corridor("corridor-right", &[(300, 900), (300, 300), (900, 300)])
+}
+
+/// Stage 3: up, right, up, left, up: left and right turns.
+pub fn left_right_corridor() -> World {
+    corridor(
+        "corridor-left-right",
+        &[(200, 900), (200, 650), (700, 650), (700, 350), (300, 350), (300, 100)],
+    )
+}
+
+/// A walled 1000 x 1000 mm arena with a few bricks and corks inside: the
+/// goal arena of Avoiding Obstacle and of the default evaluation.
+pub fn obstacle_arena() -> World {
+    let mut objects = wall_bricks();
     let cork = |x, y| Object {
         kind: ObjectKind::Cork,
         x,
@@ -38,6 +138,16 @@ pub fn obstacle_arena() -> World {
         cork(500, 820),
     ]);
     World::from_objects("obstacle-arena", objects)
+}
+
+/// Every arena of this module, by file name.
+pub fn all() -> Vec<(&'static str, World)> {
+    vec![
+        ("corridor-straight.world", straight_corridor()),
+        ("corridor-right.world", right_turn_corridor()),
+        ("corridor-left-right.world", left_right_corridor()),
+        ("obstacle-arena.world", obstacle_arena()),
+    ]
 }
 
 /// The default Avoiding Obstacle evaluation: the obstacle arena, random start

@@ -105,3 +105,48 @@ fn following_light_scores_nothing_in_the_dark() {
         "no chromosome scored under Avoiding Obstacle either: the test would say little"
     );
 }
+
+#[test]
+fn shipped_arena_files_match_the_code_that_draws_them() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../worlds");
+    for (name, world) in cambrain_eval::arenas::all() {
+        let file = cambrain_khepera::worldfile::load(&dir.join(name))
+            .unwrap_or_else(|e| panic!("{e} (regenerate with: cargo run -p cambrain-eval --example arenas -- worlds)"));
+        assert_eq!(file.bitmap, world.bitmap, "{name} differs from arenas.rs");
+        assert_eq!(file.objects, world.objects, "{name} differs from arenas.rs");
+    }
+}
+
+#[test]
+fn corridor_starts_are_free_and_walls_are_close() {
+    use cambrain_khepera::{Pose, Robot};
+    use rand::SeedableRng;
+    for (world, (x, y)) in [
+        (cambrain_eval::arenas::straight_corridor(), (500.0, 860.0)),
+        (cambrain_eval::arenas::right_turn_corridor(), (300.0, 860.0)),
+        (cambrain_eval::arenas::left_right_corridor(), (200.0, 860.0)),
+    ] {
+        let mut r = Robot::new(Pose::from_degrees(x, y, 90.0));
+        let s = r.sense(&world, &mut Pcg64Mcg::seed_from_u64(0), false);
+        assert!(
+            s.ir[0] > 0 && s.ir[5] > 0,
+            "{}: side walls unseen {:?}",
+            world.name,
+            s.ir
+        );
+        assert!(
+            s.ir[2] == 0 && s.ir[3] == 0,
+            "{}: something ahead {:?}",
+            world.name,
+            s.ir
+        );
+        // Driving straight up, the robot does not touch a wall for 100 mm.
+        for _ in 0..20 {
+            assert!(
+                !r.act(&world, 10, 10, &mut Pcg64Mcg::seed_from_u64(0), false),
+                "{}",
+                world.name
+            );
+        }
+    }
+}

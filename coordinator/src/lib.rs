@@ -4,8 +4,10 @@
 //! # Layout
 //! - [`ga`]: the genetic algorithm, a pure engine: a population in, fitness
 //!   values in, the next population out. No I/O, no clock, no threads.
+//! - [`dispatch`]: batches, leases, credits, straggler copies, duplicate
+//!   results: a state machine driven by events and a time passed in.
 //!
-//! Dispatch over zenoh is not written yet (next piece of work).
+//! The zenoh loop around them is not written yet (next piece of work).
 //!
 //! # The one design decision
 //! Every random draw of the GA comes from a stream named by
@@ -13,4 +15,5 @@
 //! `(run seed, stage, generation, genome index)`. So the run's history is a
 //! function of the config and the seed alone, whatever evaluates it.
 
+pub mod dispatch;
 pub mod ga;

@@ -1,0 +1,404 @@
+//! Dispatch bookkeeping: which genome batches are queued, leased to which
+//! worker, done; worker credits; straggler copies; duplicate and stale
+//! results. A plain state machine driven by events and a time passed in
+//! (milliseconds), so leases expiring, workers leaving mid-batch and
+//! duplicate results are unit tests without a network or a clock.
+//!
+//! One generation at a time: [`Dispatch::start_generation`] splits the
+//! genomes into batches; [`Dispatch::assign`] hands batches to workers with
+//! credit; [`Dispatch::complete`] takes a result (the first result of a batch
+//! wins, later ones are counted and dropped); [`Dispatch::tick`] requeues
+//! batches whose lease ran out; [`Dispatch::worker_left`] requeues a lost
+//! worker's batches. Near the end of a generation, idle workers get copies
+//! of batches still in flight.
+
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
+
+/// Dispatch settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DispatchParams {
+    /// Genomes per batch. Default 4.
+    pub batch_size: usize,
+    /// How long a worker may hold a batch before it is sent elsewhere (ms).
+    /// Default 30 000.
+    pub lease_ms: u64,
+    /// Copies of a straggling batch allowed in flight at once. Default 2.
+    pub max_copies: usize,
+}
+
+impl Default for DispatchParams {
+    fn default() -> Self {
+        Self {
+            batch_size: 4,
+            lease_ms: 30_000,
+            max_copies: 2,
+        }
+    }
+}
+
+/// A batch to send: its id and the genome indices it holds.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Assignment {
+    /// The worker to send it to.
+    pub worker: String,
+    /// The batch id.
+    pub batch: u64,
+    /// Genome indices, in order.
+    pub genomes: Vec<u32>,
+}
+
+/// What a result turned out to be.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// The first result for this batch: its fitness values are now recorded.
+    Accepted,
+    /// The batch was already done (a straggler copy, or a resend): dropped.
+    Duplicate,
+    /// Not a batch of this generation: dropped.
+    Unknown,
+    /// The fitness list does not match the batch's genomes: dropped.
+    Mismatch(String),
+}
+
+#[derive(Clone, Debug)]
+struct Worker {
+    capacity: usize,
+    /// Batches it holds, with their lease deadlines.
+    holding: BTreeMap<u64, u64>,
+}
+
+/// The dispatch state of one generation.
+#[derive(Clone, Debug, Default)]
+pub struct Dispatch {
+    params: DispatchParams,
+    generation: Option<(u32, u32)>,
+    batches: BTreeMap<u64, Vec<u32>>,
+    queue: VecDeque<u64>,
+    done: BTreeSet<u64>,
+    fitness: BTreeMap<u32, f64>,
+    workers: BTreeMap<String, Worker>,
+    next_id: u64,
+    /// Results dropped as duplicates, unknown or malformed, over the run.
+    pub rejected: u64,
+}
+
+impl Dispatch {
+    /// A dispatcher with `params`, no workers and no generation.
+    pub fn new(params: DispatchParams) -> Self {
+        Self {
+            params,
+            ..Self::default()
+        }
+    }
+
+    /// Starts `(stage, generation)` with genomes `0..count`. Batch ids keep
+    /// counting across generations, so a late result of an old generation is
+    /// recognised as unknown.
+    pub fn start_generation(&mut self, stage: u32, generation: u32, count: usize) {
+        self.generation = Some((stage, generation));
+        self.batches.clear();
+        self.queue.clear();
+        self.done.clear();
+        self.fitness.clear();
+        for w in self.workers.values_mut() {
+            w.holding.clear();
+        }
+        let size = self.params.batch_size.max(1);
+        for chunk in (0..count as u32).collect::<Vec<_>>().chunks(size) {
+            let id = self.next_id;
+            self.next_id += 1;
+            self.batches.insert(id, chunk.to_vec());
+            self.queue.push_back(id);
+        }
+    }
+
+    /// A worker said it is ready with room for `capacity` batches.
+    pub fn worker_ready(&mut self, id: &str, capacity: usize) {
+        let w = self.workers.entry(id.to_string()).or_insert(Worker {
+            capacity,
+            holding: BTreeMap::new(),
+        });
+        w.capacity = capacity.max(1);
+    }
+
+    /// A worker is gone: its batches go back to the front of the queue.
+    pub fn worker_left(&mut self, id: &str) {
+        if let Some(w) = self.workers.remove(id) {
+            for b in w.holding.keys().rev() {
+                self.requeue_front(*b);
+            }
+        }
+    }
+
+    /// Workers that said ready and have not left.
+    pub fn workers(&self) -> usize {
+        self.workers.len()
+    }
+
+    fn in_flight(&self, batch: u64) -> usize {
+        self.workers.values().filter(|w| w.holding.contains_key(&batch)).count()
+    }
+
+    fn requeue_front(&mut self, batch: u64) {
+        if !self.done.contains(&batch) && !self.queue.contains(&batch) && self.in_flight(batch) == 0 {
+            self.queue.push_front(batch);
+        }
+    }
+
+    /// Hands out batches to workers with free credit, at time `now`: queued
+    /// batches first, then (when the queue is empty) copies of batches still
+    /// in flight elsewhere, oldest first, up to `max_copies` each.
+    pub fn assign(&mut self, now: u64) -> Vec<Assignment> {
+        let mut out = Vec::new();
+        let ids: Vec<String> = self.workers.keys().cloned().collect();
+        let mut progress = true;
+        while progress {
+            progress = false;
+            for id in &ids {
+                let free = {
+                    let w = &self.workers[id];
+                    w.holding.len() < w.capacity
+                };
+                if !free {
+                    continue;
+                }
+                let pick = match self.queue.pop_front() {
+                    Some(b) => Some(b),
+                    None => self.straggler_for(id),
+                };
+                if let Some(b) = pick {
+                    let w = self.workers.get_mut(id).expect("listed above");
+                    w.holding.insert(b, now + self.params.lease_ms);
+                    out.push(Assignment {
+                        worker: id.clone(),
+                        batch: b,
+                        genomes: self.batches[&b].clone(),
+                    });
+                    progress = true;
+                }
+            }
+        }
+        out
+    }
+
+    fn straggler_for(&self, worker: &str) -> Option<u64> {
+        let holding = &self.workers[worker].holding;
+        self.batches
+            .keys()
+            .copied()
+            .filter(|b| !self.done.contains(b) && !holding.contains_key(b))
+            .find(|&b| {
+                let n = self.in_flight(b);
+                n > 0 && n < self.params.max_copies
+            })
+    }
+
+    /// Takes the result of `batch` from `worker`: `(genome index, fitness)`.
+    pub fn complete(&mut self, worker: &str, batch: u64, fitness: &[(u32, f64)]) -> Outcome {
+        if let Some(w) = self.workers.get_mut(worker) {
+            w.holding.remove(&batch);
+        }
+        let Some(genomes) = self.batches.get(&batch) else {
+            self.rejected += 1;
+            return Outcome::Unknown;
+        };
+        if self.done.contains(&batch) {
+            self.rejected += 1;
+            return Outcome::Duplicate;
+        }
+        let indices: Vec<u32> = fitness.iter().map(|f| f.0).collect();
+        if &indices != genomes {
+            self.rejected += 1;
+            let why = format!("batch {batch} holds genomes {genomes:?}, the result names {indices:?}");
+            self.requeue_front(batch);
+            return Outcome::Mismatch(why);
+        }
+        self.done.insert(batch);
+        self.queue.retain(|b| *b != batch);
+        for w in self.workers.values_mut() {
+            w.holding.remove(&batch);
+        }
+        for &(i, f) in fitness {
+            self.fitness.insert(i, f);
+        }
+        Outcome::Accepted
+    }
+
+    /// Requeues batches whose lease ran out by `now` (their workers keep the
+    /// credit back); returns the ids requeued.
+    pub fn tick(&mut self, now: u64) -> Vec<u64> {
+        let mut expired = Vec::new();
+        for w in self.workers.values_mut() {
+            let late: Vec<u64> = w.holding.iter().filter(|(_, &d)| d <= now).map(|(&b, _)| b).collect();
+            for b in late {
+                w.holding.remove(&b);
+                expired.push(b);
+            }
+        }
+        for &b in expired.iter().rev() {
+            self.requeue_front(b);
+        }
+        expired
+    }
+
+    /// Whether every batch of the generation is done.
+    pub fn finished(&self) -> bool {
+        self.generation.is_some() && self.done.len() == self.batches.len()
+    }
+
+    /// The fitness of every genome, in index order, once [`Dispatch::finished`].
+    pub fn fitness(&self) -> Option<Vec<f64>> {
+        self.finished().then(|| self.fitness.values().copied().collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fit(genomes: &[u32]) -> Vec<(u32, f64)> {
+        genomes.iter().map(|&i| (i, i as f64 / 10.0)).collect()
+    }
+
+    fn run_all(d: &mut Dispatch, now: u64) {
+        for a in d.assign(now) {
+            assert_eq!(d.complete(&a.worker, a.batch, &fit(&a.genomes)), Outcome::Accepted);
+        }
+    }
+
+    #[test]
+    fn credits_limit_batches_in_flight() {
+        let mut d = Dispatch::new(DispatchParams {
+            batch_size: 2,
+            ..Default::default()
+        });
+        d.start_generation(0, 0, 10);
+        d.worker_ready("a", 2);
+        d.worker_ready("b", 1);
+        let first = d.assign(0);
+        assert_eq!(first.iter().filter(|a| a.worker == "a").count(), 2);
+        assert_eq!(first.iter().filter(|a| a.worker == "b").count(), 1);
+        assert!(d.assign(0).is_empty(), "no credit left");
+        let a0 = &first[0];
+        d.complete(&a0.worker, a0.batch, &fit(&a0.genomes));
+        assert_eq!(d.assign(1).len(), 1, "one credit came back");
+    }
+
+    #[test]
+    fn a_generation_finishes_with_every_fitness_in_order() {
+        let mut d = Dispatch::new(DispatchParams {
+            batch_size: 3,
+            ..Default::default()
+        });
+        d.worker_ready("a", 4);
+        d.start_generation(0, 0, 10);
+        run_all(&mut d, 0);
+        assert!(d.finished());
+        assert_eq!(
+            d.fitness().unwrap(),
+            (0..10).map(|i| i as f64 / 10.0).collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn a_worker_that_leaves_loses_nothing() {
+        let mut d = Dispatch::new(DispatchParams {
+            batch_size: 2,
+            ..Default::default()
+        });
+        d.start_generation(0, 0, 8);
+        d.worker_ready("a", 2);
+        d.worker_ready("b", 2);
+        let sent = d.assign(0);
+        let held_by_b: Vec<u64> = sent.iter().filter(|a| a.worker == "b").map(|a| a.batch).collect();
+        d.worker_left("b");
+        // "a" finishes its own and then gets b's batches.
+        for a in sent.iter().filter(|a| a.worker == "a") {
+            d.complete("a", a.batch, &fit(&a.genomes));
+        }
+        let again = d.assign(1);
+        assert!(
+            held_by_b.iter().all(|b| again.iter().any(|a| a.batch == *b)),
+            "{again:?}"
+        );
+        for a in &again {
+            d.complete("a", a.batch, &fit(&a.genomes));
+        }
+        assert!(d.finished());
+    }
+
+    #[test]
+    fn expired_leases_are_sent_again() {
+        let mut d = Dispatch::new(DispatchParams {
+            batch_size: 5,
+            lease_ms: 100,
+            max_copies: 1,
+        });
+        d.start_generation(0, 0, 5);
+        d.worker_ready("slow", 1);
+        let a = d.assign(0).remove(0);
+        assert!(d.tick(99).is_empty());
+        assert_eq!(d.tick(100), vec![a.batch]);
+        d.worker_ready("fast", 1);
+        let b = d.assign(100);
+        assert_eq!(b.len(), 1);
+        assert_eq!(b[0].batch, a.batch);
+    }
+
+    #[test]
+    fn stragglers_are_copied_and_the_first_result_wins() {
+        let mut d = Dispatch::new(DispatchParams {
+            batch_size: 2,
+            ..Default::default()
+        });
+        d.start_generation(0, 0, 4);
+        d.worker_ready("a", 1);
+        d.worker_ready("b", 1);
+        let sent = d.assign(0);
+        let (on_a, on_b) = (
+            sent.iter().find(|x| x.worker == "a").unwrap().clone(),
+            sent.iter().find(|x| x.worker == "b").unwrap().clone(),
+        );
+        d.complete("a", on_a.batch, &fit(&on_a.genomes));
+        // Queue empty, "b" still busy: "a" gets a copy of b's batch.
+        let copy = d.assign(1);
+        assert_eq!(
+            copy,
+            vec![Assignment {
+                worker: "a".into(),
+                batch: on_b.batch,
+                genomes: on_b.genomes.clone()
+            }]
+        );
+        assert_eq!(d.complete("a", on_b.batch, &fit(&on_b.genomes)), Outcome::Accepted);
+        assert_eq!(d.complete("b", on_b.batch, &fit(&on_b.genomes)), Outcome::Duplicate);
+        assert!(d.finished());
+        assert_eq!(d.rejected, 1);
+    }
+
+    #[test]
+    fn unknown_stale_and_mismatched_results_are_dropped() {
+        let mut d = Dispatch::new(DispatchParams {
+            batch_size: 2,
+            ..Default::default()
+        });
+        d.worker_ready("a", 2);
+        d.start_generation(0, 0, 4);
+        let old = d.assign(0);
+        d.start_generation(0, 1, 4);
+        // A result of the previous generation's batch is unknown now.
+        assert_eq!(d.complete("a", old[0].batch, &fit(&old[0].genomes)), Outcome::Unknown);
+        assert_eq!(d.complete("a", 9999, &[]), Outcome::Unknown);
+        let now = d.assign(0);
+        assert!(matches!(
+            d.complete("a", now[0].batch, &[(77, 1.0)]),
+            Outcome::Mismatch(_)
+        ));
+        assert_eq!(d.rejected, 3);
+        // The mismatched batch is sent again and the generation still finishes.
+        run_all(&mut d, 1);
+        assert!(!d.finished(), "the second batch is still out");
+        assert_eq!(d.complete("a", now[1].batch, &fit(&now[1].genomes)), Outcome::Accepted);
+        assert!(d.finished(), "{d:?}");
+    }
+}

@@ -68,6 +68,8 @@ pub struct FastNet {
     rest: [u64; MAX_BITS],
     codi: bool,
     masks: Vec<Masks>,
+    /// Words holding at least one compiled cell; the others stay silent.
+    live: Vec<usize>,
     neurons_of: Vec<Neurons>,
     /// What arrived in each slot, `[slot][word]`: value 1 (any non-zero
     /// value in `paper`), and value 2 (`codi` only).
@@ -208,9 +210,100 @@ fn kick<const NS: usize>(s: &mut [u64], out: &[u64], shifts: &[(usize, u32); SLO
     }
 }
 
+/// Which slots a cell writes and which it reads (only slots with a neighbour).
+#[derive(Clone, Copy, Debug, Default)]
+struct Wiring {
+    emits: u8,
+    hears: u8,
+}
+
+fn wiring(grown: &Grown, params: &SignalParams, active: &[usize], i: usize) -> Wiring {
+    let gate = grown.gates[i] as usize;
+    let mut w = Wiring::default();
+    for &j in active {
+        let valid = grown.dims.neighbour(i, j).is_some();
+        let on_axis = j == gate || j == opposite(gate);
+        let (emits, hears) = match grown.types[i] {
+            CellType::Blank => (params.blank_relay(), params.blank_relay()),
+            CellType::Axon => (
+                params.gating == Gating::Growth || grown.dirs[i] >> j & 1 == 1,
+                j == gate,
+            ),
+            CellType::Dendrite => (j == gate, true),
+            CellType::Neuron => match grown.roles[i] {
+                Role::Input(_) => (on_axis, false),
+                Role::Output(_) => (false, true),
+                Role::Plain => (on_axis, !on_axis),
+            },
+        };
+        w.emits |= (emits as u8) << j;
+        w.hears |= ((hears && valid) as u8) << j;
+    }
+    w
+}
+
+/// Cells reachable from a spontaneous source and able to reach an output.
+fn relevant(grown: &Grown, params: &SignalParams, wiring: &[Wiring]) -> Vec<bool> {
+    let n = wiring.len();
+    let dims = grown.dims;
+    // Edge sender -> receiver when the receiver hears slot j and its
+    // neighbour on side j writes slot j.
+    let mut fwd: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut back: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for (c, w) in wiring.iter().enumerate() {
+        for j in 0..SLOTS {
+            if w.hears >> j & 1 == 1 {
+                if let Some(s) = dims.neighbour(c, j) {
+                    if wiring[s].emits >> j & 1 == 1 {
+                        fwd[s].push(c as u32);
+                        back[c].push(s as u32);
+                    }
+                }
+            }
+        }
+    }
+    let spontaneous = |i: usize| match (grown.types[i], grown.roles[i]) {
+        (CellType::Neuron, Role::Input(_)) => true,
+        (CellType::Neuron, _) => params.gain() > 0,
+        _ => false,
+    };
+    let reach = |starts: Vec<usize>, edges: &[Vec<u32>]| {
+        let mut seen = vec![false; n];
+        let mut stack = starts;
+        for &s in &stack {
+            seen[s] = true;
+        }
+        while let Some(u) = stack.pop() {
+            for &v in &edges[u] {
+                if !seen[v as usize] {
+                    seen[v as usize] = true;
+                    stack.push(v as usize);
+                }
+            }
+        }
+        seen
+    };
+    let from_sources = reach((0..n).filter(|&i| spontaneous(i)).collect(), &fwd);
+    let to_outputs = reach(grown.io.outputs.clone(), &back);
+    (0..n).map(|i| from_sources[i] && to_outputs[i]).collect()
+}
+
 impl FastNet {
-    /// Compiles `grown` for `params`.
+    /// Compiles `grown` for `params`, every cell included.
     pub fn new(grown: &Grown, params: SignalParams) -> Self {
+        Self::compile(grown, params, false)
+    }
+
+    /// Compiles only the cells that can change an output spike: those both
+    /// reachable from a cell that can fire on its own (input cells; every
+    /// neuron under `codi`, whose gain makes it fire) and able to reach an
+    /// output neuron. The output spikes are the same as [`FastNet::new`]'s;
+    /// the activations of the neurons left out are not tracked (reported 0).
+    pub fn for_outputs(grown: &Grown, params: SignalParams) -> Self {
+        Self::compile(grown, params, true)
+    }
+
+    fn compile(grown: &Grown, params: SignalParams, prune: bool) -> Self {
         let dims = grown.dims;
         let n = dims.cells();
         let words = n.div_ceil(64);
@@ -236,11 +329,16 @@ impl FastNet {
             shifts[s] = (k / 64, (k % 64) as u32);
         }
         let pad = shifts.iter().map(|&(q, _)| q + 1).max().unwrap_or(1);
+        let wiring: Vec<Wiring> = (0..n).map(|i| wiring(grown, &params, &active, i)).collect();
+        let keep = if prune {
+            relevant(grown, &params, &wiring)
+        } else {
+            vec![true; n]
+        };
         let mut masks = vec![Masks::default(); words];
-        for i in 0..n {
+        for (i, wi) in wiring.iter().enumerate().filter(|(i, _)| keep[*i]) {
             let (w, b) = bit(i);
             let m = &mut masks[w];
-            let gate = grown.gates[i] as usize;
             let role = grown.roles[i];
             if grown.types[i] == CellType::Neuron && !matches!(role, Role::Input(_)) {
                 m.neurons |= b;
@@ -249,39 +347,33 @@ impl FastNet {
                 }
             }
             for &j in &active {
-                let valid = dims.neighbour(i, j).is_some();
-                let on_axis = j == gate || j == opposite(gate);
+                let (emits, hears) = (wi.emits >> j & 1 == 1, wi.hears >> j & 1 == 1);
                 let mark = |p: &mut [u64; SLOTS], yes: bool| {
                     if yes {
                         p[j] |= b;
                     }
                 };
                 match grown.types[i] {
-                    CellType::Blank => mark(&mut m.recv_blank, valid && params.blank_relay()),
+                    CellType::Blank => mark(&mut m.recv_blank, hears),
                     CellType::Axon => {
-                        mark(
-                            &mut m.emit,
-                            params.gating == Gating::Growth || grown.dirs[i] >> j & 1 == 1,
-                        );
-                        mark(&mut m.recv_axon, valid && j == gate);
+                        mark(&mut m.emit, emits);
+                        mark(&mut m.recv_axon, hears);
                     }
                     CellType::Dendrite => {
-                        mark(&mut m.emit, j == gate);
-                        mark(&mut m.emit_dend, j == gate);
-                        mark(&mut m.recv_dend, valid);
+                        mark(&mut m.emit, emits);
+                        mark(&mut m.emit_dend, emits);
+                        mark(&mut m.recv_dend, hears);
                     }
                     CellType::Neuron => {
-                        let (emits, listens) = match role {
-                            Role::Input(_) => (on_axis, false),
-                            Role::Output(_) => (false, true),
-                            Role::Plain => (on_axis, !on_axis),
-                        };
                         mark(&mut m.emit, emits);
-                        mark(&mut m.recv_neuron, valid && listens);
+                        mark(&mut m.recv_neuron, hears);
                     }
                 }
             }
         }
+        let live: Vec<usize> = (0..words)
+            .filter(|&w| (0..64).any(|k| w * 64 + k < n && keep[w * 64 + k]))
+            .collect();
         for m in &mut masks {
             m.recv_wire = std::array::from_fn(|j| m.recv_axon[j] | m.recv_dend[j]);
         }
@@ -295,6 +387,7 @@ impl FastNet {
             rest,
             codi: params.dendrite_cap() > 1,
             masks,
+            live,
             neurons_of: vec![Neurons::default(); words],
             s1: vec![0; words * SLOTS],
             s2: vec![0; words * SLOTS],
@@ -337,8 +430,8 @@ impl FastNet {
             pad,
         };
         let rest = &self.rest;
-        for (k, (m, c)) in self.masks.iter().zip(self.neurons_of.iter_mut()).enumerate() {
-            word::<NS, CODI, B>(m, c, rest, &mut p, k);
+        for &k in &self.live {
+            word::<NS, CODI, B>(&self.masks[k], &mut self.neurons_of[k], rest, &mut p, k);
         }
         kick::<NS>(&mut self.s1, &self.out1, &self.shifts, words, pad);
         if CODI {

@@ -1,6 +1,7 @@
 //! Contract: the bit-plane network gives the same spikes and activations as the
 //! cell-by-cell oracle, step for step, on random chromosomes, 2-D and 3-D,
-//! both presets and both gatings.
+//! both presets and both gatings; its pruned form (only the cells that can
+//! reach an output) gives the same output spikes.
 
 use cambrain_brain::oracle::initial_activations;
 use cambrain_brain::{grow, Chromosome, Dims, FastNet, Gating, IoLayout, Network, OracleNet, Preset, SignalParams};
@@ -16,14 +17,17 @@ fn check(dims: Dims, density: f64, params: SignalParams, seed: u64, steps: usize
     let init = initial_activations(&grown, &params, &mut rng);
     let mut oracle = OracleNet::new(&grown, params);
     let mut fast = FastNet::new(&grown, params);
+    let mut pruned = FastNet::for_outputs(&grown, params);
     oracle.reset(&init);
     fast.reset(&init);
+    pruned.reset(&init);
     let mut total = 0u32;
     for t in 0..steps {
         let inputs: u32 = rng.random::<u32>() & ((1 << io.inputs.len()) - 1);
         let a = oracle.step(inputs);
         let b = fast.step(inputs);
         prop_assert_eq!(a, b, "output spikes differ at step {}", t);
+        prop_assert_eq!(a, pruned.step(inputs), "pruned output spikes differ at step {}", t);
         prop_assert_eq!(
             oracle.activations(),
             fast.activations(),

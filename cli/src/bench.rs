@@ -13,7 +13,7 @@ use anyhow::Result;
 use cambrain_brain::oracle::initial_activations;
 use cambrain_brain::{grow, BrainConfig, Chromosome, Dims, FastNet, IoLayout, Network, OracleNet, SignalParams};
 use cambrain_eval::arenas::{default_avoid_task, obstacle_arena};
-use cambrain_eval::evaluate;
+use cambrain_eval::{evaluate_with, Options};
 use cambrain_khepera::{Object, ObjectKind, Pose, Robot, World};
 use clap::Args as ClapArgs;
 use rand::{Rng, SeedableRng};
@@ -108,7 +108,7 @@ fn robot_rate(budget: Duration) -> f64 {
     })
 }
 
-fn eval_rate(budget: Duration) -> f64 {
+fn eval_rate(budget: Duration, prune: bool) -> f64 {
     let task = default_avoid_task();
     let cfg = BrainConfig::default();
     let dims = cfg.space().expect("the default space is valid");
@@ -116,7 +116,9 @@ fn eval_rate(budget: Duration) -> f64 {
     let chromos: Vec<Chromosome> = (0..16).map(|_| Chromosome::random(dims, 0.08, &mut rng)).collect();
     let mut k = 0;
     rate(budget, 1.0, || {
-        let e = evaluate(&cfg, &chromos[k % chromos.len()], &task, k as u64).expect("the default task evaluates");
+        let opts = Options { record: false, prune };
+        let e = evaluate_with(&cfg, &chromos[k % chromos.len()], &task, k as u64, opts)
+            .expect("the default task evaluates");
         black_box(e.fitness);
         k += 1;
     })
@@ -125,7 +127,7 @@ fn eval_rate(budget: Duration) -> f64 {
 pub fn run(args: Args) -> Result<()> {
     let budget = Duration::from_secs_f64(args.seconds.clamp(0.05, 60.0));
     if args.evals_only {
-        println!("{}", json!({ "evaluations_per_s": eval_rate(budget) }));
+        println!("{}", json!({ "evaluations_per_s": eval_rate(budget, true) }));
         return Ok(());
     }
     let d2 = Dims::new(24, 24, 1)?;
@@ -145,7 +147,8 @@ pub fn run(args: Args) -> Result<()> {
     say("robot steps");
     let robot = robot_rate(budget);
     say("evaluations");
-    let evals = median((0..3).map(|_| eval_rate(budget)).collect());
+    let evals = median((0..3).map(|_| eval_rate(budget, true)).collect());
+    let evals_full = median((0..3).map(|_| eval_rate(budget, false)).collect());
     let mut m = Map::new();
     for (k, v) in [
         ("ca_fast_cells_per_s_2d", f2),
@@ -158,6 +161,7 @@ pub fn run(args: Args) -> Result<()> {
         ("ca_codi_speedup_3d", cr3),
         ("robot_steps_per_s", robot),
         ("evaluations_per_s", evals),
+        ("evaluations_per_s_unpruned", evals_full),
     ] {
         m.insert(k.into(), json!(v));
     }
@@ -187,9 +191,13 @@ pub fn run(args: Args) -> Result<()> {
     );
     println!(
         "{:<44}{evals:>14.1}{:>24}   >= 100 {}",
-        "evaluations/s (default Avoiding Obstacle)",
+        "evaluations/s (default AO, random genomes)",
         "",
         pass(evals >= 100.0)
+    );
+    println!(
+        "{:<44}{evals_full:>14.1}{:>24}   (every cell simulated: any genome's worst case)",
+        "evaluations/s (same, unpruned)", ""
     );
     Ok(())
 }

@@ -264,7 +264,7 @@ pub fn splitmix(mut z: u64) -> u64 {
 
 /// Evaluates `chromo` under `brain` on `task` with `seed`.
 pub fn evaluate(brain: &BrainConfig, chromo: &Chromosome, task: &Task, seed: u64) -> Result<Evaluation, EvalError> {
-    run(brain, chromo, task, seed, false)
+    evaluate_with(brain, chromo, task, seed, Options::default())
 }
 
 /// As [`evaluate`], also recording every trial's poses.
@@ -274,20 +274,55 @@ pub fn evaluate_traced(
     task: &Task,
     seed: u64,
 ) -> Result<Evaluation, EvalError> {
-    run(brain, chromo, task, seed, true)
+    evaluate_with(
+        brain,
+        chromo,
+        task,
+        seed,
+        Options {
+            record: true,
+            ..Options::default()
+        },
+    )
 }
 
-fn run(
+/// How [`evaluate_with`] runs; neither option changes the fitness.
+#[derive(Clone, Copy, Debug)]
+pub struct Options {
+    /// Record every trial's poses. Default false.
+    pub record: bool,
+    /// Simulate only the cells that can reach an output
+    /// ([`FastNet::for_outputs`]). Default true; false is for benchmarks.
+    pub prune: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            record: false,
+            prune: true,
+        }
+    }
+}
+
+/// Evaluates with explicit [`Options`].
+pub fn evaluate_with(
     brain: &BrainConfig,
     chromo: &Chromosome,
     task: &Task,
     seed: u64,
-    record: bool,
+    opts: Options,
 ) -> Result<Evaluation, EvalError> {
+    let record = opts.record;
     task.validate()?;
     let n = task.inputs.count();
     let grown = grow_for(brain, chromo, n)?;
-    let mut ctl = Controller::new(FastNet::new(&grown, brain.signal), brain.io, n);
+    let net = if opts.prune {
+        FastNet::for_outputs(&grown, brain.signal)
+    } else {
+        FastNet::new(&grown, brain.signal)
+    };
+    let mut ctl = Controller::new(net, brain.io, n);
     let mut thr = Vec::with_capacity(n);
     let mut out = Evaluation::default();
     for t in 0..task.trials {

@@ -30,6 +30,12 @@ fn same_inputs_same_fitness_bit_for_bit() {
             "recording must not change the result"
         );
         assert_eq!(traced.trials[0].poses.len(), 801);
+        let opts = cambrain_eval::Options {
+            record: false,
+            prune: false,
+        };
+        let full = cambrain_eval::evaluate_with(&cfg, &c, &task, 99, opts).unwrap();
+        assert_eq!(full, a, "pruning must not change the result");
     }
 }
 

@@ -14,6 +14,7 @@
 //!    every slot's plane is shifted by its neighbour offset into the next `s1`.
 
 use crate::grow::{CellType, Grown, Role};
+use crate::oracle::threshold_of;
 use crate::params::{Gating, SignalParams};
 use crate::space::{opposite, SLOTS};
 use crate::Network;
@@ -38,6 +39,9 @@ struct Masks {
     recv_neuron: [u64; SLOTS],
     gain: u64,
     neurons: u64,
+    /// Plane `b` marks the neurons whose counter bias has bit `b` set: what
+    /// their counter holds at activation 0.
+    rest: [u64; MAX_BITS],
 }
 
 /// The neuron state of one word.
@@ -58,14 +62,14 @@ pub struct FastNet {
     /// Words per plane.
     words: usize,
     slots: usize,
-    threshold: u32,
-    /// Counter width: the smallest `B` with `2^(B-1) > threshold` and
-    /// `2^(B-1) >= ` one step's largest input.
+    /// Counter width: the smallest `B` with `2^(B-1)` above every threshold
+    /// and at least one step's largest input.
     bits: usize,
-    /// `2^(bits-1) - 1 - threshold`: what a counter holds at activation 0.
-    bias: u32,
-    /// Plane `b` is all ones where bit `b` of `bias` is set.
-    rest: [u64; MAX_BITS],
+    /// `2^(bits-1)`: a neuron's counter holds `activation + half - 1 -
+    /// threshold`, so its top bit is set exactly when it fires.
+    half: u32,
+    /// Each cell's firing threshold (0 for cells that are not neurons).
+    thresholds: Vec<u32>,
     codi: bool,
     masks: Vec<Masks>,
     /// Words holding at least one compiled cell; the others stay silent.
@@ -120,13 +124,7 @@ struct Planes<'a> {
 #[inline(always)]
 // The slot loops index several parallel per-slot arrays at once.
 #[allow(clippy::needless_range_loop)]
-fn word<const NS: usize, const CODI: bool, const B: usize>(
-    m: &Masks,
-    c: &mut Neurons,
-    rest: &[u64; MAX_BITS],
-    p: &mut Planes,
-    k: usize,
-) {
+fn word<const NS: usize, const CODI: bool, const B: usize>(m: &Masks, c: &mut Neurons, p: &mut Planes, k: usize) {
     let w = p.words;
     let s: [u64; NS] = std::array::from_fn(|j| p.s1[j * w + k]);
     let t: [u64; NS] = std::array::from_fn(|j| if CODI { p.s2[j * w + k] } else { 0 });
@@ -152,7 +150,7 @@ fn word<const NS: usize, const CODI: bool, const B: usize>(
         // activation exceeds the threshold. A neuron that fires goes back to
         // the bias (activation 0).
         fire = a[B - 1] & m.neurons;
-        for (plane, r) in a.iter_mut().zip(rest).take(B) {
+        for (plane, r) in a.iter_mut().zip(&m.rest).take(B) {
             *plane = (*plane & !fire) | (fire & r);
         }
     }
@@ -308,19 +306,23 @@ impl FastNet {
         let n = dims.cells();
         let words = n.div_ceil(64);
         let active = dims.active_slots();
-        let threshold = params.fire_threshold().max(0) as u32;
+        let thresholds: Vec<u32> = (0..n)
+            .map(|i| match grown.types[i] {
+                CellType::Neuron => threshold_of(grown.roles[i], &params).max(0) as u32,
+                _ => 0,
+            })
+            .collect();
+        let top = thresholds.iter().copied().max().unwrap_or(0);
         // A counter holds activation + bias with bias = 2^(B-1) - 1 - threshold,
         // so it reaches 2^(B-1) exactly when the activation exceeds the
         // threshold, and never 2^B: activation <= threshold + one step's input.
         let max_step = params.gain() as u32 + active.len() as u32 * params.dendrite_cap() as u32;
-        let half = (threshold + 1).max(max_step).next_power_of_two();
+        let half = (top + 1).max(max_step).next_power_of_two();
         let bits = half.trailing_zeros() as usize + 1;
         assert!(
             bits <= MAX_BITS,
-            "threshold {threshold} is beyond what SignalParams::validate allows"
+            "threshold {top} is beyond what SignalParams::validate allows"
         );
-        let bias = half - 1 - threshold;
-        let rest = std::array::from_fn(|b| if bias >> b & 1 == 1 { !0u64 } else { 0 });
         // Slots run in the order E, W, N, S, T, B with inactive pairs left
         // empty, so even slots shift towards higher indices and odd ones lower.
         let mut shifts = [(0usize, 0u32); SLOTS];
@@ -344,6 +346,12 @@ impl FastNet {
                 m.neurons |= b;
                 if params.gain() > 0 {
                     m.gain |= b;
+                }
+                let bias = half - 1 - thresholds[i];
+                for (p, plane) in m.rest.iter_mut().enumerate() {
+                    if bias >> p & 1 == 1 {
+                        *plane |= b;
+                    }
                 }
             }
             for &j in &active {
@@ -381,10 +389,9 @@ impl FastNet {
             n,
             words,
             slots: if dims.z() > 1 { 6 } else { 4 },
-            threshold,
             bits,
-            bias,
-            rest,
+            half,
+            thresholds,
             codi: params.dendrite_cap() > 1,
             masks,
             live,
@@ -429,9 +436,8 @@ impl FastNet {
             stride: words + 2 * pad,
             pad,
         };
-        let rest = &self.rest;
         for &k in &self.live {
-            word::<NS, CODI, B>(&self.masks[k], &mut self.neurons_of[k], rest, &mut p, k);
+            word::<NS, CODI, B>(&self.masks[k], &mut self.neurons_of[k], &mut p, k);
         }
         kick::<NS>(&mut self.s1, &self.out1, &self.shifts, words, pad);
         if CODI {
@@ -450,7 +456,8 @@ impl Network for FastNet {
         for (i, &v) in init.iter().enumerate().take(self.n) {
             let (w, b) = bit(i);
             if self.masks[w].neurons & b != 0 {
-                let v = v.clamp(0, self.threshold as i32) as u32 + self.bias;
+                let t = self.thresholds[i];
+                let v = v.clamp(0, t as i32) as u32 + self.half - 1 - t;
                 for (p, plane) in self.neurons_of[w].activ.iter_mut().enumerate().take(self.bits) {
                     if v >> p & 1 == 1 {
                         *plane |= b;
@@ -505,7 +512,7 @@ impl Network for FastNet {
                 }
                 let a = &self.neurons_of[w].activ;
                 let v: i32 = (0..self.bits).map(|p| ((a[p] & b != 0) as i32) << p).sum();
-                v - self.bias as i32
+                v - (self.half - 1 - self.thresholds[i]) as i32
             })
             .collect()
     }

@@ -25,10 +25,10 @@ use crate::Network;
 /// output neurons), drawn from `rng` in cell order: uniform in
 /// `0..=threshold` (`0..=31` for `codi`), or all 0 without `random_init`.
 pub fn initial_activations<R: Rng>(grown: &Grown, params: &SignalParams, rng: &mut R) -> Vec<i32> {
-    let top = params.fire_threshold();
     (0..grown.types.len())
         .map(|i| {
             let neuron = grown.types[i] == CellType::Neuron && !matches!(grown.roles[i], Role::Input(_));
+            let top = threshold_of(grown.roles[i], params);
             if neuron && params.random_init && top > 0 {
                 rng.random_range(0..=top)
             } else {
@@ -36,6 +36,14 @@ pub fn initial_activations<R: Rng>(grown: &Grown, params: &SignalParams, rng: &m
             }
         })
         .collect()
+}
+
+/// The firing threshold of a neuron with `role`.
+pub fn threshold_of(role: Role, params: &SignalParams) -> i32 {
+    match role {
+        Role::Output(_) => params.output_fire_threshold(),
+        _ => params.fire_threshold(),
+    }
 }
 
 /// The cell-by-cell network.
@@ -97,7 +105,7 @@ impl OracleNet {
                     let sum = p.gain() + b.iter().map(|&v| v as i32).sum::<i32>();
                     *b = [0; SLOTS];
                     self.activ[i] += sum;
-                    if self.activ[i] > p.fire_threshold() {
+                    if self.activ[i] > p.output_fire_threshold() {
                         self.activ[i] = 0;
                         *fired |= 1 << k;
                     }

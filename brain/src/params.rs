@@ -40,6 +40,11 @@ pub struct SignalParams {
     /// accumulated input exceeds it (spikes). Default 2, as on the CBM.
     /// The `codi` preset always uses 31.
     pub threshold: u32,
+    /// Firing threshold of the output neurons under `paper`, if it differs
+    /// from `threshold`. Default: none (the same). With 0 an output fires at
+    /// every CA step in which any input reaches it, so a wheel can reach full
+    /// speed from a single incoming spike train.
+    pub output_threshold: Option<u32>,
     /// What the direction bits gate. Default: `growth`.
     pub gating: Gating,
     /// Draw initial neuron activations from the evaluation RNG (true) or start
@@ -52,6 +57,7 @@ impl Default for SignalParams {
         Self {
             preset: Preset::Paper,
             threshold: 2,
+            output_threshold: None,
             gating: Gating::Growth,
             random_init: true,
         }
@@ -64,6 +70,13 @@ impl SignalParams {
         Self {
             preset: Preset::Codi,
             ..Self::default()
+        }
+    }
+    /// The firing threshold of output neurons.
+    pub fn output_fire_threshold(&self) -> i32 {
+        match (self.preset, self.output_threshold) {
+            (Preset::Paper, Some(t)) => t as i32,
+            _ => self.fire_threshold(),
         }
     }
     /// Activation added to every neuron at every step (CodiCA's default gain).
@@ -93,12 +106,17 @@ impl SignalParams {
     }
     /// Checks the ranges.
     pub fn validate(&self) -> Result<(), BrainError> {
-        if self.threshold > 1000 {
-            return Err(BrainError::BadParam {
-                name: "signal.threshold",
-                value: self.threshold.to_string(),
-                why: "must be at most 1000 spikes".into(),
-            });
+        for (name, v) in [
+            ("signal.threshold", Some(self.threshold)),
+            ("signal.output_threshold", self.output_threshold),
+        ] {
+            if let Some(v) = v.filter(|&v| v > 1000) {
+                return Err(BrainError::BadParam {
+                    name,
+                    value: v.to_string(),
+                    why: "must be at most 1000 spikes".into(),
+                });
+            }
         }
         Ok(())
     }

@@ -50,6 +50,8 @@ fn params(codi: bool, signal_gating: bool, threshold: u32) -> SignalParams {
     SignalParams {
         preset: if codi { Preset::Codi } else { Preset::Paper },
         threshold,
+        // Odd thresholds also give the output neurons a threshold of their own.
+        output_threshold: (threshold % 2 == 1).then_some(threshold / 2),
         gating: if signal_gating { Gating::Signal } else { Gating::Growth },
         random_init: true,
     }

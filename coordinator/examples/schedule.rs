@@ -4,7 +4,8 @@
 //! champion's collision rate and speed in held-out KSim worlds.
 //!
 //! `cargo run --release -p cambrain-coordinator --example schedule -- [POP] [GENS_PER_STAGE] [SEED]`
-//! Environment: `PROBE_T` (neuron threshold), `PROBE_TARGET` (stage target fitness).
+//! Environment: `PROBE_T` (neuron threshold), `PROBE_OT` (output neuron threshold),
+//! `PROBE_TARGET` (stage target fitness).
 
 use std::sync::Arc;
 
@@ -75,6 +76,7 @@ fn main() {
     if let Some(t) = std::env::var("PROBE_T").ok().and_then(|s| s.parse().ok()) {
         cfg.signal.threshold = t;
     }
+    cfg.signal.output_threshold = std::env::var("PROBE_OT").ok().and_then(|s| s.parse().ok());
     let stages = [
         (
             "straight",

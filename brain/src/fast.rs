@@ -4,14 +4,21 @@
 //! is one bit per cell (`u64` words, cell index order). Per active slot `j` the
 //! network keeps the plane of values that arrived in that slot (`s1`, and `s2`
 //! for the value 2 that only `codi` dendrites produce). Neuron activations are
-//! bit-sliced counters: plane `b` holds bit `b` of every neuron's activation.
+//! bit-sliced counters: plane `b` holds bit `b` of every neuron's counter,
+//! and a counter starts at `2^(B-1) - 1 - threshold`, so its top bit is set
+//! exactly when the neuron fires; no comparison is needed.
 //!
-//! One step, word column by word column (phase 1 is cell-local):
-//! 1. axons take their gate slot, dendrites OR (or saturate-add to 2) their
-//!    slots, blank cells (`codi`) keep what arrived, neurons add their off-axis
-//!    slots (and the gain) into their counters and fire above the threshold;
-//! 2. each cell's outgoing value for slot `j` is built from those planes, then
-//!    every slot's plane is shifted by its neighbour offset into the next `s1`.
+//! One step:
+//! 1. word by word (this phase is cell-local): axons take their gate slot,
+//!    dendrites OR (or saturate-add to 2) their slots, blank cells (`codi`)
+//!    keep what arrived, neurons add their off-axis slots (and the gain) into
+//!    their counters and fire; each cell's outgoing value per slot is written
+//!    to a zero-padded plane;
+//! 2. the kick: every slot's plane is shifted by its neighbour offset into the
+//!    next step's `s1`.
+//!
+//! [`FastNet::for_outputs`] compiles only the cells that can change an output
+//! spike and skips the words without any; the evaluator uses it.
 
 use crate::grow::{CellType, Grown, Role};
 use crate::oracle::threshold_of;
@@ -21,6 +28,7 @@ use crate::Network;
 
 /// Counter planes available; enough for thresholds up to 1000.
 const MAX_BITS: usize = 11;
+
 /// The masks of one word (64 cells), per slot.
 #[derive(Clone, Debug, Default)]
 struct Masks {

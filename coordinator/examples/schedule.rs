@@ -5,7 +5,7 @@
 //!
 //! `cargo run --release -p cambrain-coordinator --example schedule -- [POP] [GENS_PER_STAGE] [SEED]`
 //! Environment: `PROBE_T` (neuron threshold), `PROBE_OT` (output neuron threshold),
-//! `PROBE_TARGET` (stage target fitness).
+//! `PROBE_DIMS` (X,Y,Z), `PROBE_TARGET` (stage target fitness).
 
 use std::sync::Arc;
 
@@ -77,6 +77,10 @@ fn main() {
         cfg.signal.threshold = t;
     }
     cfg.signal.output_threshold = std::env::var("PROBE_OT").ok().and_then(|s| s.parse().ok());
+    if let Ok(d) = std::env::var("PROBE_DIMS") {
+        let v: Vec<u32> = d.split(',').map(|x| x.parse().expect("PROBE_DIMS=X,Y,Z")).collect();
+        cfg.dims = [v[0], v[1], v[2]];
+    }
     let stages = [
         (
             "straight",

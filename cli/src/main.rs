@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 
 mod bench;
 mod brain;
+mod module;
 mod world;
 
 /// Parses `what` as comma-separated values: `X,Y,Z` and the like.
@@ -42,6 +43,9 @@ enum Command {
     /// CAM-Brain networks: grow a chromosome and show its cells.
     #[command(subcommand)]
     Brain(brain::Command),
+    /// Behaviour modules: test one alone in a world.
+    #[command(subcommand)]
+    Module(module::Command),
     /// Measure CA, robot and evaluation speed on this machine.
     Bench(bench::Args),
 }
@@ -55,6 +59,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::World(c) => world::run(c),
         Command::Brain(c) => brain::run(c),
+        Command::Module(c) => module::run(c),
         Command::Bench(a) => bench::run(a),
     };
     match result {

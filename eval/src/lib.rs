@@ -14,9 +14,8 @@
 
 use std::sync::Arc;
 
-use cambrain_brain::io::{grow_for, spike_threshold};
-use cambrain_brain::oracle::initial_activations;
-use cambrain_brain::{BrainConfig, BrainError, Chromosome, Controller, FastNet};
+use cambrain_brain::io::spike_threshold;
+use cambrain_brain::{BrainConfig, BrainError, Chromosome};
 use cambrain_khepera::robot::MAX_SPEED;
 use cambrain_khepera::world::CELL_MM;
 use cambrain_khepera::{Pose, Robot, SensorReadings, World};
@@ -27,6 +26,10 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 pub mod arenas;
+pub mod artifact;
+pub mod driver;
+
+pub use driver::{BrainDriver, Braitenberg, Driver};
 
 /// Changes whenever the same inputs could give a different fitness. Workers
 /// refuse a run whose evaluator version differs from theirs.
@@ -73,7 +76,7 @@ impl ModuleInputs {
             ModuleInputs::LightAndIr => 16,
         }
     }
-    fn probabilities(&self, s: &SensorReadings, out: &mut Vec<u64>) {
+    pub(crate) fn probabilities(&self, s: &SensorReadings, out: &mut Vec<u64>) {
         out.clear();
         let ir = s.ir.iter().map(|&v| spike_threshold(v as f64 / 1023.0));
         let light = s.light.iter().map(|&v| spike_threshold((500.0 - v as f64) / 450.0));
@@ -223,6 +226,9 @@ pub struct TrialReport {
     pub mean_speed: f64,
     /// The pose before every step and after the last one, if recorded.
     pub poses: Vec<Pose>,
+    /// The first step at which the robot was within [`REACH_MM`] of a lamp
+    /// that is on (the step count if only after the last step), if ever.
+    pub reached_lamp: Option<u32>,
 }
 
 /// The result of an evaluation.
@@ -292,7 +298,7 @@ pub struct Options {
     /// Record every trial's poses. Default false.
     pub record: bool,
     /// Simulate only the cells that can reach an output
-    /// ([`FastNet::for_outputs`]). Default true; false is for benchmarks.
+    /// (`FastNet::for_outputs`). Default true; false is for benchmarks.
     pub prune: bool,
 }
 
@@ -313,33 +319,33 @@ pub fn evaluate_with(
     seed: u64,
     opts: Options,
 ) -> Result<Evaluation, EvalError> {
-    let record = opts.record;
     task.validate()?;
-    let n = task.inputs.count();
-    let grown = grow_for(brain, chromo, n)?;
-    let net = if opts.prune {
-        FastNet::for_outputs(&grown, brain.signal)
-    } else {
-        FastNet::new(&grown, brain.signal)
-    };
-    let mut ctl = Controller::new(net, brain.io, n);
-    let mut thr = Vec::with_capacity(n);
+    let mut driver = BrainDriver::new(brain, chromo, task.inputs, opts.prune)?;
+    run_trials(&mut driver, task, seed, opts.record)
+}
+
+/// Runs every trial of `task` with `driver` at the wheel.
+pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool) -> Result<Evaluation, EvalError> {
+    task.validate()?;
+    let lamps: Vec<(f64, f64)> = task.world.lamps().iter().filter(|l| l.on).map(|l| (l.x, l.y)).collect();
     let mut out = Evaluation::default();
     for t in 0..task.trials {
         let pose = task.starts.draw(&task.world, t, &mut stream(seed, t, Stream::Pose))?;
         let mut brain_rng = stream(seed, t, Stream::Brain);
         let mut sim_rng = stream(seed, t, Stream::Sim);
-        ctl.reset(&initial_activations(&grown, &brain.signal, &mut brain_rng));
+        driver.start_trial(&mut brain_rng);
         let mut robot = Robot::new(pose);
         let mut rep = TrialReport::default();
         let (mut score, mut speed) = (0.0, 0.0);
-        for _ in 0..task.steps {
+        for step in 0..task.steps {
             if record {
                 rep.poses.push(robot.pose);
             }
+            if rep.reached_lamp.is_none() && near_lamp(&robot.pose, &lamps) {
+                rep.reached_lamp = Some(step);
+            }
             let s = robot.sense(&task.world, &mut sim_rng, task.noise);
-            task.inputs.probabilities(&s, &mut thr);
-            let (l, r) = ctl.robot_step(&thr, &mut brain_rng);
+            let (l, r) = driver.drive(&s, &mut brain_rng);
             let bumped = robot.act(&task.world, l, r, &mut sim_rng, task.noise);
             speed += (l + r) as f64 / 2.0 / MAX_SPEED as f64;
             if bumped {
@@ -351,12 +357,24 @@ pub fn evaluate_with(
         if record {
             rep.poses.push(robot.pose);
         }
+        if rep.reached_lamp.is_none() && near_lamp(&robot.pose, &lamps) {
+            rep.reached_lamp = Some(task.steps);
+        }
         rep.fitness = score / task.steps as f64;
         rep.mean_speed = speed / task.steps as f64;
         out.trials.push(rep);
     }
     out.fitness = out.trials.iter().map(|r| r.fitness).sum::<f64>() / task.trials as f64;
     Ok(out)
+}
+
+/// A robot within this distance of a lamp (centre to centre, mm) has reached it.
+pub const REACH_MM: f64 = 100.0;
+
+fn near_lamp(p: &Pose, lamps: &[(f64, f64)]) -> bool {
+    lamps
+        .iter()
+        .any(|&(x, y)| (p.x - x) * (p.x - x) + (p.y - y) * (p.y - y) <= REACH_MM * REACH_MM)
 }
 
 #[cfg(test)]

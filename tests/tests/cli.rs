@@ -212,3 +212,71 @@ fn bench_reports_every_key() {
         assert!(x.is_finite() && x > 0.0, "{key} = {x}");
     }
 }
+
+#[test]
+fn module_test_reports_the_metrics_of_a_baseline_and_of_an_artifact() {
+    let lamp = ksim_worlds().join("lamp.world");
+    let lamp = lamp.to_str().unwrap();
+    let args = [
+        "module",
+        "test",
+        "--controller",
+        "braitenberg",
+        "--module",
+        "follow-light",
+        "--world",
+        lamp,
+    ];
+    let v = ok_json(&[&args[..], &["--trials", "6", "--steps", "400", "--json"]].concat());
+    for key in ["collision_rate", "mean_speed", "reach_rate"] {
+        let x = v[key].as_f64().unwrap_or_else(|| panic!("no {key} in {v}"));
+        assert!((0.0..=1.0).contains(&x), "{key} = {x}");
+    }
+    assert!(v["mean_speed"].as_f64().unwrap() > 0.3, "the baseline drives: {v}");
+    // Same seed, same report.
+    assert_eq!(
+        v,
+        ok_json(&[&args[..], &["--trials", "6", "--steps", "400", "--json"]].concat())
+    );
+
+    // An artifact whose network is silent stands still: speed 0, no lamp reached
+    // unless it started next to one, never a collision.
+    let dir = scratch("module");
+    let cfg = cambrain_brain::BrainConfig::default();
+    let dims = cfg.space().unwrap();
+    let silent = cambrain_brain::Chromosome::from_segments(dims, vec![0; dims.cells()]).unwrap();
+    let a = cambrain_eval::artifact::Artifact::new(
+        "avoid_obstacle",
+        "test",
+        1,
+        0,
+        cfg,
+        cambrain_eval::ModuleInputs::Ir,
+        cambrain_eval::Fitness::AvoidObstacle,
+        vec![],
+        &silent,
+    );
+    let path = a.save(&dir).unwrap();
+    let v = ok_json(&[
+        "module",
+        "test",
+        path.to_str().unwrap(),
+        "--world",
+        lamp,
+        "--trials",
+        "3",
+        "--steps",
+        "50",
+        "--json",
+    ]);
+    assert_eq!(v["mean_speed"].as_f64(), Some(0.0), "{v}");
+    assert_eq!(v["collision_rate"].as_f64(), Some(0.0), "{v}");
+    // A broken artifact is named in the error.
+    let bad = dir.join("broken.json");
+    std::fs::write(&bad, "{\"format\": 3}").unwrap();
+    fails_with(
+        &["module", "test", bad.to_str().unwrap(), "--world", lamp],
+        "broken.json",
+    );
+    fails_with(&["module", "test", "--world", lamp], "give the ARTIFACT");
+}

@@ -1,0 +1,175 @@
+//! `cambrain module ...`
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use anyhow::{bail, Context, Result};
+use cambrain_eval::artifact::Artifact;
+use cambrain_eval::{run_trials, BrainDriver, Braitenberg, Driver, Fitness, ModuleInputs, StartPoses, Task};
+use cambrain_khepera::render::{write_png, Scene};
+use cambrain_khepera::worldfile;
+use clap::{Subcommand, ValueEnum};
+use serde_json::json;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ControllerKind {
+    /// The evolved module in ARTIFACT.
+    Artifact,
+    /// The hand-written Braitenberg-style baseline.
+    Braitenberg,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ModuleKind {
+    /// Avoiding Obstacle.
+    AvoidObstacle,
+    /// Following Light.
+    FollowLight,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run a module alone in a world from random start poses and report its
+    /// collision rate, mean speed, and how often and how fast it reaches a lamp.
+    Test {
+        /// The module's artifact (a JSON file under a run's artifacts/ folder).
+        artifact: Option<PathBuf>,
+        /// The KSim .world file to test in.
+        #[arg(long)]
+        world: PathBuf,
+        /// Trials, each from its own random start pose.
+        #[arg(long, default_value_t = 20)]
+        trials: u32,
+        /// Robot steps per trial.
+        #[arg(long, default_value_t = 1000)]
+        steps: u32,
+        /// Seed of start poses and noise.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// What drives the robot.
+        #[arg(long, value_enum, default_value_t = ControllerKind::Artifact)]
+        controller: ControllerKind,
+        /// Which baseline to run with `--controller braitenberg` (otherwise the
+        /// artifact says).
+        #[arg(long, value_enum, default_value_t = ModuleKind::AvoidObstacle)]
+        module: ModuleKind,
+        /// Write a PNG of the world with the first trial's trajectory.
+        #[arg(long, value_name = "OUT")]
+        png: Option<PathBuf>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+pub fn run(cmd: Command) -> Result<()> {
+    let Command::Test {
+        artifact,
+        world,
+        trials,
+        steps,
+        seed,
+        controller,
+        module,
+        png,
+        json,
+    } = cmd;
+    if trials == 0 || steps == 0 {
+        bail!("--trials and --steps must be at least 1");
+    }
+    let w = Arc::new(worldfile::load(&world)?);
+    let (mut driver, inputs, fitness, name): (Box<dyn Driver>, ModuleInputs, Fitness, String) = match controller {
+        ControllerKind::Artifact => {
+            let path = artifact.context("give the ARTIFACT to test, or --controller braitenberg")?;
+            let a = Artifact::load(&path)?;
+            let chromo = a.chromosome().map_err(anyhow::Error::msg)?;
+            let d = BrainDriver::new(&a.brain, &chromo, a.inputs, true)
+                .with_context(|| format!("building {}", path.display()))?;
+            (
+                Box::new(d),
+                a.inputs,
+                a.fitness,
+                format!("{} ({})", a.module, path.display()),
+            )
+        }
+        ControllerKind::Braitenberg => match module {
+            ModuleKind::AvoidObstacle => (
+                Box::new(Braitenberg::AvoidObstacle),
+                ModuleInputs::Ir,
+                Fitness::AvoidObstacle,
+                "braitenberg avoid_obstacle".into(),
+            ),
+            ModuleKind::FollowLight => (
+                Box::new(Braitenberg::FollowLight),
+                ModuleInputs::Light,
+                Fitness::FollowLight,
+                "braitenberg follow_light".into(),
+            ),
+        },
+    };
+    let task = Task {
+        world: w.clone(),
+        starts: StartPoses::Random {
+            region: [60.0, 60.0, 940.0, 940.0],
+        },
+        inputs,
+        fitness,
+        steps,
+        trials,
+        noise: true,
+    };
+    let e = run_trials(driver.as_mut(), &task, seed, png.is_some())?;
+    let collisions: u32 = e.trials.iter().map(|t| t.collisions).sum();
+    let collision_rate = collisions as f64 / (trials as f64 * steps as f64);
+    let mean_speed = e.trials.iter().map(|t| t.mean_speed).sum::<f64>() / trials as f64;
+    let reached: Vec<u32> = e.trials.iter().filter_map(|t| t.reached_lamp).collect();
+    let reach_rate = reached.len() as f64 / trials as f64;
+    let mean_steps_to_reach = (!reached.is_empty()).then(|| reached.iter().sum::<u32>() as f64 / reached.len() as f64);
+    if let Some(out) = &png {
+        let first = e.trials.first().map(|t| t.poses.clone()).unwrap_or_default();
+        write_png(
+            &w,
+            &Scene {
+                robot: first.last().copied(),
+                trail: &first,
+            },
+            1,
+            out,
+        )?;
+    }
+    if json {
+        println!(
+            "{}",
+            json!({
+                "controller": name,
+                "world": world.display().to_string(),
+                "trials": trials,
+                "steps": steps,
+                "collision_rate": collision_rate,
+                "mean_speed": mean_speed,
+                "reach_rate": reach_rate,
+                "mean_steps_to_reach": mean_steps_to_reach,
+                "fitness": e.fitness,
+            })
+        );
+    } else {
+        println!("controller          {name}");
+        println!(
+            "world               {} ({trials} trials of {steps} steps from random start poses)",
+            world.display()
+        );
+        println!("collision rate      {:.2} % of steps", 100.0 * collision_rate);
+        println!("mean speed          {mean_speed:.3} of the maximum");
+        println!(
+            "reached a lamp      {:.0} % of trials (within {} mm)",
+            100.0 * reach_rate,
+            cambrain_eval::REACH_MM
+        );
+        match mean_steps_to_reach {
+            Some(s) => println!("mean steps to reach {s:.0}"),
+            None => println!("mean steps to reach -"),
+        }
+        println!("fitness             {:.4}", e.fitness);
+    }
+    Ok(())
+}

@@ -1,0 +1,222 @@
+//! A finished behaviour module as a file: a content-addressed JSON document
+//! with everything needed to run it again (chromosome, brain settings,
+//! inputs) and where it came from (run, seed, generation, fitness per stage,
+//! evaluator version).
+
+use std::path::{Path, PathBuf};
+
+use cambrain_brain::{BrainConfig, Chromosome};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use thiserror::Error;
+
+use crate::{Fitness, ModuleInputs, EVALUATOR_VERSION};
+
+/// The `format` field of every artifact this version writes.
+pub const ARTIFACT_FORMAT: &str = "cambrain-artifact/1";
+
+/// How a module did in one stage of its schedule.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StageResult {
+    /// The stage's name.
+    pub stage: String,
+    /// Best fitness in the stage's last generation.
+    pub best: f64,
+    /// Generations run in the stage.
+    pub generations: u32,
+}
+
+/// A finished module.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Artifact {
+    /// Always [`ARTIFACT_FORMAT`].
+    pub format: String,
+    /// The module's name, e.g. `avoid_obstacle`.
+    pub module: String,
+    /// The run that evolved it.
+    pub run: String,
+    /// The run's seed.
+    pub seed: u64,
+    /// The generation (within the last stage) the champion comes from.
+    pub generation: u32,
+    /// The evaluator version that scored it.
+    pub evaluator: String,
+    /// CA and I/O settings.
+    pub brain: BrainConfig,
+    /// Which sensors feed it.
+    pub inputs: ModuleInputs,
+    /// The fitness function it was evolved for.
+    pub fitness: Fitness,
+    /// How it did, stage by stage.
+    pub stages: Vec<StageResult>,
+    /// The chromosome: one byte per cell, as lower-case hex.
+    pub chromosome: String,
+}
+
+/// An artifact file that cannot be used.
+#[derive(Debug, Error)]
+pub enum ArtifactError {
+    /// Reading or writing failed.
+    #[error("{file}: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// Not an artifact, or a broken one.
+    #[error("{file}: {why}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// What is wrong.
+        why: String,
+    },
+}
+
+impl Artifact {
+    /// An artifact of `chromo` with the current evaluator version.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        module: &str,
+        run: &str,
+        seed: u64,
+        generation: u32,
+        brain: BrainConfig,
+        inputs: ModuleInputs,
+        fitness: Fitness,
+        stages: Vec<StageResult>,
+        chromo: &Chromosome,
+    ) -> Self {
+        Self {
+            format: ARTIFACT_FORMAT.into(),
+            module: module.into(),
+            run: run.into(),
+            seed,
+            generation,
+            evaluator: EVALUATOR_VERSION.into(),
+            brain,
+            inputs,
+            fitness,
+            stages,
+            chromosome: chromo.segments().iter().map(|b| format!("{b:02x}")).collect(),
+        }
+    }
+
+    /// The JSON text (pretty, stable field order).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("artifacts always serialise") + "\n"
+    }
+
+    /// SHA-256 of [`Artifact::to_json`], hex.
+    pub fn hash(&self) -> String {
+        Sha256::digest(self.to_json().as_bytes())
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    }
+
+    /// The chromosome, checked against the brain's space.
+    pub fn chromosome(&self) -> Result<Chromosome, String> {
+        let s = &self.chromosome;
+        if s.len() % 2 != 0 {
+            return Err(format!("chromosome has an odd number of hex digits ({})", s.len()));
+        }
+        let bytes: Result<Vec<u8>, _> = (0..s.len())
+            .step_by(2)
+            .map(|i| u8::from_str_radix(&s[i..i + 2], 16))
+            .collect();
+        let bytes = bytes.map_err(|_| "chromosome is not hex".to_string())?;
+        let dims = self.brain.space().map_err(|e| e.to_string())?;
+        Chromosome::from_segments(dims, bytes).map_err(|e| e.to_string())
+    }
+
+    /// Writes it as `<dir>/<module>-<first 16 hex digits of its hash>.json`
+    /// (atomically: a temporary file, then a rename); returns the path.
+    pub fn save(&self, dir: &Path) -> Result<PathBuf, ArtifactError> {
+        let path = dir.join(format!("{}-{}.json", self.module, &self.hash()[..16]));
+        let io = |source| ArtifactError::Io {
+            file: path.display().to_string(),
+            source,
+        };
+        std::fs::create_dir_all(dir).map_err(io)?;
+        let tmp = path.with_extension("json.tmp");
+        std::fs::write(&tmp, self.to_json()).map_err(io)?;
+        std::fs::rename(&tmp, &path).map_err(io)?;
+        Ok(path)
+    }
+
+    /// Reads and checks an artifact file.
+    pub fn load(path: &Path) -> Result<Self, ArtifactError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ArtifactError::Io {
+            file: file.clone(),
+            source,
+        })?;
+        let a: Artifact = serde_json::from_str(&text).map_err(|e| ArtifactError::Invalid {
+            file: file.clone(),
+            why: e.to_string(),
+        })?;
+        if a.format != ARTIFACT_FORMAT {
+            return Err(ArtifactError::Invalid {
+                file,
+                why: format!("format {:?}, expected {ARTIFACT_FORMAT:?}", a.format),
+            });
+        }
+        a.brain.validate().map_err(|e| ArtifactError::Invalid {
+            file: file.clone(),
+            why: e.to_string(),
+        })?;
+        a.chromosome().map_err(|why| ArtifactError::Invalid { file, why })?;
+        Ok(a)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn sample() -> Artifact {
+        let cfg = BrainConfig::default();
+        let c = Chromosome::random(cfg.space().unwrap(), 0.08, &mut rand_pcg::Pcg64Mcg::seed_from_u64(1));
+        let stages = vec![StageResult {
+            stage: "straight".into(),
+            best: 0.5,
+            generations: 3,
+        }];
+        Artifact::new(
+            "avoid_obstacle",
+            "r1",
+            7,
+            2,
+            cfg,
+            ModuleInputs::Ir,
+            Fitness::AvoidObstacle,
+            stages,
+            &c,
+        )
+    }
+
+    #[test]
+    fn save_load_round_trip_under_its_hash() {
+        let dir = std::env::temp_dir().join(format!("cambrain-artifact-{}", std::process::id()));
+        let a = sample();
+        let p = a.save(&dir).unwrap();
+        assert!(p.file_name().unwrap().to_str().unwrap().starts_with("avoid_obstacle-"));
+        let b = Artifact::load(&p).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(b.chromosome().unwrap().segments().len(), 576);
+        // Corrupt: a broken chromosome, a wrong format, not JSON.
+        for (bad, needle) in [
+            (a.to_json().replace(&a.chromosome[..4], "zz00"), "not hex"),
+            (a.to_json().replace(ARTIFACT_FORMAT, "other/9"), "format"),
+            ("{".to_string(), "EOF"),
+        ] {
+            std::fs::write(dir.join("bad.json"), bad).unwrap();
+            let e = Artifact::load(&dir.join("bad.json")).unwrap_err().to_string();
+            assert!(e.contains("bad.json") && e.contains(needle), "{e}");
+        }
+    }
+}

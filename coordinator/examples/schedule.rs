@@ -5,7 +5,7 @@
 //!
 //! `cargo run --release -p cambrain-coordinator --example schedule -- [POP] [GENS_PER_STAGE] [SEED]`
 //! Environment: `PROBE_T` (neuron threshold), `PROBE_OT` (output neuron threshold),
-//! `PROBE_DIMS` (X,Y,Z), `PROBE_TARGET` (stage target fitness).
+//! `PROBE_DIMS` (X,Y,Z), `PROBE_DENSITY` (seed density), `PROBE_TARGET` (stage target fitness).
 
 use std::sync::Arc;
 

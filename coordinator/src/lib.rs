@@ -4,6 +4,8 @@
 //! # Layout
 //! - [`ga`]: the genetic algorithm, a pure engine: a population in, fitness
 //!   values in, the next population out. No I/O, no clock, no threads.
+//! - [`experiment`]: the experiment file (TOML): brain, GA, and each
+//!   module's schedule of stages; the paper's experiment is built in.
 //! - [`dispatch`]: batches, leases, credits, straggler copies, duplicate
 //!   results: a state machine driven by events and a time passed in.
 //!
@@ -16,4 +18,5 @@
 //! function of the config and the seed alone, whatever evaluates it.
 
 pub mod dispatch;
+pub mod experiment;
 pub mod ga;

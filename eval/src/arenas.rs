@@ -1,5 +1,6 @@
-//! Arenas built in code: the incremental stages' corridors and the goal arena
-//! of the default Avoiding Obstacle evaluation. `worlds/` holds them as KSim
+//! Arenas built in code: the incremental stages of Avoiding Obstacle
+//! (corridors, then the goal arena, which is also the default evaluation's)
+//! and of Following Light (a lamp ahead, at any bearing, behind obstacles). `worlds/` holds them as KSim
 //! world files (a test keeps the files and this code in step).
 
 use std::sync::Arc;
@@ -140,6 +141,55 @@ pub fn obstacle_arena() -> World {
     World::from_objects("obstacle-arena", objects)
 }
 
+fn lamp(x: i32, y: i32) -> Object {
+    Object {
+        kind: ObjectKind::LampOn,
+        x,
+        y,
+        alpha_deg: 0,
+    }
+}
+
+/// Stage 1 of Following Light: a lamp near the top wall of an empty walled
+/// arena (the robot starts below it, facing it).
+pub fn lamp_ahead() -> World {
+    let mut objects = vec![lamp(500, 200)];
+    objects.extend(wall_bricks());
+    World::from_objects("lamp-ahead", objects)
+}
+
+/// Stage 2: a lamp in the middle of an empty walled arena (the robot starts
+/// anywhere, facing anywhere).
+pub fn lamp_centre() -> World {
+    let mut objects = vec![lamp(500, 500)];
+    objects.extend(wall_bricks());
+    World::from_objects("lamp-centre", objects)
+}
+
+/// Stage 3: a lamp in the middle, half hidden behind bricks and corks.
+pub fn lamp_obstacles() -> World {
+    let mut objects = vec![lamp(500, 500)];
+    objects.extend(wall_bricks());
+    let cork = |x, y| Object {
+        kind: ObjectKind::Cork,
+        x,
+        y,
+        alpha_deg: 0,
+    };
+    objects.extend([
+        brick(500, 380, 0),
+        brick(550, 380, 0),
+        brick(380, 550, 90),
+        brick(620, 600, 90),
+        brick(300, 250, 0),
+        brick(750, 800, 0),
+        cork(250, 750),
+        cork(780, 300),
+        cork(450, 650),
+    ]);
+    World::from_objects("lamp-obstacles", objects)
+}
+
 /// Every arena of this module, by file name.
 pub fn all() -> Vec<(&'static str, World)> {
     vec![
@@ -147,6 +197,9 @@ pub fn all() -> Vec<(&'static str, World)> {
         ("corridor-right.world", right_turn_corridor()),
         ("corridor-left-right.world", left_right_corridor()),
         ("obstacle-arena.world", obstacle_arena()),
+        ("lamp-ahead.world", lamp_ahead()),
+        ("lamp-centre.world", lamp_centre()),
+        ("lamp-obstacles.world", lamp_obstacles()),
     ]
 }
 

@@ -1,0 +1,351 @@
+//! The experiment file (TOML): the brain, the GA, and each module's schedule
+//! of stages from easy to hard (spec 5.10).
+//!
+//! A stage names a world file. It is looked up beside the experiment file
+//! first, then among the arenas built into cambrain (`worlds/` in the
+//! repository), so the embedded default experiment needs no files at all.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use cambrain_brain::BrainConfig;
+use cambrain_eval::{arenas, Fitness, ModuleInputs, StartPoses, Task};
+use cambrain_khepera::{worldfile, World};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::ga::GaParams;
+
+/// The paper's experiment, as shipped (`experiments/paper.toml`).
+pub const DEFAULT_EXPERIMENT: &str = include_str!("../../experiments/paper.toml");
+
+/// An experiment that cannot be used.
+#[derive(Debug, Error)]
+pub enum ExperimentError {
+    /// The file could not be read.
+    #[error("{file}: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// Not valid TOML for an experiment.
+    #[error("{file}: {message}")]
+    Parse {
+        /// The file.
+        file: String,
+        /// The parser's message (with line and column).
+        message: String,
+    },
+    /// A value out of range.
+    #[error("{file}: {field}: {why}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// Where in the file, e.g. `module[0].stage[2].steps`.
+        field: String,
+        /// What is wrong and what would be right.
+        why: String,
+    },
+}
+
+/// A stage as written in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageSpec {
+    /// A name for people.
+    pub name: String,
+    /// The world file.
+    pub world: String,
+    /// Start poses.
+    pub start: StartPoses,
+    /// Robot steps per trial.
+    pub steps: u32,
+    /// Trials per evaluation.
+    pub trials: u32,
+    /// The stage ends when the best fitness reaches this...
+    pub target: f64,
+    /// ...or after this many generations.
+    pub max_generations: u32,
+    /// Sensor and motor noise. Default true.
+    #[serde(default = "yes")]
+    pub noise: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// A module as written in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModuleSpec {
+    /// Its name (a key segment: letters, digits, `-`, `_`).
+    pub name: String,
+    /// Which sensors feed it.
+    pub inputs: ModuleInputs,
+    /// Its fitness function.
+    pub fitness: Fitness,
+    /// Its stages, easiest first.
+    #[serde(rename = "stage")]
+    pub stages: Vec<StageSpec>,
+}
+
+/// An experiment as written in the file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentSpec {
+    /// Its name.
+    pub name: String,
+    /// The run seed.
+    pub seed: u64,
+    /// CA and I/O settings.
+    #[serde(default)]
+    pub brain: BrainConfig,
+    /// GA settings.
+    #[serde(default)]
+    pub ga: GaParams,
+    /// The modules, evolved one after the other.
+    #[serde(rename = "module")]
+    pub modules: Vec<ModuleSpec>,
+}
+
+/// A stage ready to run.
+#[derive(Clone, Debug)]
+pub struct Stage {
+    /// Its name.
+    pub name: String,
+    /// The evaluation task.
+    pub task: Task,
+    /// Target fitness.
+    pub target: f64,
+    /// Generation cap.
+    pub max_generations: u32,
+}
+
+/// A module ready to run.
+#[derive(Clone, Debug)]
+pub struct Module {
+    /// Its name.
+    pub name: String,
+    /// Its stages.
+    pub stages: Vec<Stage>,
+}
+
+/// An experiment ready to run.
+#[derive(Clone, Debug)]
+pub struct Experiment {
+    /// What the file says.
+    pub spec: ExperimentSpec,
+    /// Its modules with their worlds loaded.
+    pub modules: Vec<Module>,
+}
+
+fn valid_name(s: &str) -> bool {
+    !s.is_empty() && s.len() <= 64 && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+}
+
+impl Experiment {
+    /// Reads an experiment file.
+    pub fn load(path: &Path) -> Result<Self, ExperimentError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ExperimentError::Io {
+            file: file.clone(),
+            source,
+        })?;
+        Self::parse(&text, &file, path.parent())
+    }
+
+    /// The paper's experiment as shipped.
+    pub fn default_experiment() -> Self {
+        Self::parse(DEFAULT_EXPERIMENT, "experiments/paper.toml (built in)", None)
+            .expect("the shipped experiment is valid")
+    }
+
+    /// Parses experiment text; `file` names it in errors, `dir` is where its
+    /// world files may be.
+    pub fn parse(text: &str, file: &str, dir: Option<&Path>) -> Result<Self, ExperimentError> {
+        let spec: ExperimentSpec = toml::from_str(text).map_err(|e| ExperimentError::Parse {
+            file: file.to_string(),
+            message: e.to_string(),
+        })?;
+        let bad = |field: String, why: String| ExperimentError::Invalid {
+            file: file.to_string(),
+            field,
+            why,
+        };
+        validate(&spec).map_err(|(f, w)| bad(f, w))?;
+        let mut modules = Vec::new();
+        for (m, ms) in spec.modules.iter().enumerate() {
+            let mut stages = Vec::new();
+            for (s, ss) in ms.stages.iter().enumerate() {
+                let field = format!("module[{m}].stage[{s}].world");
+                let world = find_world(&ss.world, dir).map_err(|why| bad(field, why))?;
+                let task = Task {
+                    world: Arc::new(world),
+                    starts: ss.start.clone(),
+                    inputs: ms.inputs,
+                    fitness: ms.fitness,
+                    steps: ss.steps,
+                    trials: ss.trials,
+                    noise: ss.noise,
+                };
+                task.validate()
+                    .map_err(|e| bad(format!("module[{m}].stage[{s}]"), e.to_string()))?;
+                stages.push(Stage {
+                    name: ss.name.clone(),
+                    task,
+                    target: ss.target,
+                    max_generations: ss.max_generations,
+                });
+            }
+            modules.push(Module {
+                name: ms.name.clone(),
+                stages,
+            });
+        }
+        Ok(Self { spec, modules })
+    }
+}
+
+fn validate(e: &ExperimentSpec) -> Result<(), (String, String)> {
+    let f = |field: &str, why: String| Err((field.to_string(), why));
+    if !valid_name(&e.name) {
+        return f("name", format!("{:?}: use 1 to 64 letters, digits, - or _", e.name));
+    }
+    e.brain
+        .validate()
+        .map_err(|err| ("brain".to_string(), err.to_string()))?;
+    let g = &e.ga;
+    if g.population < 2 {
+        return f("ga.population", format!("{}: at least 2", g.population));
+    }
+    if g.elitism >= g.population {
+        return f(
+            "ga.elitism",
+            format!("{}: must be below the population ({})", g.elitism, g.population),
+        );
+    }
+    if g.tournament == 0 {
+        return f("ga.tournament", "0: at least 1".into());
+    }
+    for (name, p) in [
+        ("ga.crossover", g.crossover),
+        ("ga.mutation", g.mutation),
+        ("ga.seed_density", g.seed_density),
+    ] {
+        if !(0.0..=1.0).contains(&p) {
+            return f(name, format!("{p}: a probability, between 0 and 1"));
+        }
+    }
+    if !(g.carry > 0.0 && g.carry <= 1.0) {
+        return f("ga.carry", format!("{}: a fraction, above 0 and at most 1", g.carry));
+    }
+    if e.modules.is_empty() {
+        return f("module", "no modules: add at least one [[module]]".into());
+    }
+    for (m, ms) in e.modules.iter().enumerate() {
+        if !valid_name(&ms.name) {
+            return f(
+                &format!("module[{m}].name"),
+                format!("{:?}: use 1 to 64 letters, digits, - or _", ms.name),
+            );
+        }
+        if e.modules[..m].iter().any(|o| o.name == ms.name) {
+            return f(&format!("module[{m}].name"), format!("{:?} appears twice", ms.name));
+        }
+        if ms.stages.is_empty() {
+            return f(
+                &format!("module[{m}].stage"),
+                "no stages: add at least one [[module.stage]]".into(),
+            );
+        }
+        for (s, ss) in ms.stages.iter().enumerate() {
+            let at = |x: &str| format!("module[{m}].stage[{s}].{x}");
+            if ss.max_generations == 0 {
+                return f(&at("max_generations"), "0: at least 1".into());
+            }
+            if !(ss.target.is_finite()) {
+                return f(&at("target"), format!("{}: a number", ss.target));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn find_world(name: &str, dir: Option<&Path>) -> Result<World, String> {
+    let candidates: Vec<PathBuf> = dir
+        .map(|d| d.join(name))
+        .into_iter()
+        .chain(Some(PathBuf::from(name)))
+        .collect();
+    for p in candidates.iter().filter(|p| p.is_file()) {
+        return worldfile::load(p).map_err(|e| e.to_string());
+    }
+    if let Some((_, w)) = arenas::all().into_iter().find(|(n, _)| *n == name) {
+        return Ok(w);
+    }
+    let builtin: Vec<&str> = arenas::all().iter().map(|(n, _)| *n).collect();
+    Err(format!(
+        "{name:?}: no such file (looked in {candidates:?}) and no built-in arena of that name ({})",
+        builtin.join(", ")
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_experiment_is_the_papers_schedule() {
+        let e = Experiment::default_experiment();
+        let names: Vec<Vec<&str>> = e
+            .modules
+            .iter()
+            .map(|m| m.stages.iter().map(|s| s.name.as_str()).collect())
+            .collect();
+        assert_eq!(
+            names[0],
+            ["straight", "right turn", "left and right turns", "goal arena"]
+        );
+        assert_eq!(names[1], ["lamp ahead", "lamp at any bearing", "lamp behind obstacles"]);
+        assert_eq!(e.modules[0].name, "avoid_obstacle");
+        assert_eq!(e.spec.ga, GaParams::default());
+        assert_eq!(e.spec.brain, BrainConfig::default());
+        assert!(e.modules[1].stages[0].task.world.lamps().len() == 1);
+    }
+
+    fn err(text: &str) -> String {
+        Experiment::parse(text, "x.toml", None).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn bad_experiments_name_the_file_and_the_field() {
+        let good = DEFAULT_EXPERIMENT;
+        assert!(err("name = ").starts_with("x.toml: "), "{}", err("name = "));
+        let e = err(&good.replace("population = 100", "population = 1"));
+        assert!(e.contains("x.toml: ga.population: 1"), "{e}");
+        let e = err(&good.replace("mutation = 0.005", "mutation = 1.5"));
+        assert!(e.contains("ga.mutation"), "{e}");
+        let e = err(&good.replace("\"corridor-right.world\"", "\"nowhere.world\""));
+        assert!(
+            e.contains("module[0].stage[1].world") && e.contains("nowhere.world"),
+            "{e}"
+        );
+        let e = err(&good.replace(
+            "steps = 300\ntrials = 2\ntarget = 0.6",
+            "steps = 0\ntrials = 2\ntarget = 0.6",
+        ));
+        assert!(e.contains("module[0].stage[0]") && e.contains("steps"), "{e}");
+        let e = err(&good.replace("name = \"follow_light\"", "name = \"avoid_obstacle\""));
+        assert!(e.contains("appears twice"), "{e}");
+        let e = err(&good.replace(
+            "trials = 2\ntarget = 0.6\nmax_generations = 40\n\n[[module.stage]]\nname = \"right turn\"",
+            "trials = 2\ntarget = 0.6\nmax_generations = 40\ncolour = 3\n\n[[module.stage]]\nname = \"right turn\"",
+        ));
+        assert!(e.contains("colour"), "{e}");
+        let e = err(&good.replace("threshold = 2", "threshold = 5000"));
+        assert!(e.contains("brain") && e.contains("threshold"), "{e}");
+    }
+}

@@ -280,7 +280,7 @@ fn find_world(name: &str, dir: Option<&Path>) -> Result<World, String> {
         .into_iter()
         .chain(Some(PathBuf::from(name)))
         .collect();
-    for p in candidates.iter().filter(|p| p.is_file()) {
+    if let Some(p) = candidates.iter().find(|p| p.is_file()) {
         return worldfile::load(p).map_err(|e| e.to_string());
     }
     if let Some((_, w)) = arenas::all().into_iter().find(|(n, _)| *n == name) {

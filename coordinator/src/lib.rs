@@ -6,8 +6,13 @@
 //!   values in, the next population out. No I/O, no clock, no threads.
 //! - [`experiment`]: the experiment file (TOML): brain, GA, and each
 //!   module's schedule of stages; the paper's experiment is built in.
+//! - [`engine`]: the run itself: modules, stages, generations, pending
+//!   evaluations, artifacts, summary and checkpoint, with no I/O.
 //! - [`dispatch`]: batches, leases, credits, straggler copies, duplicate
 //!   results: a state machine driven by events and a time passed in.
+//!
+//! - [`local`]: drives the engine with threads in this process (tests and
+//!   research tools).
 //!
 //! The zenoh loop around them is not written yet (next piece of work).
 //!
@@ -18,5 +23,7 @@
 //! function of the config and the seed alone, whatever evaluates it.
 
 pub mod dispatch;
+pub mod engine;
 pub mod experiment;
 pub mod ga;
+pub mod local;

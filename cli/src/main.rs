@@ -11,6 +11,7 @@ use clap::{Parser, Subcommand};
 mod bench;
 mod brain;
 mod module;
+mod run;
 mod world;
 
 /// Parses `what` as comma-separated values: `X,Y,Z` and the like.
@@ -37,6 +38,12 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Evolve the experiment's modules: a coordinator and workers in one process, over zenoh.
+    Run(run::Run),
+    /// Run the coordinator alone, as a zenoh router that workers connect to.
+    Coordinator(run::Coordinator),
+    /// Evaluate batches for a coordinator on this or another machine.
+    Worker(run::Worker),
     /// Khepera Simulator worlds: show one, with the sensor readings at a pose.
     #[command(subcommand)]
     World(world::Command),
@@ -57,6 +64,9 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let result = match cli.command {
+        Command::Run(a) => run::run(a),
+        Command::Coordinator(a) => run::coordinator(a),
+        Command::Worker(a) => run::worker(a),
         Command::World(c) => world::run(c),
         Command::Brain(c) => brain::run(c),
         Command::Module(c) => module::run(c),

@@ -95,6 +95,11 @@ impl Dispatch {
     /// counting across generations, so a late result of an old generation is
     /// recognised as unknown.
     pub fn start_generation(&mut self, stage: u32, generation: u32, count: usize) {
+        self.start_with(stage, generation, &(0..count as u32).collect::<Vec<_>>());
+    }
+
+    /// As [`Dispatch::start_generation`], with the genome indices still to do.
+    pub fn start_with(&mut self, stage: u32, generation: u32, genomes: &[u32]) {
         self.generation = Some((stage, generation));
         self.batches.clear();
         self.queue.clear();
@@ -104,7 +109,7 @@ impl Dispatch {
             w.holding.clear();
         }
         let size = self.params.batch_size.max(1);
-        for chunk in (0..count as u32).collect::<Vec<_>>().chunks(size) {
+        for chunk in genomes.chunks(size) {
             let id = self.next_id;
             self.next_id += 1;
             self.batches.insert(id, chunk.to_vec());

@@ -73,17 +73,17 @@ pub struct GenerationReport {
 }
 
 /// A finished module in the summary.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ModuleSummary {
     /// SHA-256 of the champion's artifact JSON.
     pub champion_hash: String,
-    /// The champion's fitness in the last generation, as a decimal string
-    /// of its exact bits (`f64` JSON numbers may round).
-    pub fitness: String,
+    /// The champion's fitness in its last generation (JSON numbers written by
+    /// serde_json read back to the same bits).
+    pub fitness: f64,
 }
 
 /// The run's summary (`summary.json`).
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Each module by name.
     pub modules: BTreeMap<String, ModuleSummary>,
@@ -350,7 +350,7 @@ impl Engine {
             ms.name.clone(),
             ModuleSummary {
                 champion_hash: artifact.hash(),
-                fitness: format!("{:?}", fitness[champ]),
+                fitness: fitness[champ],
             },
         );
         if m + 1 < self.exp.modules.len() {

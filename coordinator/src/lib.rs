@@ -14,7 +14,8 @@
 //! - [`local`]: drives the engine with threads in this process (tests and
 //!   research tools).
 //!
-//! The zenoh loop around them is not written yet (next piece of work).
+//! - [`service`]: the zenoh loop around the engine and the dispatcher: it only
+//!   translates messages into events and decisions into messages and files.
 //!
 //! # The one design decision
 //! Every random draw of the GA comes from a stream named by
@@ -27,3 +28,4 @@ pub mod engine;
 pub mod experiment;
 pub mod ga;
 pub mod local;
+pub mod service;

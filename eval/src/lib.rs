@@ -28,6 +28,7 @@ use thiserror::Error;
 pub mod arenas;
 pub mod artifact;
 pub mod driver;
+pub mod spec;
 
 pub use driver::{BrainDriver, Braitenberg, Driver};
 

@@ -1,4 +1,224 @@
-//! The cambrain worker: receives genome batches, evaluates them with
-//! `cambrain-eval`, publishes fitness back.
+//! The cambrain worker: receives genome batches over zenoh, evaluates them
+//! with `cambrain-eval`, publishes fitness back.
 //!
-//! Not yet written (next piece of work). It is empty on purpose.
+//! # Layout
+//! - [`run`]: the worker loop. It holds a liveliness token
+//!   (`cambrain/workers/<id>`), subscribes to its batch key, and says it is
+//!   ready (capacity, evaluator version) every half second, so a coordinator
+//!   that starts or restarts later still finds it. Each batch's task is
+//!   fetched once by content hash from the coordinator and cached.
+//!
+//! # The one design decision
+//! The worker is stateless: a batch carries the genomes and their seeds, and
+//! names its task by hash, so any worker can evaluate any batch, and one that
+//! dies loses nothing the coordinator cannot send again. Evaluation runs on a
+//! bounded pool of blocking threads, never on zenoh's threads.
+
+use std::collections::HashMap;
+use std::future::Future;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use cambrain_brain::{BrainConfig, Chromosome};
+use cambrain_eval::spec::TaskSpec;
+use cambrain_eval::{evaluate, Task, EVALUATOR_VERSION};
+use cambrain_protocol::{decode, encode, hex, keys, Batch, Hash, Message, Ready, Results};
+use thiserror::Error;
+use tokio::sync::Semaphore;
+use tracing::{error, info, warn};
+use zenoh::qos::CongestionControl;
+use zenoh::Session;
+
+/// How often a worker says it is ready.
+pub const READY_EVERY: Duration = Duration::from_millis(500);
+
+/// What can stop a worker.
+#[derive(Debug, Error)]
+pub enum WorkerError {
+    /// A zenoh call failed.
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+    /// A bad option.
+    #[error("{0}")]
+    Config(String),
+}
+
+fn z(e: impl std::fmt::Display) -> WorkerError {
+    WorkerError::Zenoh(e.to_string())
+}
+
+/// Worker settings.
+#[derive(Clone, Debug)]
+pub struct WorkerOptions {
+    /// The worker's id (a key segment).
+    pub id: String,
+    /// The run to serve.
+    pub run: String,
+    /// Evaluation threads, and batches held at once.
+    pub threads: usize,
+}
+
+/// What a worker did.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct WorkerStats {
+    /// Batches evaluated and answered.
+    pub batches: u64,
+    /// Messages refused (malformed, wrong version, wrong run or evaluator).
+    pub rejected: u64,
+}
+
+type Cache = Arc<Mutex<HashMap<Hash, Arc<(BrainConfig, Task)>>>>;
+
+/// Serves `opts.run` on `session` until `shutdown` resolves.
+pub async fn run(
+    session: Session,
+    opts: WorkerOptions,
+    shutdown: impl Future<Output = ()>,
+) -> Result<WorkerStats, WorkerError> {
+    keys::check_id("worker id", &opts.id).map_err(WorkerError::Config)?;
+    keys::check_id("run id", &opts.run).map_err(WorkerError::Config)?;
+    let threads = opts.threads.max(1);
+    let _token = session
+        .liveliness()
+        .declare_token(keys::worker(&opts.id))
+        .await
+        .map_err(z)?;
+    let batches = session
+        .declare_subscriber(keys::batch(&opts.run, &opts.id))
+        .await
+        .map_err(z)?;
+    let ready = encode(&Message::Ready(Ready {
+        worker: opts.id.clone(),
+        capacity: threads as u32,
+        evaluator: EVALUATOR_VERSION.into(),
+    }));
+    let ready_key = keys::ready(&opts.run, &opts.id);
+    let cache: Cache = Arc::default();
+    let pool = Arc::new(Semaphore::new(threads));
+    let stats = Arc::new(Mutex::new(WorkerStats::default()));
+    let mut tick = tokio::time::interval(READY_EVERY);
+    tokio::pin!(shutdown);
+    info!(worker = %opts.id, run = %opts.run, threads, "worker ready");
+    loop {
+        tokio::select! {
+            _ = &mut shutdown => break,
+            _ = tick.tick() => {
+                if let Err(e) = session.put(&ready_key, ready.clone()).congestion_control(CongestionControl::Block).await {
+                    warn!(error = %e, "could not say ready; will try again");
+                }
+            }
+            sample = batches.recv_async() => {
+                let Ok(sample) = sample else { break };
+                let bytes = sample.payload().to_bytes();
+                let batch = match decode(&bytes) {
+                    Ok(Message::Batch(b)) => b,
+                    Ok(other) => {
+                        warn!(kind = ?std::mem::discriminant(&other), "not a batch on the batch key; dropped");
+                        stats.lock().expect("stats").rejected += 1;
+                        continue;
+                    }
+                    Err(e) => {
+                        warn!(error = %e, "malformed batch; dropped");
+                        stats.lock().expect("stats").rejected += 1;
+                        continue;
+                    }
+                };
+                if batch.run != opts.run || batch.evaluator != EVALUATOR_VERSION {
+                    error!(run = %batch.run, evaluator = %batch.evaluator, ours = EVALUATOR_VERSION,
+                        "refusing a batch of another run or evaluator version: run the same cambrain version everywhere");
+                    stats.lock().expect("stats").rejected += 1;
+                    continue;
+                }
+                let permit = pool.clone().acquire_owned().await.expect("the pool is never closed");
+                let (session, cache, stats, id) = (session.clone(), cache.clone(), stats.clone(), opts.id.clone());
+                tokio::spawn(async move {
+                    let _permit = permit;
+                    match answer(&session, &cache, &id, batch).await {
+                        Ok(()) => stats.lock().expect("stats").batches += 1,
+                        Err(e) => warn!(error = %e, "batch not answered; the coordinator will send it again"),
+                    }
+                });
+            }
+        }
+    }
+    let out = stats.lock().expect("stats").clone();
+    Ok(out)
+}
+
+async fn fetch_task(
+    session: &Session,
+    cache: &Cache,
+    run: &str,
+    hash: Hash,
+) -> Result<Arc<(BrainConfig, Task)>, String> {
+    if let Some(t) = cache.lock().expect("cache").get(&hash) {
+        return Ok(t.clone());
+    }
+    let replies = session
+        .get(keys::task(run, &hex(&hash)))
+        .timeout(Duration::from_secs(10))
+        .await
+        .map_err(|e| format!("asking for task {}: {e}", hex(&hash)))?;
+    while let Ok(reply) = replies.recv_async().await {
+        if let Ok(sample) = reply.result() {
+            let spec = TaskSpec::from_bytes(&sample.payload().to_bytes(), &hash)?;
+            let built = Arc::new(spec.build()?);
+            cache.lock().expect("cache").insert(hash, built.clone());
+            return Ok(built);
+        }
+    }
+    Err(format!("no coordinator answered for task {}", hex(&hash)))
+}
+
+async fn answer(session: &Session, cache: &Cache, id: &str, batch: Batch) -> Result<(), String> {
+    let task = fetch_task(session, cache, &batch.run, batch.task).await?;
+    let genomes = batch.genomes.clone();
+    let fitness = tokio::task::spawn_blocking(move || -> Result<Vec<(u32, f64)>, String> {
+        let (brain, task) = &*task;
+        let dims = brain.space().map_err(|e| e.to_string())?;
+        genomes
+            .iter()
+            .map(|g| {
+                let c = Chromosome::from_segments(dims, g.segments.clone()).map_err(|e| e.to_string())?;
+                let e = evaluate(brain, &c, task, g.seed).map_err(|e| e.to_string())?;
+                Ok((g.index, e.fitness))
+            })
+            .collect()
+    })
+    .await
+    .map_err(|e| format!("evaluation thread: {e}"))??;
+    let results = Results {
+        run: batch.run.clone(),
+        batch: batch.batch,
+        stage: batch.stage,
+        generation: batch.generation,
+        worker: id.to_string(),
+        fitness,
+    };
+    session
+        .put(keys::fitness(&batch.run, id), encode(&Message::Results(results)))
+        .congestion_control(CongestionControl::Block)
+        .await
+        .map_err(|e| format!("publishing results: {e}"))
+}
+
+/// A zenoh client configuration for a worker: connect to `endpoints`,
+/// multicast scouting off, reconnecting, and a 3 s lease so a lost worker is
+/// seen quickly.
+pub fn client_config(endpoints: &[String]) -> Result<zenoh::Config, WorkerError> {
+    let mut c = zenoh::Config::default();
+    let set = |c: &mut zenoh::Config, k: &str, v: String| {
+        c.insert_json5(k, &v)
+            .map_err(|e| WorkerError::Config(format!("{k}: {e}")))
+    };
+    set(&mut c, "mode", "\"client\"".into())?;
+    set(
+        &mut c,
+        "connect/endpoints",
+        serde_json::to_string(endpoints).expect("strings"),
+    )?;
+    set(&mut c, "connect/timeout_ms", "-1".into())?;
+    set(&mut c, "scouting/multicast/enabled", "false".into())?;
+    set(&mut c, "transport/link/tx/lease", "3000".into())?;
+    Ok(c)
+}

@@ -1,0 +1,287 @@
+//! `cambrain run`, `cambrain coordinator`, `cambrain worker`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use cambrain_coordinator::dispatch::DispatchParams;
+use cambrain_coordinator::engine::Engine;
+use cambrain_coordinator::experiment::Experiment;
+use cambrain_coordinator::service::{self, ServiceOptions};
+use cambrain_protocol::report::Progress;
+use cambrain_worker::WorkerOptions;
+use clap::{Args as ClapArgs, ValueEnum};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Preset {
+    /// The experiment as written.
+    Full,
+    /// The same pipeline scaled down to finish in well under a minute: 12
+    /// genomes, at most 2 generations per stage, 120 steps, 1 trial.
+    Quick,
+}
+
+/// What the coordinator runs.
+#[derive(ClapArgs, Debug, Clone)]
+pub struct RunArgs {
+    /// Experiment file (TOML); default: the paper's experiment, built in.
+    #[arg(long)]
+    experiment: Option<PathBuf>,
+    /// Scale the experiment.
+    #[arg(long, value_enum, default_value_t = Preset::Full)]
+    preset: Preset,
+    /// Run seed (default: the experiment's).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Output folder: artifacts/, checkpoint.json, progress.jsonl, summary.json
+    /// (default: out/<run id>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Continue from the checkpoint in the output folder.
+    #[arg(long)]
+    resume: bool,
+    /// Genomes per batch.
+    #[arg(long, default_value_t = 2)]
+    batch_size: usize,
+    /// Seconds a worker may hold a batch before it is sent elsewhere.
+    #[arg(long, default_value_t = 60)]
+    lease_secs: u64,
+}
+
+/// `cambrain run`: coordinator and workers in one process, over zenoh.
+#[derive(ClapArgs, Debug)]
+pub struct Run {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Worker sessions in this process (default: the number of cores).
+    #[arg(long)]
+    workers: Option<usize>,
+    /// Where the embedded router listens (default: a free loopback TCP port).
+    #[arg(long)]
+    listen: Option<String>,
+}
+
+/// `cambrain coordinator`: the coordinator alone, as a zenoh router.
+#[derive(ClapArgs, Debug)]
+pub struct Coordinator {
+    #[command(flatten)]
+    run: RunArgs,
+    /// Where to listen, zenoh endpoint syntax (e.g. tcp/0.0.0.0:7447 to accept
+    /// workers from other machines).
+    #[arg(short, long, default_value = "tcp/127.0.0.1:7447")]
+    listen: Vec<String>,
+}
+
+/// `cambrain worker`: evaluate batches for a coordinator.
+#[derive(ClapArgs, Debug)]
+pub struct Worker {
+    /// The coordinator's (or a router's) endpoint, e.g. tcp/10.0.0.5:7447.
+    #[arg(short = 'e', long)]
+    connect: Vec<String>,
+    /// The run to serve (default: the first coordinator found).
+    #[arg(long)]
+    run: Option<String>,
+    /// Evaluation threads (default: the number of cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Worker id (default: worker-<host process id>).
+    #[arg(long)]
+    id: Option<String>,
+}
+
+fn cores() -> usize {
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+}
+
+fn runtime() -> Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .context("starting the async runtime")
+}
+
+fn quick(mut e: Experiment) -> Experiment {
+    e.spec.ga.population = 12;
+    e.spec.ga.elitism = e.spec.ga.elitism.min(2);
+    for (m, ms) in e.spec.modules.iter_mut().enumerate() {
+        for (s, ss) in ms.stages.iter_mut().enumerate() {
+            ss.max_generations = ss.max_generations.min(2);
+            ss.steps = ss.steps.min(120);
+            ss.trials = 1;
+            let st = &mut e.modules[m].stages[s];
+            st.max_generations = ss.max_generations;
+            st.task.steps = ss.steps;
+            st.task.trials = 1;
+        }
+    }
+    e
+}
+
+/// The experiment, engine and options a run starts from.
+fn prepare(args: &RunArgs) -> Result<(Engine, ServiceOptions)> {
+    let mut exp = match &args.experiment {
+        Some(p) => Experiment::load(p)?,
+        None => Experiment::default_experiment(),
+    };
+    if let Some(s) = args.seed {
+        exp.spec.seed = s;
+    }
+    if args.preset == Preset::Quick {
+        exp = quick(exp);
+    }
+    let suffix = if args.preset == Preset::Quick { "-quick" } else { "" };
+    let run = format!("{}{suffix}-{}", exp.spec.name, exp.spec.seed);
+    let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(&run));
+    let cp = service::checkpoint_path(&out);
+    let engine = if args.resume {
+        let cp = service::read_checkpoint(&out)?;
+        Engine::restore(exp, cp)
+            .map_err(anyhow::Error::msg)
+            .context("resuming")?
+    } else {
+        if cp.exists() {
+            bail!(
+                "{} holds a checkpoint of an earlier run: add --resume to continue it, or choose another --out",
+                out.display()
+            );
+        }
+        Engine::new(exp, &run)
+    };
+    let run = engine.checkpoint().run.clone();
+    let dispatch = DispatchParams {
+        batch_size: args.batch_size.max(1),
+        lease_ms: args.lease_secs.max(1) * 1000,
+        ..DispatchParams::default()
+    };
+    Ok((engine, ServiceOptions { run, out, dispatch }))
+}
+
+fn print_progress(p: &Progress) {
+    eprintln!(
+        "{:<16} stage {} {:<22} gen {:>3}  best {:.4}  mean {:.4}  evals {:>7} ({:.0}/s)  workers {}",
+        p.module, p.stage, p.stage_name, p.generation, p.best, p.mean, p.evaluations, p.evaluations_per_s, p.workers
+    );
+}
+
+fn free_port() -> Result<u16> {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free loopback port")?;
+    Ok(l.local_addr()?.port())
+}
+
+async fn coordinate(listen: Vec<String>, engine: Engine, opts: ServiceOptions) -> Result<()> {
+    let session = zenoh::open(service::router_config(&listen)?)
+        .await
+        .map_err(|e| anyhow::anyhow!("opening the router session on {listen:?}: {e}"))?;
+    let out = opts.out.clone();
+    let summary = service::serve(session.clone(), engine, opts, print_progress).await?;
+    let _ = session.close().await;
+    println!("{}", out.join("summary.json").display());
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    Ok(())
+}
+
+pub fn run(args: Run) -> Result<()> {
+    let (engine, opts) = prepare(&args.run)?;
+    let listen = match args.listen {
+        Some(l) => l,
+        None => format!("tcp/127.0.0.1:{}", free_port()?),
+    };
+    let n = args.workers.unwrap_or_else(cores).max(1);
+    let run_id = opts.run.clone();
+    eprintln!(
+        "run {run_id}: coordinator on {listen}, {n} workers, output {}",
+        opts.out.display()
+    );
+    runtime()?.block_on(async move {
+        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+        let mut workers = Vec::new();
+        for k in 0..n {
+            let endpoint = listen.clone();
+            let mut stop = stop_rx.clone();
+            let opts = WorkerOptions {
+                id: format!("w{k}-{}", std::process::id()),
+                run: run_id.clone(),
+                threads: 1,
+            };
+            workers.push(tokio::spawn(async move {
+                let cfg = cambrain_worker::client_config(&[endpoint])?;
+                let session = zenoh::open(cfg)
+                    .await
+                    .map_err(|e| anyhow::anyhow!("worker session: {e}"))?;
+                let stats = cambrain_worker::run(session.clone(), opts, async move {
+                    let _ = stop.wait_for(|s| *s).await;
+                })
+                .await?;
+                let _ = session.close().await;
+                anyhow::Ok(stats)
+            }));
+        }
+        let result = coordinate(vec![listen], engine, opts).await;
+        let _ = stop_tx.send(true);
+        for w in workers {
+            match w.await {
+                Ok(Ok(_)) => {}
+                Ok(Err(e)) => tracing::warn!(error = %e, "a worker stopped with an error"),
+                Err(e) => tracing::warn!(error = %e, "a worker task failed"),
+            }
+        }
+        result
+    })
+}
+
+pub fn coordinator(args: Coordinator) -> Result<()> {
+    let (engine, opts) = prepare(&args.run)?;
+    eprintln!(
+        "run {}: coordinator on {:?}, output {}",
+        opts.run,
+        args.listen,
+        opts.out.display()
+    );
+    runtime()?.block_on(coordinate(args.listen, engine, opts))
+}
+
+pub fn worker(args: Worker) -> Result<()> {
+    if args.connect.is_empty() {
+        bail!("give the coordinator's endpoint with --connect (e.g. --connect tcp/127.0.0.1:7447)");
+    }
+    let threads = args.threads.unwrap_or_else(cores).max(1);
+    let id = args.id.unwrap_or_else(|| format!("worker-{}", std::process::id()));
+    runtime()?.block_on(async move {
+        let session = zenoh::open(cambrain_worker::client_config(&args.connect)?)
+            .await
+            .map_err(|e| anyhow::anyhow!("connecting to {:?}: {e}", args.connect))?;
+        let run = match args.run {
+            Some(r) => r,
+            None => find_run(&session).await?,
+        };
+        eprintln!("worker {id}: serving run {run} with {threads} threads");
+        let stats = cambrain_worker::run(session.clone(), WorkerOptions { id, run, threads }, async {
+            let _ = tokio::signal::ctrl_c().await;
+        })
+        .await?;
+        let _ = session.close().await;
+        eprintln!(
+            "worker stopped: {} batches evaluated, {} messages refused",
+            stats.batches, stats.rejected
+        );
+        Ok(())
+    })
+}
+
+/// Waits for a coordinator's liveliness token and returns its run id.
+async fn find_run(session: &zenoh::Session) -> Result<String> {
+    loop {
+        let replies = session
+            .liveliness()
+            .get("cambrain/*/coordinator")
+            .await
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        while let Ok(reply) = replies.recv_async().await {
+            if let Ok(sample) = reply.result() {
+                if let Some(run) = sample.key_expr().as_str().split('/').nth(1) {
+                    return Ok(run.to_string());
+                }
+            }
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(500)).await;
+    }
+}

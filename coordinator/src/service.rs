@@ -1,0 +1,416 @@
+//! The coordinator over zenoh: the loop that turns messages into engine and
+//! dispatch events, and their decisions into messages and files.
+//!
+//! Keys (see `cambrain_protocol::keys`): it holds the liveliness token of the
+//! run, watches worker tokens, takes `ready` and `fitness` messages, puts
+//! batches, answers `task`, `status` and `artifact` queries and puts progress.
+//! Files under the output folder: `checkpoint.json` after every generation
+//! (temporary file, fsync, rename), `progress.jsonl`, `artifacts/*.json`,
+//! `summary.json` at the end.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use cambrain_eval::spec::TaskSpec;
+use cambrain_eval::EVALUATOR_VERSION;
+use cambrain_protocol::report::Progress;
+use cambrain_protocol::{decode, encode, hex, keys, Batch, Genome, Message};
+use thiserror::Error;
+use tokio::time::Instant;
+use tracing::{error, info, warn};
+use zenoh::bytes::Encoding;
+use zenoh::qos::CongestionControl;
+use zenoh::sample::SampleKind;
+use zenoh::Session;
+
+use crate::dispatch::{Dispatch, DispatchParams, Outcome};
+use crate::engine::{Advance, Checkpoint, Engine, Job, Summary};
+
+/// What can stop the coordinator.
+#[derive(Debug, Error)]
+pub enum ServiceError {
+    /// A zenoh call failed.
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+    /// A file could not be written or read.
+    #[error("{file}: {why}")]
+    File {
+        /// The file.
+        file: String,
+        /// What went wrong.
+        why: String,
+    },
+}
+
+fn z(e: impl std::fmt::Display) -> ServiceError {
+    ServiceError::Zenoh(e.to_string())
+}
+
+/// Coordinator settings.
+#[derive(Clone, Debug)]
+pub struct ServiceOptions {
+    /// The run id (a key segment).
+    pub run: String,
+    /// Where checkpoint, artifacts, progress and summary go.
+    pub out: PathBuf,
+    /// Batching and leases.
+    pub dispatch: DispatchParams,
+}
+
+/// The checkpoint file in an output folder.
+pub fn checkpoint_path(out: &Path) -> PathBuf {
+    out.join("checkpoint.json")
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file, fsync, rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ServiceError> {
+    let err = |e: std::io::Error| ServiceError::File {
+        file: path.display().to_string(),
+        why: e.to_string(),
+    };
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(err)?;
+    }
+    let tmp = path.with_extension("tmp");
+    let mut f = std::fs::File::create(&tmp).map_err(err)?;
+    f.write_all(bytes).map_err(err)?;
+    f.sync_all().map_err(err)?;
+    drop(f);
+    std::fs::rename(&tmp, path).map_err(err)
+}
+
+/// Reads a checkpoint written by [`serve`].
+pub fn read_checkpoint(out: &Path) -> Result<Checkpoint, ServiceError> {
+    let path = checkpoint_path(out);
+    let err = |why: String| ServiceError::File {
+        file: path.display().to_string(),
+        why,
+    };
+    let text = std::fs::read_to_string(&path).map_err(|e| err(e.to_string()))?;
+    serde_json::from_str(&text).map_err(|e| err(format!("not a cambrain checkpoint: {e}")))
+}
+
+struct Generation {
+    jobs: BTreeMap<u32, Job>,
+    task_hash: [u8; 32],
+    started: Instant,
+}
+
+struct State {
+    engine: Engine,
+    dispatch: Dispatch,
+    generation: Generation,
+    tasks: BTreeMap<[u8; 32], Vec<u8>>,
+    artifacts: BTreeMap<String, String>,
+    alive: BTreeSet<String>,
+    latest: Progress,
+    rejected: u64,
+    clock: Instant,
+}
+
+impl State {
+    fn now(&self) -> u64 {
+        self.clock.elapsed().as_millis() as u64
+    }
+
+    fn begin_generation(&mut self) {
+        let jobs: BTreeMap<u32, Job> = self.engine.pending().into_iter().map(|j| (j.index as u32, j)).collect();
+        let spec = TaskSpec::of(&self.engine.experiment().spec.brain, self.engine.task());
+        let hash = spec.hash();
+        self.tasks.entry(hash).or_insert_with(|| spec.to_bytes());
+        let cp = self.engine.checkpoint();
+        let key = (cp.module as u32) << 16 | cp.stage as u32;
+        let indices: Vec<u32> = jobs.keys().copied().collect();
+        self.dispatch.start_with(key, cp.generation, &indices);
+        self.generation = Generation {
+            jobs,
+            task_hash: hash,
+            started: Instant::now(),
+        };
+    }
+
+    fn batch_message(&self, run: &str, batch: u64, genomes: &[u32]) -> Vec<u8> {
+        let cp = self.engine.checkpoint();
+        let genomes = genomes
+            .iter()
+            .map(|i| {
+                let j = &self.generation.jobs[i];
+                Genome {
+                    index: *i,
+                    seed: j.seed,
+                    segments: j.chromosome.segments().to_vec(),
+                }
+            })
+            .collect();
+        encode(&Message::Batch(Batch {
+            run: run.to_string(),
+            batch,
+            stage: (cp.module as u32) << 16 | cp.stage as u32,
+            generation: cp.generation,
+            evaluator: EVALUATOR_VERSION.into(),
+            task: self.generation.task_hash,
+            genomes,
+        }))
+    }
+}
+
+/// Runs `engine` to the end over `session`, calling `on_progress` after every
+/// generation; returns the summary.
+pub async fn serve(
+    session: Session,
+    engine: Engine,
+    opts: ServiceOptions,
+    mut on_progress: impl FnMut(&Progress),
+) -> Result<Summary, ServiceError> {
+    let run = opts.run.clone();
+    let _token = session
+        .liveliness()
+        .declare_token(keys::coordinator(&run))
+        .await
+        .map_err(z)?;
+    let live = session
+        .liveliness()
+        .declare_subscriber(keys::workers())
+        .history(true)
+        .await
+        .map_err(z)?;
+    let ready = session
+        .declare_subscriber(format!("cambrain/{run}/ready/*"))
+        .await
+        .map_err(z)?;
+    let fitness = session
+        .declare_subscriber(format!("cambrain/{run}/fitness/*"))
+        .await
+        .map_err(z)?;
+    let task_q = session
+        .declare_queryable(format!("cambrain/{run}/task/*"))
+        .await
+        .map_err(z)?;
+    let status_q = session.declare_queryable(keys::status(&run)).await.map_err(z)?;
+    let artifact_q = session
+        .declare_queryable(format!("cambrain/{run}/artifact/*"))
+        .await
+        .map_err(z)?;
+    let mut st = State {
+        engine,
+        dispatch: Dispatch::new(opts.dispatch),
+        generation: Generation {
+            jobs: BTreeMap::new(),
+            task_hash: [0; 32],
+            started: Instant::now(),
+        },
+        tasks: BTreeMap::new(),
+        artifacts: BTreeMap::new(),
+        alive: BTreeSet::new(),
+        latest: Progress {
+            run: run.clone(),
+            ..Progress::default()
+        },
+        rejected: 0,
+        clock: Instant::now(),
+    };
+    load_artifacts(&opts.out, &mut st.artifacts);
+    st.begin_generation();
+    let mut tick = tokio::time::interval(Duration::from_millis(100));
+    info!(run = %run, out = %opts.out.display(), "coordinator started");
+    loop {
+        tokio::select! {
+            s = live.recv_async() => {
+                let Ok(s) = s else { break };
+                let id = s.key_expr().as_str().rsplit('/').next().unwrap_or_default().to_string();
+                match s.kind() {
+                    SampleKind::Put => { st.alive.insert(id); }
+                    SampleKind::Delete => {
+                        info!(worker = %id, "worker gone: its batches go back to the queue");
+                        st.alive.remove(&id);
+                        st.dispatch.worker_left(&id);
+                    }
+                }
+            }
+            s = ready.recv_async() => {
+                let Ok(s) = s else { break };
+                match decode(&s.payload().to_bytes()) {
+                    Ok(Message::Ready(r)) if r.evaluator == EVALUATOR_VERSION => {
+                        if keys::check_id("worker", &r.worker).is_ok() {
+                            st.dispatch.worker_ready(&r.worker, r.capacity as usize);
+                        } else {
+                            st.rejected += 1;
+                        }
+                    }
+                    Ok(Message::Ready(r)) => {
+                        error!(worker = %r.worker, theirs = %r.evaluator, ours = EVALUATOR_VERSION,
+                            "refusing a worker with another evaluator version: run the same cambrain version everywhere");
+                        st.rejected += 1;
+                    }
+                    Ok(_) => { warn!("not a ready message on a ready key; dropped"); st.rejected += 1; }
+                    Err(e) => { warn!(error = %e, "malformed ready message; dropped"); st.rejected += 1; }
+                }
+            }
+            s = fitness.recv_async() => {
+                let Ok(s) = s else { break };
+                match decode(&s.payload().to_bytes()) {
+                    Ok(Message::Results(r)) if r.run == run => {
+                        match st.dispatch.complete(&r.worker, r.batch, &r.fitness) {
+                            Outcome::Accepted => {
+                                let cp = st.engine.checkpoint();
+                                let (m, stage, g) = (cp.module, cp.stage, cp.generation);
+                                for &(i, f) in &r.fitness {
+                                    st.engine.record(m, stage, g, i as usize, f);
+                                }
+                            }
+                            other => {
+                                warn!(worker = %r.worker, batch = r.batch, outcome = ?other, "result dropped");
+                                st.rejected += 1;
+                            }
+                        }
+                    }
+                    Ok(_) => { warn!("not a result for this run on a fitness key; dropped"); st.rejected += 1; }
+                    Err(e) => { warn!(error = %e, "malformed result; dropped"); st.rejected += 1; }
+                }
+            }
+            q = task_q.recv_async() => {
+                let Ok(q) = q else { break };
+                let want = q.key_expr().as_str().rsplit('/').next().unwrap_or_default().to_string();
+                match st.tasks.iter().find(|(h, _)| hex(h) == want) {
+                    Some((_, bytes)) => { let _ = q.reply(q.key_expr().clone(), bytes.clone()).encoding(Encoding::APPLICATION_JSON).await; }
+                    None => { let _ = q.reply_err(format!("no task {want}")).await; }
+                }
+            }
+            q = status_q.recv_async() => {
+                let Ok(q) = q else { break };
+                let _ = q.reply(q.key_expr().clone(), st.latest.to_json()).encoding(Encoding::APPLICATION_JSON).await;
+            }
+            q = artifact_q.recv_async() => {
+                let Ok(q) = q else { break };
+                let module = q.key_expr().as_str().rsplit('/').next().unwrap_or_default().to_string();
+                match st.artifacts.get(&module) {
+                    Some(json) => { let _ = q.reply(q.key_expr().clone(), json.clone()).encoding(Encoding::APPLICATION_JSON).await; }
+                    None => { let _ = q.reply_err(format!("no finished module {module:?}")).await; }
+                }
+            }
+            _ = tick.tick() => {
+                let now = st.now();
+                for b in st.dispatch.tick(now) {
+                    warn!(batch = b, "lease expired: sending the batch again");
+                }
+            }
+        }
+        if st.engine.generation_complete() {
+            if let Some(summary) = finish_generation(&session, &mut st, &opts, &mut on_progress).await? {
+                return Ok(summary);
+            }
+        }
+        let now = st.now();
+        for a in st.dispatch.assign(now) {
+            let bytes = st.batch_message(&run, a.batch, &a.genomes);
+            if let Err(e) = session
+                .put(keys::batch(&run, &a.worker), bytes)
+                .congestion_control(CongestionControl::Block)
+                .await
+            {
+                warn!(worker = %a.worker, error = %e, "could not send a batch; its lease will bring it back");
+            }
+        }
+    }
+    Err(ServiceError::Zenoh("the session closed before the run finished".into()))
+}
+
+fn load_artifacts(out: &Path, into: &mut BTreeMap<String, String>) {
+    let Ok(dir) = std::fs::read_dir(out.join("artifacts")) else {
+        return;
+    };
+    for e in dir.flatten() {
+        if let Ok(a) = cambrain_eval::artifact::Artifact::load(&e.path()) {
+            into.insert(a.module.clone(), a.to_json());
+        }
+    }
+}
+
+async fn finish_generation(
+    session: &Session,
+    st: &mut State,
+    opts: &ServiceOptions,
+    on_progress: &mut impl FnMut(&Progress),
+) -> Result<Option<Summary>, ServiceError> {
+    let secs = st.generation.started.elapsed().as_secs_f64().max(1e-6);
+    let n = st.generation.jobs.len() as f64;
+    let adv = st.engine.advance();
+    let (report, artifact, summary) = match adv {
+        Advance::Generation(r) => (r, None, None),
+        Advance::Module(r, a) => (r, Some(a), None),
+        Advance::Finished(r, a, s) => (r, Some(a), Some(s)),
+    };
+    if let Some(a) = &artifact {
+        let path = a.save(&opts.out.join("artifacts")).map_err(|e| ServiceError::File {
+            file: opts.out.display().to_string(),
+            why: e.to_string(),
+        })?;
+        info!(module = %a.module, path = %path.display(), "module finished");
+        let json = a.to_json();
+        let _ = session
+            .put(keys::artifact(&opts.run, &a.module), json.clone())
+            .encoding(Encoding::APPLICATION_JSON)
+            .await;
+        st.artifacts.insert(a.module.clone(), json);
+    }
+    let cp = serde_json::to_vec_pretty(st.engine.checkpoint()).expect("checkpoints serialise");
+    write_atomic(&checkpoint_path(&opts.out), &cp)?;
+    st.latest = Progress {
+        run: opts.run.clone(),
+        module: report.module.clone(),
+        stage: report.stage as u32,
+        stage_name: report.stage_name.clone(),
+        generation: report.generation,
+        best: report.best,
+        mean: report.mean,
+        evaluations: report.evaluations,
+        evaluations_per_s: n / secs,
+        workers: st.alive.len() as u32,
+        spot_check_failures: 0,
+        rejected_messages: st.rejected + st.dispatch.rejected,
+    };
+    let line = st.latest.to_json();
+    let _ = session
+        .put(keys::progress(&opts.run), line.clone())
+        .encoding(Encoding::APPLICATION_JSON)
+        .congestion_control(CongestionControl::Drop)
+        .await;
+    let log = opts.out.join("progress.jsonl");
+    let appended = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&log)
+        .and_then(|mut f| writeln!(f, "{line}"));
+    if let Err(e) = appended {
+        warn!(file = %log.display(), error = %e, "could not append progress");
+    }
+    on_progress(&st.latest);
+    if let Some(s) = summary {
+        let json = serde_json::to_vec_pretty(&s).expect("summaries serialise");
+        write_atomic(&opts.out.join("summary.json"), &json)?;
+        return Ok(Some(s));
+    }
+    st.begin_generation();
+    Ok(None)
+}
+
+/// A zenoh router configuration for the coordinator: listen on `endpoints`,
+/// multicast scouting off, a 3 s lease.
+pub fn router_config(endpoints: &[String]) -> Result<zenoh::Config, ServiceError> {
+    let mut c = zenoh::Config::default();
+    let set = |c: &mut zenoh::Config, k: &str, v: String| {
+        c.insert_json5(k, &v)
+            .map_err(|e| ServiceError::Zenoh(format!("config {k}: {e}")))
+    };
+    set(&mut c, "mode", "\"router\"".into())?;
+    set(
+        &mut c,
+        "listen/endpoints",
+        serde_json::to_string(endpoints).expect("strings"),
+    )?;
+    set(&mut c, "scouting/multicast/enabled", "false".into())?;
+    set(&mut c, "transport/link/tx/lease", "3000".into())?;
+    Ok(c)
+}

@@ -54,7 +54,10 @@ pub enum Outcome {
     Accepted,
     /// The batch was already done (a straggler copy, or a resend): dropped.
     Duplicate,
-    /// Not a batch of this generation: dropped.
+    /// A batch of an earlier generation (a straggler copy answered late):
+    /// dropped, and not an error.
+    Stale,
+    /// Not a batch this dispatcher ever made: dropped.
     Unknown,
     /// The fitness list does not match the batch's genomes: dropped.
     Mismatch(String),
@@ -78,6 +81,8 @@ pub struct Dispatch {
     fitness: BTreeMap<u32, f64>,
     workers: BTreeMap<String, Worker>,
     next_id: u64,
+    /// The first batch id of the current generation.
+    first_id: u64,
     /// Results dropped as duplicates, unknown or malformed, over the run.
     pub rejected: u64,
 }
@@ -108,6 +113,7 @@ impl Dispatch {
         for w in self.workers.values_mut() {
             w.holding.clear();
         }
+        self.first_id = self.next_id;
         let size = self.params.batch_size.max(1);
         for chunk in genomes.chunks(size) {
             let id = self.next_id;
@@ -204,6 +210,9 @@ impl Dispatch {
             w.holding.remove(&batch);
         }
         let Some(genomes) = self.batches.get(&batch) else {
+            if batch < self.first_id {
+                return Outcome::Stale;
+            }
             self.rejected += 1;
             return Outcome::Unknown;
         };

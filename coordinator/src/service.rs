@@ -19,7 +19,7 @@ use cambrain_protocol::report::Progress;
 use cambrain_protocol::{decode, encode, hex, keys, Batch, Genome, Message};
 use thiserror::Error;
 use tokio::time::Instant;
-use tracing::{error, info, warn};
+use tracing::{debug, error, info, warn};
 use zenoh::bytes::Encoding;
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
@@ -260,10 +260,10 @@ pub async fn serve(
                                     st.engine.record(m, stage, g, i as usize, f);
                                 }
                             }
-                            other => {
-                                warn!(worker = %r.worker, batch = r.batch, outcome = ?other, "result dropped");
-                                st.rejected += 1;
+                            Outcome::Stale | Outcome::Duplicate => {
+                                debug!(worker = %r.worker, batch = r.batch, "late copy of a finished batch; dropped");
                             }
+                            other => warn!(worker = %r.worker, batch = r.batch, outcome = ?other, "result dropped"),
                         }
                     }
                     Ok(_) => { warn!("not a result for this run on a fitness key; dropped"); st.rejected += 1; }

@@ -1,0 +1,229 @@
+//! The distributed evolution as users run it: real processes, real zenoh
+//! sessions on loopback, multicast off. Every wait is for an event (a file,
+//! a line of progress, an exit) with a deadline.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use cambrain_tests::{cambrain_bin, scratch};
+
+/// A small experiment that runs for a few seconds: enough generations to
+/// kill something in the middle.
+fn experiment(dir: &Path, generations: u32) -> PathBuf {
+    let text = format!(
+        r#"
+name = "e2e"
+seed = 11
+[brain]
+dims = [12, 12, 1]
+[ga]
+population = 10
+[[module]]
+name = "avoid_obstacle"
+inputs = "ir"
+fitness = "avoid_obstacle"
+[[module.stage]]
+name = "straight"
+world = "corridor-straight.world"
+start = {{ kind = "fixed", poses = [[500, 860, 90]], jitter_mm = 10, jitter_deg = 15 }}
+steps = 150
+trials = 1
+target = 2.0
+max_generations = {generations}
+[[module]]
+name = "follow_light"
+inputs = "light"
+fitness = "follow_light"
+[[module.stage]]
+name = "lamp ahead"
+world = "lamp-ahead.world"
+start = {{ kind = "fixed", poses = [[500, 430, 90]], jitter_mm = 30, jitter_deg = 20 }}
+steps = 150
+trials = 1
+target = 2.0
+max_generations = {generations}
+"#
+    );
+    let p = dir.join("e2e.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn spawn(args: &[&str]) -> Child {
+    Command::new(cambrain_bin())
+        .args(args)
+        .env("RUST_LOG", "error")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("starting cambrain")
+}
+
+fn wait_until(what: &str, deadline: Duration, mut done: impl FnMut() -> bool) {
+    let start = Instant::now();
+    while !done() {
+        assert!(start.elapsed() < deadline, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn wait_exit(child: &mut Child, deadline: Duration) -> bool {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status.success();
+        }
+        if start.elapsed() > deadline {
+            let _ = child.kill();
+            panic!("process did not finish in {deadline:?}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn progress_lines(out: &Path) -> usize {
+    std::fs::read_to_string(out.join("progress.jsonl"))
+        .map(|s| s.lines().count())
+        .unwrap_or(0)
+}
+
+fn summary(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+/// The reference: one process, one worker.
+fn reference(dir: &Path, exp: &Path) -> serde_json::Value {
+    let out = dir.join("ref");
+    let mut c = spawn(&[
+        "run",
+        "--workers",
+        "1",
+        "--experiment",
+        exp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(wait_exit(&mut c, Duration::from_secs(240)), "the reference run failed");
+    summary(&out)
+}
+
+#[test]
+fn one_and_three_workers_give_the_same_summary() {
+    let dir = scratch("e2e-workers");
+    let exp = experiment(&dir, 3);
+    let one = reference(&dir, &exp);
+    let out = dir.join("three");
+    let mut c = spawn(&[
+        "run",
+        "--workers",
+        "3",
+        "--experiment",
+        exp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(wait_exit(&mut c, Duration::from_secs(240)));
+    assert_eq!(summary(&out), one);
+    assert_eq!(one["evaluations"], 10 * 3 * 2);
+    assert!(one["modules"]["avoid_obstacle"]["champion_hash"].is_string());
+    assert_eq!(std::fs::read_dir(out.join("artifacts")).unwrap().count(), 2);
+}
+
+#[test]
+fn a_coordinator_and_three_worker_processes_finish_the_run_despite_a_killed_worker() {
+    let dir = scratch("e2e-kill-worker");
+    let exp = experiment(&dir, 20);
+    let want = reference(&dir, &exp);
+    let out = dir.join("run");
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let mut coord = spawn(&[
+        "coordinator",
+        "--listen",
+        &ep,
+        "--experiment",
+        exp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let mut workers: Vec<Child> = (0..3)
+        .map(|k| spawn(&["worker", "--connect", &ep, "--threads", "1", "--id", &format!("w{k}")]))
+        .collect();
+    // Mid-run: kill one worker hard, start another.
+    wait_until("a few generations", Duration::from_secs(120), || {
+        progress_lines(&out) >= 4
+    });
+    workers[0].kill().unwrap();
+    let _ = workers[0].wait();
+    workers.push(spawn(&["worker", "--connect", &ep, "--threads", "1", "--id", "late"]));
+    assert!(
+        wait_exit(&mut coord, Duration::from_secs(240)),
+        "the coordinator failed"
+    );
+    for w in &mut workers {
+        let _ = w.kill();
+        let _ = w.wait();
+    }
+    assert_eq!(summary(&out), want);
+}
+
+#[test]
+fn a_coordinator_killed_mid_run_resumes_to_the_same_summary() {
+    let dir = scratch("e2e-resume");
+    let exp = experiment(&dir, 20);
+    let want = reference(&dir, &exp);
+    let out = dir.join("run");
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let coord_args = |resume: bool| {
+        let mut a = vec![
+            "coordinator",
+            "--listen",
+            &ep,
+            "--experiment",
+            exp.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .into_iter()
+        .map(String::from)
+        .collect::<Vec<_>>();
+        if resume {
+            a.push("--resume".into());
+        }
+        a
+    };
+    let args: Vec<String> = coord_args(false);
+    let mut coord = spawn(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let mut workers: Vec<Child> = (0..2)
+        .map(|k| spawn(&["worker", "--connect", &ep, "--threads", "1", "--id", &format!("r{k}")]))
+        .collect();
+    wait_until("a few generations", Duration::from_secs(120), || {
+        progress_lines(&out) >= 5
+    });
+    coord.kill().unwrap();
+    let _ = coord.wait();
+    assert!(!out.join("summary.json").exists());
+    // Without --resume the existing checkpoint is refused, not overwritten.
+    let refused = Command::new(cambrain_bin()).args(&args).output().unwrap();
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("--resume"));
+    let args = coord_args(true);
+    let mut coord = spawn(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(
+        wait_exit(&mut coord, Duration::from_secs(240)),
+        "the resumed coordinator failed"
+    );
+    for w in &mut workers {
+        let _ = w.kill();
+        let _ = w.wait();
+    }
+    assert_eq!(summary(&out), want);
+}

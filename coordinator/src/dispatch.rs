@@ -400,15 +400,16 @@ mod tests {
         d.start_generation(0, 0, 4);
         let old = d.assign(0);
         d.start_generation(0, 1, 4);
-        // A result of the previous generation's batch is unknown now.
-        assert_eq!(d.complete("a", old[0].batch, &fit(&old[0].genomes)), Outcome::Unknown);
+        // A result of the previous generation's batch is stale now (dropped,
+        // not counted as an error); an id never made is unknown.
+        assert_eq!(d.complete("a", old[0].batch, &fit(&old[0].genomes)), Outcome::Stale);
         assert_eq!(d.complete("a", 9999, &[]), Outcome::Unknown);
         let now = d.assign(0);
         assert!(matches!(
             d.complete("a", now[0].batch, &[(77, 1.0)]),
             Outcome::Mismatch(_)
         ));
-        assert_eq!(d.rejected, 3);
+        assert_eq!(d.rejected, 2);
         // The mismatched batch is sent again and the generation still finishes.
         run_all(&mut d, 1);
         assert!(!d.finished(), "the second batch is still out");

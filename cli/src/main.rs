@@ -44,6 +44,10 @@ enum Command {
     Coordinator(run::Coordinator),
     /// Evaluate batches for a coordinator on this or another machine.
     Worker(run::Worker),
+    /// Print a running coordinator's latest progress (JSON).
+    Status(run::Observe),
+    /// Follow a running coordinator's progress, a line per generation.
+    Watch(run::Observe),
     /// Khepera Simulator worlds: show one, with the sensor readings at a pose.
     #[command(subcommand)]
     World(world::Command),
@@ -67,6 +71,8 @@ fn main() -> ExitCode {
         Command::Run(a) => run::run(a),
         Command::Coordinator(a) => run::coordinator(a),
         Command::Worker(a) => run::worker(a),
+        Command::Status(a) => run::status(a),
+        Command::Watch(a) => run::watch(a),
         Command::World(c) => world::run(c),
         Command::Brain(c) => brain::run(c),
         Command::Module(c) => module::run(c),

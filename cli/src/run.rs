@@ -285,3 +285,74 @@ async fn find_run(session: &zenoh::Session) -> Result<String> {
         tokio::time::sleep(std::time::Duration::from_millis(500)).await;
     }
 }
+
+/// `cambrain status` and `cambrain watch`: a running coordinator's progress.
+#[derive(ClapArgs, Debug)]
+pub struct Observe {
+    /// The coordinator's (or a router's) endpoint.
+    #[arg(short = 'e', long, default_value = "tcp/127.0.0.1:7447")]
+    connect: Vec<String>,
+    /// The run (default: the first coordinator found).
+    #[arg(long)]
+    run: Option<String>,
+}
+
+async fn observer(args: &Observe) -> Result<(zenoh::Session, String)> {
+    let session = zenoh::open(cambrain_worker::client_config(&args.connect)?)
+        .await
+        .map_err(|e| anyhow::anyhow!("connecting to {:?}: {e}", args.connect))?;
+    let run = match &args.run {
+        Some(r) => r.clone(),
+        None => tokio::time::timeout(std::time::Duration::from_secs(10), find_run(&session))
+            .await
+            .map_err(|_| anyhow::anyhow!("no coordinator found at {:?} within 10 s", args.connect))??,
+    };
+    Ok((session, run))
+}
+
+/// Prints the latest progress snapshot of a running coordinator as JSON.
+pub fn status(args: Observe) -> Result<()> {
+    runtime()?.block_on(async move {
+        let (session, run) = observer(&args).await?;
+        let replies = session
+            .get(cambrain_protocol::keys::status(&run))
+            .timeout(std::time::Duration::from_secs(10))
+            .await
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        while let Ok(reply) = replies.recv_async().await {
+            if let Ok(sample) = reply.result() {
+                println!("{}", String::from_utf8_lossy(&sample.payload().to_bytes()));
+                let _ = session.close().await;
+                return Ok(());
+            }
+        }
+        bail!("the coordinator of run {run} did not answer")
+    })
+}
+
+/// Follows a running coordinator's progress, a line per generation, until
+/// interrupted.
+pub fn watch(args: Observe) -> Result<()> {
+    runtime()?.block_on(async move {
+        let (session, run) = observer(&args).await?;
+        let sub = session
+            .declare_subscriber(cambrain_protocol::keys::progress(&run))
+            .await
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        eprintln!("watching run {run} (Ctrl-C to stop)");
+        loop {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => break,
+                s = sub.recv_async() => {
+                    let Ok(s) = s else { break };
+                    match serde_json::from_slice::<Progress>(&s.payload().to_bytes()) {
+                        Ok(p) => print_progress(&p),
+                        Err(e) => tracing::warn!(error = %e, "unreadable progress message"),
+                    }
+                }
+            }
+        }
+        let _ = session.close().await;
+        Ok(())
+    })
+}

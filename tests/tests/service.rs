@@ -227,3 +227,49 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_summary() {
     }
     assert_eq!(summary(&out), want);
 }
+
+#[test]
+fn status_answers_with_the_latest_progress_while_the_run_goes_on() {
+    let dir = scratch("e2e-status");
+    let exp = experiment(&dir, 40);
+    let out = dir.join("run");
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let mut coord = spawn(&[
+        "coordinator",
+        "--listen",
+        &ep,
+        "--experiment",
+        exp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let mut worker = spawn(&["worker", "--connect", &ep, "--threads", "1", "--id", "s0"]);
+    wait_until("two generations", Duration::from_secs(120), || {
+        progress_lines(&out) >= 2
+    });
+    let status = Command::new(cambrain_bin())
+        .args(["status", "--connect", &ep])
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&status.stdout).unwrap();
+    assert_eq!(v["run"], "e2e-11");
+    assert!(v["evaluations"].as_u64().unwrap() >= 20, "{v}");
+    for key in [
+        "module",
+        "stage",
+        "generation",
+        "best",
+        "mean",
+        "evaluations_per_s",
+        "workers",
+        "spot_check_failures",
+        "rejected_messages",
+    ] {
+        assert!(v.get(key).is_some(), "no {key} in {v}");
+    }
+    for c in [&mut coord, &mut worker] {
+        let _ = c.kill();
+        let _ = c.wait();
+    }
+}

@@ -80,17 +80,18 @@ pub struct FastNet {
     thresholds: Vec<u32>,
     codi: bool,
     masks: Vec<Masks>,
-    /// Words holding at least one compiled cell; the others stay silent.
-    live: Vec<usize>,
+    /// Whether each word holds at least one compiled cell; the others stay
+    /// silent.
+    live: Vec<bool>,
     neurons_of: Vec<Neurons>,
-    /// What arrived in each slot, `[slot][word]`: value 1 (any non-zero
+    /// What arrived in each slot, `[word][slot]`: value 1 (any non-zero
     /// value in `paper`), and value 2 (`codi` only).
-    s1: Vec<u64>,
-    s2: Vec<u64>,
-    /// Outgoing values before the kick, `[slot][pad + word + pad]`; the
+    s1: Vec<[u64; SLOTS]>,
+    s2: Vec<[u64; SLOTS]>,
+    /// Outgoing values before the kick, `[pad + word + pad][slot]`; the
     /// padding words stay zero, so the kick needs no bounds tests.
-    out1: Vec<u64>,
-    out2: Vec<u64>,
+    out1: Vec<[u64; SLOTS]>,
+    out2: Vec<[u64; SLOTS]>,
     pad: usize,
     /// Per slot: word offset and bit offset of the kick (`slot` even: towards
     /// higher indices, odd: lower; E, N, T are +, W, S, B are -).
@@ -115,27 +116,21 @@ fn add<const B: usize>(a: &mut [u64; MAX_BITS], mut carry: u64, from: usize) {
     }
 }
 
-/// The planes of one step, borrowed apart so the word loop can use them all.
-struct Planes<'a> {
-    s1: &'a [u64],
-    s2: &'a [u64],
-    out1: &'a mut [u64],
-    out2: &'a mut [u64],
-    words: usize,
-    /// Row length of `out1`/`out2` and where word 0 sits in a row.
-    stride: usize,
-    pad: usize,
-}
-
 /// Phase 1 and the outgoing values of word `k`, for `NS` slots and `B`-bit
 /// counters.
 #[inline(always)]
 // The slot loops index several parallel per-slot arrays at once.
 #[allow(clippy::needless_range_loop)]
-fn word<const NS: usize, const CODI: bool, const B: usize>(m: &Masks, c: &mut Neurons, p: &mut Planes, k: usize) {
-    let w = p.words;
-    let s: [u64; NS] = std::array::from_fn(|j| p.s1[j * w + k]);
-    let t: [u64; NS] = std::array::from_fn(|j| if CODI { p.s2[j * w + k] } else { 0 });
+fn word<const NS: usize, const CODI: bool, const B: usize>(
+    m: &Masks,
+    c: &mut Neurons,
+    s1: &[u64; SLOTS],
+    s2: &[u64; SLOTS],
+    out1: &mut [u64; SLOTS],
+    out2: &mut [u64; SLOTS],
+) {
+    let s: [u64; NS] = std::array::from_fn(|j| s1[j]);
+    let t: [u64; NS] = std::array::from_fn(|j| if CODI { s2[j] } else { 0 });
     let mut heard = if CODI { m.gain } else { 0 };
     for ((s, t), rn) in s.iter().zip(&t).zip(&m.recv_neuron) {
         heard |= (s | t) & rn;
@@ -178,14 +173,13 @@ fn word<const NS: usize, const CODI: bool, const B: usize>(m: &Masks, c: &mut Ne
     // Axon, neuron and dendrite bits are at cells of different types.
     let act = wire | fire | c.input_fire | (ge1 & !ge2);
     for j in 0..NS {
-        let at = j * p.stride + p.pad + k;
         let o = act & m.emit[j];
         if CODI {
             // A blank cell passes on what arrived (values 0 or 1).
-            p.out1[at] = o | (s[j] & m.recv_blank[j]);
-            p.out2[at] = ge2 & m.emit_dend[j];
+            out1[j] = o | (s[j] & m.recv_blank[j]);
+            out2[j] = ge2 & m.emit_dend[j];
         } else {
-            p.out1[at] = o;
+            out1[j] = o;
         }
     }
 }
@@ -194,23 +188,25 @@ fn word<const NS: usize, const CODI: bool, const B: usize>(m: &Masks, c: &mut Ne
 /// wrote into slot `j`. `(x << 1) << (63 - r)` is `x << (64 - r)` for `r` in
 /// `1..=63` and 0 for `r = 0`, so no shift amount needs a test.
 #[inline(always)]
-fn kick<const NS: usize>(s: &mut [u64], out: &[u64], shifts: &[(usize, u32); SLOTS], words: usize, pad: usize) {
-    let stride = words + 2 * pad;
-    // Where word 0's source words start in each slot's row.
-    let base: [usize; NS] = std::array::from_fn(|j| {
-        let q = shifts[j].0;
-        j * stride + if j % 2 == 0 { pad + q } else { pad - q - 1 }
-    });
-    let r: [u32; NS] = std::array::from_fn(|j| shifts[j].1);
-    let out = &out[..NS * stride];
-    let s = &mut s[..NS * words];
-    for w in 0..words {
-        for j in 0..NS {
-            let (lo, hi) = (out[base[j] + w], out[base[j] + w + 1]);
-            s[j * words + w] = if j % 2 == 0 {
-                lo >> r[j] | (hi << 1) << (63 - r[j])
+fn kick<const NS: usize>(
+    s: &mut [[u64; SLOTS]],
+    out: &[[u64; SLOTS]],
+    shifts: &[(usize, u32); SLOTS],
+    words: usize,
+    pad: usize,
+) {
+    let s = &mut s[..words];
+    for j in 0..NS {
+        let (q, r) = shifts[j];
+        // Even slots take from higher indices (word w + q and the next one),
+        // odd slots from lower (word w - q and the one before).
+        let start = if j % 2 == 0 { pad + q } else { pad - q - 1 };
+        let (a, b) = (&out[start..start + words], &out[start + 1..start + 1 + words]);
+        for ((d, x), y) in s.iter_mut().zip(a).zip(b) {
+            d[j] = if j % 2 == 0 {
+                x[j] >> r | (y[j] << 1) << (63 - r)
             } else {
-                hi << r[j] | (lo >> 1) >> (63 - r[j])
+                y[j] << r | (x[j] >> 1) >> (63 - r)
             };
         }
     }
@@ -387,8 +383,8 @@ impl FastNet {
                 }
             }
         }
-        let live: Vec<usize> = (0..words)
-            .filter(|&w| (0..64).any(|k| w * 64 + k < n && keep[w * 64 + k]))
+        let live: Vec<bool> = (0..words)
+            .map(|w| (0..64).any(|k| w * 64 + k < n && keep[w * 64 + k]))
             .collect();
         for m in &mut masks {
             m.recv_wire = std::array::from_fn(|j| m.recv_axon[j] | m.recv_dend[j]);
@@ -404,10 +400,10 @@ impl FastNet {
             masks,
             live,
             neurons_of: vec![Neurons::default(); words],
-            s1: vec![0; words * SLOTS],
-            s2: vec![0; words * SLOTS],
-            out1: vec![0; (words + 2 * pad) * SLOTS],
-            out2: vec![0; (words + 2 * pad) * SLOTS],
+            s1: vec![[0; SLOTS]; words],
+            s2: vec![[0; SLOTS]; words],
+            out1: vec![[0; SLOTS]; words + 2 * pad],
+            out2: vec![[0; SLOTS]; words + 2 * pad],
             pad,
             shifts,
             inputs: grown.io.inputs.iter().map(|&i| bit(i)).collect(),
@@ -435,17 +431,16 @@ impl FastNet {
 
     fn step_with<const NS: usize, const CODI: bool, const B: usize>(&mut self) {
         let (words, pad) = (self.words, self.pad);
-        let mut p = Planes {
-            s1: &self.s1,
-            s2: &self.s2,
-            out1: &mut self.out1,
-            out2: &mut self.out2,
-            words,
-            stride: words + 2 * pad,
-            pad,
-        };
-        for &k in &self.live {
-            word::<NS, CODI, B>(&self.masks[k], &mut self.neurons_of[k], &mut p, k);
+        let out1 = &mut self.out1[pad..pad + words];
+        let out2 = &mut self.out2[pad..pad + words];
+        let cells = self.masks.iter().zip(&self.live).zip(self.neurons_of.iter_mut());
+        let planes = self.s1.iter().zip(&self.s2).zip(out1.iter_mut().zip(out2.iter_mut()));
+        for (((m, &live), c), ((s1, s2), (o1, o2))) in cells.zip(planes) {
+            // A word without compiled cells writes nothing, ever (its out
+            // planes stay 0 from the start).
+            if live {
+                word::<NS, CODI, B>(m, c, s1, s2, o1, o2);
+            }
         }
         kick::<NS>(&mut self.s1, &self.out1, &self.shifts, words, pad);
         if CODI {
@@ -459,8 +454,8 @@ impl Network for FastNet {
         for c in &mut self.neurons_of {
             *c = Neurons::default();
         }
-        self.s1.fill(0);
-        self.s2.fill(0);
+        self.s1.fill([0; SLOTS]);
+        self.s2.fill([0; SLOTS]);
         for (i, &v) in init.iter().enumerate().take(self.n) {
             let (w, b) = bit(i);
             if self.masks[w].neurons & b != 0 {
@@ -555,20 +550,16 @@ mod tests {
             (128, 0, vec![2]),
         ] {
             let (words, pad) = (3, 3);
-            let stride = words + 2 * pad;
-            let mut out = vec![0u64; stride * SLOTS];
+            let mut out = vec![[0u64; SLOTS]; words + 2 * pad];
             for (w, v) in plane(&[70, 130], words).into_iter().enumerate() {
-                out[slot * stride + pad + w] = v;
+                out[pad + w][slot] = v;
             }
             let mut shifts = [(0usize, 0u32); SLOTS];
             shifts[slot] = (off / 64, (off % 64) as u32);
-            let mut s = vec![!0u64; words * SLOTS];
+            let mut s = vec![[!0u64; SLOTS]; words];
             kick::<2>(&mut s, &out, &shifts, words, pad);
-            assert_eq!(
-                ones(&s[slot * words..(slot + 1) * words]),
-                want,
-                "offset {off} slot {slot}"
-            );
+            let got: Vec<u64> = s.iter().map(|x| x[slot]).collect();
+            assert_eq!(ones(&got), want, "offset {off} slot {slot}");
         }
     }
 

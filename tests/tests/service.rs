@@ -90,6 +90,30 @@ fn wait_exit(child: &mut Child, deadline: Duration) -> bool {
     }
 }
 
+/// `n` worker processes with one thread each, ids `<prefix>0`, `<prefix>1`, ...
+fn spawn_workers(ep: &str, n: usize, prefix: &str) -> Vec<Child> {
+    (0..n)
+        .map(|k| {
+            spawn(&[
+                "worker",
+                "--connect",
+                ep,
+                "--threads",
+                "1",
+                "--id",
+                &format!("{prefix}{k}"),
+            ])
+        })
+        .collect()
+}
+
+fn stop_all(children: &mut [Child]) {
+    for c in children {
+        let _ = c.kill();
+        let _ = c.wait();
+    }
+}
+
 fn progress_lines(out: &Path) -> usize {
     std::fs::read_to_string(out.join("progress.jsonl"))
         .map(|s| s.lines().count())
@@ -154,9 +178,7 @@ fn a_coordinator_and_three_worker_processes_finish_the_run_despite_a_killed_work
         "--out",
         out.to_str().unwrap(),
     ]);
-    let mut workers: Vec<Child> = (0..3)
-        .map(|k| spawn(&["worker", "--connect", &ep, "--threads", "1", "--id", &format!("w{k}")]))
-        .collect();
+    let mut workers = spawn_workers(&ep, 3, "w");
     // Mid-run: kill one worker hard, start another.
     wait_until("a few generations", Duration::from_secs(120), || {
         progress_lines(&out) >= 4
@@ -168,10 +190,7 @@ fn a_coordinator_and_three_worker_processes_finish_the_run_despite_a_killed_work
         wait_exit(&mut coord, Duration::from_secs(240)),
         "the coordinator failed"
     );
-    for w in &mut workers {
-        let _ = w.kill();
-        let _ = w.wait();
-    }
+    stop_all(&mut workers);
     assert_eq!(summary(&out), want);
 }
 
@@ -202,9 +221,7 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_summary() {
     };
     let args: Vec<String> = coord_args(false);
     let mut coord = spawn(&args.iter().map(String::as_str).collect::<Vec<_>>());
-    let mut workers: Vec<Child> = (0..2)
-        .map(|k| spawn(&["worker", "--connect", &ep, "--threads", "1", "--id", &format!("r{k}")]))
-        .collect();
+    let mut workers = spawn_workers(&ep, 2, "r");
     wait_until("a few generations", Duration::from_secs(120), || {
         progress_lines(&out) >= 5
     });
@@ -221,10 +238,7 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_summary() {
         wait_exit(&mut coord, Duration::from_secs(240)),
         "the resumed coordinator failed"
     );
-    for w in &mut workers {
-        let _ = w.kill();
-        let _ = w.wait();
-    }
+    stop_all(&mut workers);
     assert_eq!(summary(&out), want);
 }
 
@@ -234,7 +248,7 @@ fn status_answers_with_the_latest_progress_while_the_run_goes_on() {
     let exp = experiment(&dir, 40);
     let out = dir.join("run");
     let ep = format!("tcp/127.0.0.1:{}", free_port());
-    let mut coord = spawn(&[
+    let coord = spawn(&[
         "coordinator",
         "--listen",
         &ep,
@@ -243,7 +257,7 @@ fn status_answers_with_the_latest_progress_while_the_run_goes_on() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    let mut worker = spawn(&["worker", "--connect", &ep, "--threads", "1", "--id", "s0"]);
+    let mut workers = spawn_workers(&ep, 1, "s");
     wait_until("two generations", Duration::from_secs(120), || {
         progress_lines(&out) >= 2
     });
@@ -268,8 +282,6 @@ fn status_answers_with_the_latest_progress_while_the_run_goes_on() {
     ] {
         assert!(v.get(key).is_some(), "no {key} in {v}");
     }
-    for c in [&mut coord, &mut worker] {
-        let _ = c.kill();
-        let _ = c.wait();
-    }
+    workers.push(coord);
+    stop_all(&mut workers);
 }

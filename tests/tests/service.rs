@@ -285,3 +285,76 @@ fn status_answers_with_the_latest_progress_while_the_run_goes_on() {
     workers.push(coord);
     stop_all(&mut workers);
 }
+
+/// Puts `bytes` on `key` from a client session of our own.
+async fn inject(ep: &str, messages: &[(String, Vec<u8>)]) {
+    let mut c = zenoh::Config::default();
+    c.insert_json5("mode", "\"client\"").unwrap();
+    c.insert_json5("connect/endpoints", &format!("[\"{ep}\"]")).unwrap();
+    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
+    let s = zenoh::open(c).await.unwrap();
+    for (key, bytes) in messages {
+        s.put(key, bytes.clone()).await.unwrap();
+    }
+    // Let the puts leave before the session closes.
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    s.close().await.unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_messages_are_counted_and_change_nothing() {
+    use cambrain_protocol::{encode, Message, Results};
+    let dir = scratch("e2e-bad");
+    let exp = experiment(&dir, 20);
+    let want = tokio::task::block_in_place(|| reference(&dir, &exp));
+    let out = dir.join("run");
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let mut coord = spawn(&[
+        "coordinator",
+        "--listen",
+        &ep,
+        "--experiment",
+        exp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let mut workers = spawn_workers(&ep, 2, "b");
+    tokio::task::block_in_place(|| {
+        wait_until("a few generations", Duration::from_secs(120), || {
+            progress_lines(&out) >= 3
+        })
+    });
+    let mut wrong_version = vec![7u8];
+    wrong_version.extend(
+        encode(&Message::Ready(cambrain_protocol::Ready {
+            worker: "x".into(),
+            capacity: 1,
+            evaluator: "y".into(),
+        }))[1..]
+            .iter(),
+    );
+    let unknown = encode(&Message::Results(Results {
+        run: "e2e-11".into(),
+        batch: 1 << 40,
+        stage: 0,
+        generation: 0,
+        worker: "evil".into(),
+        fitness: vec![(0, 1.0)],
+    }));
+    let bad = vec![
+        ("cambrain/e2e-11/fitness/evil".to_string(), vec![0xff, 0x00, 0x13]),
+        ("cambrain/e2e-11/fitness/evil".to_string(), wrong_version.clone()),
+        ("cambrain/e2e-11/fitness/evil".to_string(), unknown),
+        ("cambrain/e2e-11/ready/evil".to_string(), vec![1, 2, 3, 4, 5]),
+        ("cambrain/e2e-11/ready/evil".to_string(), wrong_version),
+        ("cambrain/e2e-11/batch/b0".to_string(), vec![0xde, 0xad]),
+    ];
+    inject(&ep, &bad).await;
+    let ok = tokio::task::block_in_place(|| wait_exit(&mut coord, Duration::from_secs(240)));
+    assert!(ok, "the coordinator failed");
+    stop_all(&mut workers);
+    assert_eq!(summary(&out), want, "bad messages changed the run");
+    let last = std::fs::read_to_string(out.join("progress.jsonl")).unwrap();
+    let last: serde_json::Value = serde_json::from_str(last.lines().last().unwrap()).unwrap();
+    assert!(last["rejected_messages"].as_u64().unwrap() >= 5, "{last}");
+}

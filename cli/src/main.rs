@@ -48,6 +48,9 @@ enum Command {
     Status(run::Observe),
     /// Follow a running coordinator's progress, a line per generation.
     Watch(run::Observe),
+    /// Finished behaviour modules: list them, print one.
+    #[command(subcommand)]
+    Artifacts(run::Artifacts),
     /// Khepera Simulator worlds: show one, with the sensor readings at a pose.
     #[command(subcommand)]
     World(world::Command),
@@ -73,6 +76,7 @@ fn main() -> ExitCode {
         Command::Worker(a) => run::worker(a),
         Command::Status(a) => run::status(a),
         Command::Watch(a) => run::watch(a),
+        Command::Artifacts(c) => run::artifacts(c),
         Command::World(c) => world::run(c),
         Command::Brain(c) => brain::run(c),
         Command::Module(c) => module::run(c),

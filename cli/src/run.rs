@@ -356,3 +356,102 @@ pub fn watch(args: Observe) -> Result<()> {
         Ok(())
     })
 }
+
+/// `cambrain artifacts ...`: finished behaviour modules.
+#[derive(clap::Subcommand, Debug)]
+pub enum Artifacts {
+    /// List the artifacts under the output folders (`out/*/artifacts/`).
+    List {
+        /// Where runs write their output.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+    },
+    /// Print a module's artifact (JSON): from a running coordinator with
+    /// --connect, else the newest matching file under --out.
+    Get {
+        /// The module, e.g. avoid_obstacle.
+        module: String,
+        /// Only this run.
+        #[arg(long)]
+        run: Option<String>,
+        /// Where runs write their output.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Ask the coordinator at this endpoint instead of reading files.
+        #[arg(short = 'e', long)]
+        connect: Vec<String>,
+    },
+}
+
+fn artifact_files(out: &Path) -> Vec<(PathBuf, cambrain_eval::artifact::Artifact)> {
+    let mut found = Vec::new();
+    for run in std::fs::read_dir(out).into_iter().flatten().flatten() {
+        for f in std::fs::read_dir(run.path().join("artifacts"))
+            .into_iter()
+            .flatten()
+            .flatten()
+        {
+            match cambrain_eval::artifact::Artifact::load(&f.path()) {
+                Ok(a) => found.push((f.path(), a)),
+                Err(e) => tracing::warn!(error = %e, "skipping a file that is not an artifact"),
+            }
+        }
+    }
+    found.sort_by(|a, b| a.0.cmp(&b.0));
+    found
+}
+
+pub fn artifacts(cmd: Artifacts) -> Result<()> {
+    match cmd {
+        Artifacts::List { out } => {
+            let found = artifact_files(&out);
+            if found.is_empty() {
+                eprintln!("no artifacts under {}/*/artifacts/", out.display());
+            }
+            for (path, a) in found {
+                let stages: Vec<String> = a.stages.iter().map(|s| format!("{} {:.3}", s.stage, s.best)).collect();
+                println!(
+                    "{:<16} run {:<20} {}  [{}]",
+                    a.module,
+                    a.run,
+                    path.display(),
+                    stages.join(", ")
+                );
+            }
+            Ok(())
+        }
+        Artifacts::Get {
+            module, run, connect, ..
+        } if !connect.is_empty() => runtime()?.block_on(async move {
+            let (session, run) = observer(&Observe { connect, run }).await?;
+            let replies = session
+                .get(cambrain_protocol::keys::artifact(&run, &module))
+                .timeout(std::time::Duration::from_secs(10))
+                .await
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            let reply = replies
+                .recv_async()
+                .await
+                .map_err(|_| anyhow::anyhow!("the coordinator of run {run} did not answer"))?;
+            let text = match reply.result() {
+                Ok(sample) => String::from_utf8_lossy(&sample.payload().to_bytes()).into_owned(),
+                Err(e) => bail!("{}", String::from_utf8_lossy(&e.payload().to_bytes())),
+            };
+            print!("{text}");
+            let _ = session.close().await;
+            Ok(())
+        }),
+        Artifacts::Get { module, run, out, .. } => {
+            let found: Vec<_> = artifact_files(&out)
+                .into_iter()
+                .filter(|(_, a)| a.module == module && run.as_ref().map_or(true, |r| &a.run == r))
+                .collect();
+            let newest = found
+                .into_iter()
+                .max_by_key(|(p, _)| std::fs::metadata(p).and_then(|m| m.modified()).ok())
+                .with_context(|| format!("no artifact of module {module:?} under {}/*/artifacts/", out.display()))?;
+            print!("{}", newest.1.to_json());
+            Ok(())
+        }
+    }
+}

@@ -160,6 +160,34 @@ fn one_and_three_workers_give_the_same_summary() {
     assert_eq!(one["evaluations"], 10 * 3 * 2);
     assert!(one["modules"]["avoid_obstacle"]["champion_hash"].is_string());
     assert_eq!(std::fs::read_dir(out.join("artifacts")).unwrap().count(), 2);
+    // `artifacts get` prints the champion whose hash the summary names.
+    let got = Command::new(cambrain_bin())
+        .args([
+            "artifacts",
+            "get",
+            "avoid_obstacle",
+            "--out",
+            dir.to_str().unwrap(),
+            "--run",
+            "e2e-11",
+        ])
+        .output()
+        .unwrap();
+    assert!(got.status.success(), "{}", String::from_utf8_lossy(&got.stderr));
+    let a: cambrain_eval::artifact::Artifact = serde_json::from_slice(&got.stdout).unwrap();
+    assert_eq!(
+        serde_json::json!(a.hash()),
+        one["modules"]["avoid_obstacle"]["champion_hash"]
+    );
+    let list = Command::new(cambrain_bin())
+        .args(["artifacts", "list", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&list.stdout).lines().count(),
+        4,
+        "two runs, two modules each"
+    );
 }
 
 #[test]

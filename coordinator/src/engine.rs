@@ -214,6 +214,15 @@ impl Engine {
         self.state.done
     }
 
+    /// The summary, once the run is over.
+    pub fn summary(&self) -> Option<Summary> {
+        self.state.done.then(|| Summary {
+            modules: self.state.finished.clone(),
+            evaluations: self.state.evaluations,
+            history_hash: self.state.history.clone(),
+        })
+    }
+
     fn start_module(&mut self, module: usize) {
         let dims = self.exp.spec.brain.space().expect("validated experiment");
         let seed = ga::eval_seed(self.exp.spec.seed, stage_key(module, 0), u32::MAX, 0);
@@ -359,11 +368,9 @@ impl Engine {
         }
         self.state.done = true;
         self.state.fitness.clear();
-        let summary = Summary {
-            modules: self.state.finished.clone(),
-            evaluations: self.state.evaluations,
-            history_hash: self.state.history.clone(),
-        };
+        self.state.population.clear();
+        self.population.clear();
+        let summary = self.summary().expect("the run is over");
         Advance::Finished(report, Box::new(artifact), summary)
     }
 

@@ -165,6 +165,11 @@ pub async fn serve(
     mut on_progress: impl FnMut(&Progress),
 ) -> Result<Summary, ServiceError> {
     let run = opts.run.clone();
+    if let Some(summary) = engine.summary() {
+        // Resumed from the checkpoint of a finished run: nothing to do.
+        info!(run = %run, "the run is already finished");
+        return Ok(summary);
+    }
     let _token = session
         .liveliness()
         .declare_token(keys::coordinator(&run))

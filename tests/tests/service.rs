@@ -268,6 +268,13 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_summary() {
     );
     stop_all(&mut workers);
     assert_eq!(summary(&out), want);
+    // Resuming a finished run just reports it.
+    let mut again = spawn(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(
+        wait_exit(&mut again, Duration::from_secs(60)),
+        "resuming a finished run failed"
+    );
+    assert_eq!(summary(&out), want);
 }
 
 #[test]

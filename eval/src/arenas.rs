@@ -117,28 +117,42 @@ pub fn left_right_corridor() -> World {
 /// A walled 1000 x 1000 mm arena with a few bricks and corks inside: the
 /// goal arena of Avoiding Obstacle and of the default evaluation.
 pub fn obstacle_arena() -> World {
-    let mut objects = wall_bricks();
-    let cork = |x, y| Object {
+    walled(
+        "obstacle-arena",
+        None,
+        vec![
+            brick(300, 300, 0),
+            brick(350, 300, 0),
+            brick(700, 250, 90),
+            brick(700, 300, 90),
+            brick(250, 700, 45),
+            brick(650, 700, 0),
+            brick(700, 700, 0),
+            brick(500, 500, 90),
+            cork(450, 200),
+            cork(800, 500),
+            cork(200, 500),
+            cork(500, 820),
+        ],
+    )
+}
+
+fn cork(x: i32, y: i32) -> Object {
+    Object {
         kind: ObjectKind::Cork,
         x,
         y,
         alpha_deg: 0,
-    };
-    objects.extend([
-        brick(300, 300, 0),
-        brick(350, 300, 0),
-        brick(700, 250, 90),
-        brick(700, 300, 90),
-        brick(250, 700, 45),
-        brick(650, 700, 0),
-        brick(700, 700, 0),
-        brick(500, 500, 90),
-        cork(450, 200),
-        cork(800, 500),
-        cork(200, 500),
-        cork(500, 820),
-    ]);
-    World::from_objects("obstacle-arena", objects)
+    }
+}
+
+/// KSim's walled arena: first the lamp (if any, KSim lists lamps first), then
+/// the wall bricks, then `inside`.
+fn walled(name: &str, lamp_at: Option<(i32, i32)>, inside: Vec<Object>) -> World {
+    let mut objects: Vec<Object> = lamp_at.map(|(x, y)| lamp(x, y)).into_iter().collect();
+    objects.extend(wall_bricks());
+    objects.extend(inside);
+    World::from_objects(name, objects)
 }
 
 fn lamp(x: i32, y: i32) -> Object {
@@ -153,41 +167,32 @@ fn lamp(x: i32, y: i32) -> Object {
 /// Stage 1 of Following Light: a lamp near the top wall of an empty walled
 /// arena (the robot starts below it, facing it).
 pub fn lamp_ahead() -> World {
-    let mut objects = vec![lamp(500, 200)];
-    objects.extend(wall_bricks());
-    World::from_objects("lamp-ahead", objects)
+    walled("lamp-ahead", Some((500, 200)), vec![])
 }
 
 /// Stage 2: a lamp in the middle of an empty walled arena (the robot starts
 /// anywhere, facing anywhere).
 pub fn lamp_centre() -> World {
-    let mut objects = vec![lamp(500, 500)];
-    objects.extend(wall_bricks());
-    World::from_objects("lamp-centre", objects)
+    walled("lamp-centre", Some((500, 500)), vec![])
 }
 
 /// Stage 3: a lamp in the middle, half hidden behind bricks and corks.
 pub fn lamp_obstacles() -> World {
-    let mut objects = vec![lamp(500, 500)];
-    objects.extend(wall_bricks());
-    let cork = |x, y| Object {
-        kind: ObjectKind::Cork,
-        x,
-        y,
-        alpha_deg: 0,
-    };
-    objects.extend([
-        brick(500, 380, 0),
-        brick(550, 380, 0),
-        brick(380, 550, 90),
-        brick(620, 600, 90),
-        brick(300, 250, 0),
-        brick(750, 800, 0),
-        cork(250, 750),
-        cork(780, 300),
-        cork(450, 650),
-    ]);
-    World::from_objects("lamp-obstacles", objects)
+    walled(
+        "lamp-obstacles",
+        Some((500, 500)),
+        vec![
+            brick(500, 380, 0),
+            brick(550, 380, 0),
+            brick(380, 550, 90),
+            brick(620, 600, 90),
+            brick(300, 250, 0),
+            brick(750, 800, 0),
+            cork(250, 750),
+            cork(780, 300),
+            cork(450, 650),
+        ],
+    )
 }
 
 /// Every arena of this module, by file name.

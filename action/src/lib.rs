@@ -316,10 +316,19 @@ impl Network {
             Node,
         }
         let mut names: BTreeMap<&str, Kind> = BTreeMap::new();
-        let declared = (spec.propositions.iter().enumerate().map(|(i, s)| (Kind::Prop(i), s.as_str())))
-            .chain(spec.goals.iter().enumerate().map(|(i, s)| (Kind::Goal(i), s.as_str())))
-            .chain(spec.protected_goals.iter().enumerate().map(|(i, s)| (Kind::Protected(i), s.as_str())))
-            .chain(spec.nodes.iter().map(|n| (Kind::Node, n.name.as_str())));
+        let declared = (spec
+            .propositions
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (Kind::Prop(i), s.as_str())))
+        .chain(spec.goals.iter().enumerate().map(|(i, s)| (Kind::Goal(i), s.as_str())))
+        .chain(
+            spec.protected_goals
+                .iter()
+                .enumerate()
+                .map(|(i, s)| (Kind::Protected(i), s.as_str())),
+        )
+        .chain(spec.nodes.iter().map(|n| (Kind::Node, n.name.as_str())));
         for (kind, name) in declared {
             if names.insert(name, kind).is_some() {
                 return Err(NetworkError::Duplicate(name.to_string()));
@@ -403,7 +412,12 @@ impl Network {
                     };
                     let via: Vec<usize> = xs.iter().copied().filter(|j| ys.contains(j)).collect();
                     if !via.is_empty() {
-                        links.push(Link { kind, from: a, to: b, via });
+                        links.push(Link {
+                            kind,
+                            from: a,
+                            to: b,
+                            via,
+                        });
                     }
                 }
             }
@@ -476,13 +490,24 @@ impl Network {
 
     /// Whether each node is executable in this situation.
     pub fn executable(&self, s: &Situation) -> Vec<bool> {
-        self.nodes.iter().map(|n| n.pre.iter().all(|&j| s.propositions[j] >= 0.5)).collect()
+        self.nodes
+            .iter()
+            .map(|n| n.pre.iter().all(|&j| s.propositions[j] >= 0.5))
+            .collect()
     }
 
     fn check(&self, s: &Situation) {
-        assert_eq!(s.propositions.len(), self.propositions.len(), "one value per proposition");
+        assert_eq!(
+            s.propositions.len(),
+            self.propositions.len(),
+            "one value per proposition"
+        );
         assert_eq!(s.goals.len(), self.goals.len(), "one value per goal");
-        assert_eq!(s.protected.len(), self.protected_goals.len(), "one value per protected goal");
+        assert_eq!(
+            s.protected.len(),
+            self.protected_goals.len(),
+            "one value per protected goal"
+        );
     }
 
     /// One Maes cycle from the current activations: external input,
@@ -500,7 +525,11 @@ impl Network {
         for (x, node) in self.nodes.iter().enumerate() {
             for &j in &node.pre {
                 if truth[j] {
-                    let w = if p.continuous_propositions { s.propositions[j] } else { 1.0 };
+                    let w = if p.continuous_propositions {
+                        s.propositions[j]
+                    } else {
+                        1.0
+                    };
                     from_state[x] += p.phi * w * inv(self.m_prop[j]) * inv(node.pre.len());
                 }
             }
@@ -517,7 +546,9 @@ impl Network {
                 }
             }
         }
-        let mut next: Vec<f64> = (0..n).map(|x| prev[x] + from_state[x] + from_goals[x] - to_protected[x]).collect();
+        let mut next: Vec<f64> = (0..n)
+            .map(|x| prev[x] + from_state[x] + from_goals[x] - to_protected[x])
+            .collect();
         let mut link_flow = vec![0.0; self.links.len()];
         for (k, link) in self.links.iter().enumerate() {
             let (a, b) = (link.from, link.to);
@@ -597,7 +628,10 @@ impl Network {
             rec.cycles = cycles;
             let mut best: Option<usize> = None;
             for x in 0..self.nodes.len() {
-                if rec.executable[x] && self.alpha[x] >= self.theta && best.is_none_or(|b| self.alpha[x] > self.alpha[b]) {
+                if rec.executable[x]
+                    && self.alpha[x] >= self.theta
+                    && best.map_or(true, |b| self.alpha[x] > self.alpha[b])
+                {
                     best = Some(x);
                 }
             }

@@ -34,7 +34,15 @@ fn pairs(v: &[(&str, &str)]) -> Vec<(String, String)> {
 #[test]
 fn the_paper_network_derives_table_5_link_by_link() {
     let net = Network::paper();
-    assert_eq!(net.node_names(), ["recharging_battery", "following_light", "avoiding_obstacle", "going_straight"]);
+    assert_eq!(
+        net.node_names(),
+        [
+            "recharging_battery",
+            "following_light",
+            "avoiding_obstacle",
+            "going_straight"
+        ]
+    );
     let mut pred = links_of(&net, LinkKind::Predecessor);
     pred.sort();
     let mut succ = links_of(&net, LinkKind::Successor);
@@ -61,11 +69,18 @@ fn the_paper_network_derives_table_5_link_by_link() {
             ("avoiding_obstacle", "going_straight"),
         ])
     );
-    assert!(links_of(&net, LinkKind::Conflictor).is_empty(), "no delete lists, no conflictors");
+    assert!(
+        links_of(&net, LinkKind::Conflictor).is_empty(),
+        "no delete lists, no conflictors"
+    );
     // And each runs through the proposition the tables imply.
     let props = net.proposition_names();
     let via = |kind, a, b| -> Vec<&str> {
-        let l = net.links().iter().find(|l| l.kind == kind && l.from == a && l.to == b).unwrap();
+        let l = net
+            .links()
+            .iter()
+            .find(|l| l.kind == kind && l.from == a && l.to == b)
+            .unwrap();
         l.via.iter().map(|&j| props[j].as_str()).collect()
     };
     assert_eq!(via(LinkKind::Predecessor, RB, FL), ["in_recharge_area"]);
@@ -80,7 +95,11 @@ fn the_paper_network_derives_table_5_link_by_link() {
 // Propositions: in_recharge_area, obstacles_close, near_recharge_area,
 // light_low, nothing_around. Goals: full_battery, not_zero_battery.
 fn situation(props: [f64; 5], goals: [f64; 2]) -> Situation {
-    Situation { propositions: props.to_vec(), goals: goals.to_vec(), protected: vec![] }
+    Situation {
+        propositions: props.to_vec(),
+        goals: goals.to_vec(),
+        protected: vec![],
+    }
 }
 
 #[test]
@@ -134,7 +153,11 @@ fn second_cycle_spreads_along_the_links_as_maes_equations_say() {
     assert_all_close(&rec.activation, &want);
     // The recorded flows name the same numbers.
     let flow = |kind, a, b| {
-        let i = net.links().iter().position(|l| l.kind == kind && l.from == a && l.to == b).unwrap();
+        let i = net
+            .links()
+            .iter()
+            .position(|l| l.kind == kind && l.from == a && l.to == b)
+            .unwrap();
         rec.link_flow[i]
     };
     assert!(close(flow(LinkKind::Predecessor, RB, FL), rb / 2.0));
@@ -216,7 +239,11 @@ fn conflictor_links_inhibit_and_the_weaker_of_two_mutual_conflictors_does_not() 
     let kinds: Vec<_> = net.links().iter().map(|l| (l.kind, l.from, l.to)).collect();
     assert_eq!(kinds, [(LinkKind::Conflictor, 0, 1), (LinkKind::Conflictor, 1, 0)]);
     net.set_activation(&[30.0, 10.0]);
-    let rec = net.cycle(&Situation { propositions: vec![1.0, 1.0], goals: vec![], protected: vec![] });
+    let rec = net.cycle(&Situation {
+        propositions: vec![1.0, 1.0],
+        goals: vec![],
+        protected: vec![],
+    });
     // a -> b: min(alpha_b, alpha_a * delta/gamma / #U(p) / #d_b) = min(10, 21.43) = 10.
     assert!(close(rec.link_flow[0], 10.0));
     // b -> a: b is weaker and they conflict both ways: nothing.
@@ -241,7 +268,11 @@ fn conflictor_links_inhibit_and_the_weaker_of_two_mutual_conflictors_does_not() 
     )
     .unwrap();
     net.set_activation(&[7.0, 30.0]);
-    let rec = net.cycle(&Situation { propositions: vec![1.0, 1.0], goals: vec![], protected: vec![] });
+    let rec = net.cycle(&Situation {
+        propositions: vec![1.0, 1.0],
+        goals: vec![],
+        protected: vec![],
+    });
     // a -> b via p: a is weaker but not mutual, so it inhibits:
     // 7 * 50/70 / #U(p)=1 / #d_b=2 = 2.5.
     assert!(close(rec.link_flow[0], 2.5), "{:?}", rec.link_flow);
@@ -270,7 +301,11 @@ fn protected_goals_take_activation_from_nodes_that_would_undo_them() {
     )
     .unwrap();
     net.set_activation(&[5.0, 40.0]);
-    let rec = net.cycle(&Situation { propositions: vec![1.0], goals: vec![0.5], protected: vec![1.0] });
+    let rec = net.cycle(&Situation {
+        propositions: vec![1.0],
+        goals: vec![0.5],
+        protected: vec![1.0],
+    });
     // State: phi / #M(p)=2 / #c=1 = 10 each. Goal to keeper: 70*0.5/1/1 = 35.
     // Protected to spoiler: delta * 1 / #U(r)=1 / #d=1 = 50, then clamped at 0.
     assert_all_close(&rec.from_state, &[10.0, 10.0]);
@@ -294,7 +329,11 @@ fn empty_lists_never_divide_by_zero() {
     )
     .unwrap();
     for _ in 0..5 {
-        let rec = net.step(&Situation { propositions: vec![0.0], goals: vec![1.0], protected: vec![] });
+        let rec = net.step(&Situation {
+            propositions: vec![0.0],
+            goals: vec![1.0],
+            protected: vec![],
+        });
         assert!(rec.activation.iter().all(|a| a.is_finite()), "{rec:?}");
         assert!(rec.selected.is_some(), "both are executable with empty conditions");
     }
@@ -314,7 +353,10 @@ fn malformed_network_files_name_the_node_and_the_item_at_fault() {
     let e = err("propositions = [\"p\"]\n[[node]]\nname = \"walker\"\npre = [\"q\"]\n");
     assert!(e.contains("'walker'") && e.contains("pre") && e.contains("'q'"), "{e}");
     let e = err("propositions = [\"p\"]\ngoals = [\"g\"]\n[[node]]\nname = \"n\"\npre = [\"g\"]\n");
-    assert!(e.contains("'n'") && e.contains("'g'") && e.contains("not a proposition"), "{e}");
+    assert!(
+        e.contains("'n'") && e.contains("'g'") && e.contains("not a proposition"),
+        "{e}"
+    );
     let e = err("propositions = [\"p\"]\n[[node]]\nname = \"n\"\nadd = [\"zz\"]\n");
     assert!(e.contains("add") && e.contains("'zz'"), "{e}");
     let e = err("propositions = [\"p\"]\n[[node]]\nname = \"n\"\ndel = [\"g\"]\n");

@@ -12,6 +12,7 @@ mod bench;
 mod brain;
 mod module;
 mod run;
+mod survive;
 mod world;
 
 /// Parses `what` as comma-separated values: `X,Y,Z` and the like.
@@ -60,6 +61,10 @@ enum Command {
     /// Behaviour modules: test one alone in a world.
     #[command(subcommand)]
     Module(module::Command),
+    /// The paper's survival experiment: modules, a battery and Maes action selection.
+    Survive(survive::Args),
+    /// Survival over many seeds against the baselines, and a parameter sweep.
+    SurvivalStudy(survive::StudyArgs),
     /// Measure CA, robot and evaluation speed on this machine.
     Bench(bench::Args),
 }
@@ -80,6 +85,8 @@ fn main() -> ExitCode {
         Command::World(c) => world::run(c),
         Command::Brain(c) => brain::run(c),
         Command::Module(c) => module::run(c),
+        Command::Survive(a) => survive::run(a),
+        Command::SurvivalStudy(a) => survive::study(a),
         Command::Bench(a) => bench::run(a),
     };
     match result {

@@ -195,6 +195,31 @@ pub fn lamp_obstacles() -> World {
     )
 }
 
+/// The survival arena (spec 5.18; the paper's Figure 6 is not recoverable):
+/// a walled arena with bricks and corks inside and one lamp near the top
+/// right corner, whose 150 mm recharge area is kept clear. The robot starts
+/// in the opposite corner.
+pub fn survival_arena() -> World {
+    walled(
+        "survival",
+        Some((800, 200)),
+        vec![
+            brick(300, 300, 0),
+            brick(350, 300, 0),
+            brick(500, 480, 90),
+            brick(500, 530, 90),
+            brick(250, 650, 45),
+            brick(700, 700, 0),
+            brick(750, 700, 0),
+            brick(550, 230, 90),
+            cork(400, 800),
+            cork(650, 450),
+            cork(200, 450),
+            cork(850, 550),
+        ],
+    )
+}
+
 /// Every arena of this module, by file name.
 pub fn all() -> Vec<(&'static str, World)> {
     vec![
@@ -205,6 +230,7 @@ pub fn all() -> Vec<(&'static str, World)> {
         ("lamp-ahead.world", lamp_ahead()),
         ("lamp-centre.world", lamp_centre()),
         ("lamp-obstacles.world", lamp_obstacles()),
+        ("survival.world", survival_arena()),
     ]
 }
 

@@ -58,3 +58,46 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).expect("creating a scratch folder");
     dir
 }
+
+/// Headless Chromium for the replay page's test: `$CHROMIUM`, or Debian's
+/// `/usr/bin/chromium` (`.ci/run` installs it: `apt-get install chromium`).
+pub fn chromium() -> PathBuf {
+    let p = std::env::var_os("CHROMIUM")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"));
+    assert!(
+        p.is_file(),
+        "no Chromium at {}: install Debian's chromium (apt-get install chromium) or set CHROMIUM",
+        p.display()
+    );
+    p
+}
+
+/// The DOM of `url` after its scripts ran, from headless Chromium.
+pub fn dump_dom(url: &str) -> String {
+    let profile = scratch("chromium-profile");
+    let out = Command::new(chromium())
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--virtual-time-budget=5000",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg("--dump-dom")
+        .arg(url)
+        .output()
+        .expect("running chromium");
+    let _ = std::fs::remove_dir_all(&profile);
+    assert!(
+        out.status.success(),
+        "chromium failed on {url}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}

@@ -4,7 +4,7 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 use cambrain_khepera::{worldfile, Bitmap, World};
-use cambrain_tests::{cambrain_bin, ksim_worlds, scratch};
+use cambrain_tests::{cambrain_bin, dump_dom, ksim_worlds, scratch};
 use serde_json::Value;
 
 fn run(args: &[&str]) -> Output {
@@ -279,4 +279,170 @@ fn module_test_reports_the_metrics_of_a_baseline_and_of_an_artifact() {
         "broken.json",
     );
     fails_with(&["module", "test", "--world", lamp], "give the ARTIFACT");
+}
+
+fn silent_artifact(dir: &Path, module: &str, inputs: cambrain_eval::ModuleInputs, fitness: cambrain_eval::Fitness) {
+    let cfg = cambrain_brain::BrainConfig::default();
+    let dims = cfg.space().unwrap();
+    let silent = cambrain_brain::Chromosome::from_segments(dims, vec![0; dims.cells()]).unwrap();
+    cambrain_eval::artifact::Artifact::new(module, "test", 1, 0, cfg, inputs, fitness, vec![], &silent)
+        .save(dir)
+        .unwrap();
+}
+
+/// The attribute `name` of the element with id `id` in a dumped DOM.
+fn attr(dom: &str, id: &str, name: &str) -> String {
+    let at = dom
+        .find(&format!("id=\"{id}\""))
+        .unwrap_or_else(|| panic!("no #{id} in the page"));
+    let rest = &dom[at..];
+    let key = format!("{name}=\"");
+    let start = rest.find(&key).unwrap_or_else(|| panic!("no {name} on #{id}")) + key.len();
+    rest[start..start + rest[start..].find('"').unwrap()].to_string()
+}
+
+#[test]
+fn survive_writes_every_file_from_artifacts_and_names_what_is_wrong() {
+    let dir = scratch("survive");
+    let modules = dir.join("artifacts");
+    silent_artifact(
+        &modules,
+        "avoid_obstacle",
+        cambrain_eval::ModuleInputs::Ir,
+        cambrain_eval::Fitness::AvoidObstacle,
+    );
+    fails_with(
+        &["survive", "--modules", modules.to_str().unwrap()],
+        "no follow_light artifact",
+    );
+    silent_artifact(
+        &modules,
+        "follow_light",
+        cambrain_eval::ModuleInputs::Light,
+        cambrain_eval::Fitness::FollowLight,
+    );
+    let out = dir.join("out");
+    let v = ok_json(&[
+        "survive",
+        "--modules",
+        modules.to_str().unwrap(),
+        "--steps",
+        "3000",
+        "--seed",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    for f in [
+        "trace.csv",
+        "summary.json",
+        "trajectory.png",
+        "trajectory.svg",
+        "actions.png",
+        "actions.svg",
+        "activation.png",
+        "activation.svg",
+        "zoom.png",
+        "zoom.svg",
+        "replay.html",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary, v);
+    let steps = v["steps_survived"].as_u64().unwrap();
+    assert!(v["recharges"].is_u64(), "{v}");
+    let total: u64 = [
+        "recharging_battery",
+        "following_light",
+        "avoiding_obstacle",
+        "going_straight",
+    ]
+    .iter()
+    .map(|k| {
+        v["selections"][k]
+            .as_u64()
+            .unwrap_or_else(|| panic!("no selections.{k} in {v}"))
+    })
+    .sum();
+    assert_eq!(total + v["idle_steps"].as_u64().unwrap(), steps);
+    let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    assert_eq!(csv.lines().count() as u64, steps + 1, "a header and one row per step");
+    // Silent modules never move the robot away from its corner, so it never
+    // recharges and the battery lasts exactly 2500 steps.
+    assert_eq!(steps, 2500, "{v}");
+    // A PNG is a PNG.
+    let png = std::fs::read(out.join("actions.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+
+    // Errors name what is wrong.
+    let net = dir.join("bad.toml");
+    std::fs::write(
+        &net,
+        "propositions = [\"p\"]\n[[node]]\nname = \"walker\"\npre = [\"q\"]\n",
+    )
+    .unwrap();
+    fails_with(
+        &[
+            "survive",
+            "--controllers",
+            "braitenberg",
+            "--network",
+            net.to_str().unwrap(),
+        ],
+        "'walker'",
+    );
+    let lampless = ksim_worlds().join("chaos.world");
+    fails_with(
+        &[
+            "survive",
+            "--controllers",
+            "braitenberg",
+            "--world",
+            lampless.to_str().unwrap(),
+        ],
+        "no lit lamp",
+    );
+}
+
+#[test]
+fn the_replay_page_renders_and_steps_through_the_trace_in_headless_chromium() {
+    let dir = scratch("replay");
+    let out = dir.join("out");
+    ok_json(&[
+        "survive",
+        "--controllers",
+        "braitenberg",
+        "--steps",
+        "1500",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let row = |step: usize| -> Vec<String> {
+        csv.lines()
+            .nth(step + 1)
+            .unwrap()
+            .split(',')
+            .map(str::to_string)
+            .collect()
+    };
+    let page = out.join("replay.html");
+    let url = format!("file://{}", page.display());
+    // Opened at step 0: the arena is drawn and the status matches the trace.
+    let dom = dump_dom(&url);
+    assert_eq!(attr(&dom, "status", "data-step"), "0");
+    let drawn: u64 = attr(&dom, "status", "data-drawn").parse().unwrap();
+    assert!(drawn > 10_000, "the arena canvas is drawn ({drawn} pixels)");
+    // Opened at step 700 and stepped forward 37 times with the step button.
+    let dom = dump_dom(&format!("{url}#step=700&clicks=37"));
+    assert_eq!(attr(&dom, "status", "data-step"), "737");
+    let r = row(737);
+    assert_eq!(attr(&dom, "status", "data-selected"), r[col("selected")]);
+    assert_eq!(attr(&dom, "status", "data-battery"), r[col("battery")]);
+    assert!(dom.contains("id=\"slider\""), "the time slider is there");
 }

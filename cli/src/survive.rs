@@ -76,7 +76,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = PolicyKind::Maes)]
     policy: PolicyKind,
     /// Output folder for trace.csv, summary.json, figures and replay.html.
-    #[arg(long, default_value = "survival")]
+    #[arg(long, default_value = "out/survival")]
     out: PathBuf,
     /// Print the summary as JSON only.
     #[arg(long)]

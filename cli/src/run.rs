@@ -45,6 +45,17 @@ pub struct RunArgs {
     /// Seconds a worker may hold a batch before it is sent elsewhere.
     #[arg(long, default_value_t = 60)]
     lease_secs: u64,
+    /// Fraction of genomes evaluated a second time on another worker; a
+    /// worker caught reporting wrong fitness is excluded from the run.
+    #[arg(long, default_value_t = 0.05, value_parser = fraction)]
+    spot_check: f64,
+}
+
+fn fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(f) if (0.0..=1.0).contains(&f) => Ok(f),
+        _ => Err(format!("{s:?}: expected a fraction from 0 to 1")),
+    }
 }
 
 /// `cambrain run`: coordinator and workers in one process, over zenoh.
@@ -58,6 +69,10 @@ pub struct Run {
     /// Where the embedded router listens (default: a free loopback TCP port).
     #[arg(long)]
     listen: Option<String>,
+    /// Skip the survival experiment at the end (by default the evolved
+    /// modules run it in the survival arena, into <out>/survival/).
+    #[arg(long)]
+    no_survive: bool,
 }
 
 /// `cambrain coordinator`: the coordinator alone, as a zenoh router.
@@ -86,6 +101,10 @@ pub struct Worker {
     /// Worker id (default: worker-<host process id>).
     #[arg(long)]
     id: Option<String>,
+    /// Testing only: report every fitness plus this amount, to check that
+    /// the coordinator's spot checks catch and exclude a lying worker.
+    #[arg(long, hide = true)]
+    lie_by: Option<f64>,
 }
 
 fn cores() -> usize {
@@ -150,6 +169,7 @@ fn prepare(args: &RunArgs) -> Result<(Engine, ServiceOptions)> {
     let dispatch = DispatchParams {
         batch_size: args.batch_size.max(1),
         lease_ms: args.lease_secs.max(1) * 1000,
+        spot_check: args.spot_check,
         ..DispatchParams::default()
     };
     Ok((engine, ServiceOptions { run, out, dispatch }))
@@ -187,6 +207,8 @@ pub fn run(args: Run) -> Result<()> {
     };
     let n = args.workers.unwrap_or_else(cores).max(1);
     let run_id = opts.run.clone();
+    let out = opts.out.clone();
+    let seed = engine.experiment().spec.seed;
     eprintln!(
         "run {run_id}: coordinator on {listen}, {n} workers, output {}",
         opts.out.display()
@@ -201,6 +223,7 @@ pub fn run(args: Run) -> Result<()> {
                 id: format!("w{k}-{}", std::process::id()),
                 run: run_id.clone(),
                 threads: 1,
+                lie_by: None,
             };
             workers.push(tokio::spawn(async move {
                 let cfg = cambrain_worker::client_config(&[endpoint])?;
@@ -225,7 +248,24 @@ pub fn run(args: Run) -> Result<()> {
             }
         }
         result
-    })
+    })?;
+    if !args.no_survive {
+        // The paper's last step: the evolved modules under Maes's action
+        // selection, surviving on a battery.
+        let dir = out.join("survival");
+        eprintln!(
+            "survival experiment with the evolved modules, seed {seed}, into {}",
+            dir.display()
+        );
+        let s = crate::survive::survive_into(
+            &crate::survive::Setup::for_run(&out),
+            crate::survive::PolicyKind::Maes,
+            seed,
+            &dir,
+        )?;
+        crate::survive::print_summary_to(&mut std::io::stderr(), &s, &dir);
+    }
+    Ok(())
 }
 
 pub fn coordinator(args: Coordinator) -> Result<()> {
@@ -254,9 +294,18 @@ pub fn worker(args: Worker) -> Result<()> {
             None => find_run(&session).await?,
         };
         eprintln!("worker {id}: serving run {run} with {threads} threads");
-        let stats = cambrain_worker::run(session.clone(), WorkerOptions { id, run, threads }, async {
-            let _ = tokio::signal::ctrl_c().await;
-        })
+        let stats = cambrain_worker::run(
+            session.clone(),
+            WorkerOptions {
+                id,
+                run,
+                threads,
+                lie_by: args.lie_by,
+            },
+            async {
+                let _ = tokio::signal::ctrl_c().await;
+            },
+        )
         .await?;
         let _ = session.close().await;
         eprintln!(

@@ -153,6 +153,19 @@ pub fn find_modules(dir: &Path) -> Result<(Artifact, Artifact)> {
 }
 
 impl Setup {
+    /// The defaults, with the modules of the run in `out`.
+    pub fn for_run(out: &Path) -> Self {
+        Setup {
+            modules: Some(out.join("artifacts")),
+            world: None,
+            network: None,
+            controllers: Controllers::Evolved,
+            steps: 20_000,
+            start: None,
+            no_noise: false,
+        }
+    }
+
     pub fn load(&self) -> Result<Loaded> {
         let world = match &self.world {
             Some(p) => worldfile::load(p)?,
@@ -253,7 +266,12 @@ pub fn run(a: Args) -> Result<()> {
 }
 
 pub fn print_summary(s: &Summary, out: &Path) {
-    println!(
+    print_summary_to(&mut std::io::stdout(), s, out);
+}
+
+pub fn print_summary_to(w: &mut dyn std::io::Write, s: &Summary, out: &Path) {
+    let _ = writeln!(
+        w,
         "survived {} steps{} with {} recharges ({} visits to the area); the paper: {} steps, {} recharges",
         s.steps_survived,
         if s.capped { " (the cap)" } else { "" },
@@ -263,13 +281,15 @@ pub fn print_summary(s: &Summary, out: &Path) {
         s.paper.recharges
     );
     let sel: Vec<String> = s.selections.iter().map(|(k, v)| format!("{k} {v}")).collect();
-    println!(
+    let _ = writeln!(
+        w,
         "selections: {}; idle {}; collisions {}",
         sel.join(", "),
         s.idle_steps,
         s.collisions
     );
-    println!(
+    let _ = writeln!(
+        w,
         "wrote {}/trace.csv, summary.json, trajectory/actions/activation/zoom .png and .svg, replay.html",
         out.display()
     );

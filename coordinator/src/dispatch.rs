@@ -11,6 +11,17 @@
 //! batches whose lease ran out; [`Dispatch::worker_left`] requeues a lost
 //! worker's batches. Near the end of a generation, idle workers get copies
 //! of batches still in flight.
+//!
+//! Spot checks: a fraction of accepted genomes (chosen by a hash of stage,
+//! generation and index, so the choice never depends on timing) is sent
+//! again, alone, to a worker other than the one that reported it. Agreement
+//! to the bit settles the check. A disagreement is handed to the caller
+//! ([`Outcome::CheckFailed`]), which evaluates the genome itself and calls
+//! [`Dispatch::resolve`]: every worker whose value differs from the truth is
+//! excluded for the rest of the run, and the batches of this generation it
+//! reported are done again. A generation is over when its batches are done
+//! and its checks settled ([`Dispatch::settled`]); a check that no other
+//! worker is there to run is skipped and counted.
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
@@ -24,6 +35,9 @@ pub struct DispatchParams {
     pub lease_ms: u64,
     /// Copies of a straggling batch allowed in flight at once. Default 2.
     pub max_copies: usize,
+    /// Fraction of genomes evaluated a second time on another worker.
+    /// Default 0 here; `cambrain` runs with 0.05.
+    pub spot_check: f64,
 }
 
 impl Default for DispatchParams {
@@ -32,6 +46,7 @@ impl Default for DispatchParams {
             batch_size: 4,
             lease_ms: 30_000,
             max_copies: 2,
+            spot_check: 0.0,
         }
     }
 }
@@ -61,6 +76,45 @@ pub enum Outcome {
     Unknown,
     /// The fitness list does not match the batch's genomes: dropped.
     Mismatch(String),
+    /// A spot check agreed with the first value.
+    CheckPassed,
+    /// A spot check disagreed: the caller evaluates the genome and calls
+    /// [`Dispatch::resolve`] with the check id.
+    CheckFailed(CheckFailure),
+    /// From a worker excluded by a failed spot check: dropped.
+    Excluded,
+}
+
+/// Two workers gave different fitness for one genome.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckFailure {
+    /// The check's id (pass it to [`Dispatch::resolve`]).
+    pub check: u64,
+    /// The genome index.
+    pub genome: u32,
+    /// The worker whose result was accepted first, and its value.
+    pub first: (String, f64),
+    /// The worker that ran the check, and its value.
+    pub second: (String, f64),
+}
+
+/// What [`Dispatch::resolve`] decided.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Resolution {
+    /// Workers excluded from the run.
+    pub excluded: Vec<String>,
+    /// Genomes whose recorded fitness came from an excluded worker: forget
+    /// them, they are being evaluated again.
+    pub redo: Vec<u32>,
+}
+
+#[derive(Clone, Debug)]
+struct Check {
+    genome: u32,
+    first_worker: String,
+    value: f64,
+    /// Who ran it, once it came back with a different value.
+    failed_by: Option<(String, f64)>,
 }
 
 #[derive(Clone, Debug)]
@@ -85,6 +139,17 @@ pub struct Dispatch {
     first_id: u64,
     /// Results dropped as duplicates, unknown or malformed, over the run.
     pub rejected: u64,
+    /// Which worker's result was accepted for each done batch.
+    accepted_from: BTreeMap<u64, String>,
+    checks: BTreeMap<u64, Check>,
+    check_queue: VecDeque<u64>,
+    excluded: BTreeSet<String>,
+    /// Spot checks run and agreed, over the run.
+    pub checks_passed: u64,
+    /// Spot checks that disagreed, over the run.
+    pub checks_failed: u64,
+    /// Spot checks skipped for want of a second worker, over the run.
+    pub checks_skipped: u64,
 }
 
 impl Dispatch {
@@ -110,6 +175,9 @@ impl Dispatch {
         self.queue.clear();
         self.done.clear();
         self.fitness.clear();
+        self.accepted_from.clear();
+        self.checks.clear();
+        self.check_queue.clear();
         for w in self.workers.values_mut() {
             w.holding.clear();
         }
@@ -123,8 +191,12 @@ impl Dispatch {
         }
     }
 
-    /// A worker said it is ready with room for `capacity` batches.
+    /// A worker said it is ready with room for `capacity` batches. An
+    /// excluded worker stays out.
     pub fn worker_ready(&mut self, id: &str, capacity: usize) {
+        if self.excluded.contains(id) {
+            return;
+        }
         let w = self.workers.entry(id.to_string()).or_insert(Worker {
             capacity,
             holding: BTreeMap::new(),
@@ -151,6 +223,12 @@ impl Dispatch {
     }
 
     fn requeue_front(&mut self, batch: u64) {
+        if let Some(c) = self.checks.get(&batch) {
+            if c.failed_by.is_none() && !self.check_queue.contains(&batch) && self.in_flight(batch) == 0 {
+                self.check_queue.push_front(batch);
+            }
+            return;
+        }
         if !self.done.contains(&batch) && !self.queue.contains(&batch) && self.in_flight(batch) == 0 {
             self.queue.push_front(batch);
         }
@@ -173,23 +251,55 @@ impl Dispatch {
                 if !free {
                     continue;
                 }
-                let pick = match self.queue.pop_front() {
-                    Some(b) => Some(b),
-                    None => self.straggler_for(id),
+                let pick = match self.take_check_for(id) {
+                    Some(c) => Some(c),
+                    None => match self.queue.pop_front() {
+                        Some(b) => Some(b),
+                        None => self.straggler_for(id),
+                    },
                 };
                 if let Some(b) = pick {
                     let w = self.workers.get_mut(id).expect("listed above");
                     w.holding.insert(b, now + self.params.lease_ms);
+                    let genomes = match self.checks.get(&b) {
+                        Some(c) => vec![c.genome],
+                        None => self.batches[&b].clone(),
+                    };
                     out.push(Assignment {
                         worker: id.clone(),
                         batch: b,
-                        genomes: self.batches[&b].clone(),
+                        genomes,
                     });
                     progress = true;
                 }
             }
         }
         out
+    }
+
+    /// The first queued check that `worker` did not report the value of.
+    fn take_check_for(&mut self, worker: &str) -> Option<u64> {
+        let pos = self
+            .check_queue
+            .iter()
+            .position(|c| self.checks[c].first_worker != worker)?;
+        self.check_queue.remove(pos)
+    }
+
+    /// Whether genome `index` of the current generation is spot-checked.
+    fn checked(&self, index: u32) -> bool {
+        let f = self.params.spot_check;
+        if f <= 0.0 {
+            return false;
+        }
+        let (stage, generation) = self.generation.unwrap_or((0, 0));
+        let mut z = (stage as u64) << 40 ^ (generation as u64) << 20 ^ index as u64 ^ 0x5107_c4ec;
+        // splitmix64
+        z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 <= f
     }
 
     fn straggler_for(&self, worker: &str) -> Option<u64> {
@@ -208,6 +318,42 @@ impl Dispatch {
     pub fn complete(&mut self, worker: &str, batch: u64, fitness: &[(u32, f64)]) -> Outcome {
         if let Some(w) = self.workers.get_mut(worker) {
             w.holding.remove(&batch);
+        }
+        if self.excluded.contains(worker) {
+            self.rejected += 1;
+            return Outcome::Excluded;
+        }
+        if let Some(c) = self.checks.get_mut(&batch) {
+            let ok = fitness.len() == 1 && fitness[0].0 == c.genome;
+            if !ok {
+                self.rejected += 1;
+                let why = format!("check {batch} is of genome {}, the result names {fitness:?}", c.genome);
+                self.requeue_front(batch);
+                return Outcome::Mismatch(why);
+            }
+            if c.failed_by.is_some() {
+                self.rejected += 1;
+                return Outcome::Duplicate;
+            }
+            let v = fitness[0].1;
+            if v.to_bits() == c.value.to_bits() {
+                self.checks.remove(&batch);
+                self.check_queue.retain(|b| *b != batch);
+                self.checks_passed += 1;
+                return Outcome::CheckPassed;
+            }
+            c.failed_by = Some((worker.to_string(), v));
+            self.checks_failed += 1;
+            let failure = CheckFailure {
+                check: batch,
+                genome: c.genome,
+                first: (c.first_worker.clone(), c.value),
+                second: (worker.to_string(), v),
+            };
+            for w in self.workers.values_mut() {
+                w.holding.remove(&batch);
+            }
+            return Outcome::CheckFailed(failure);
         }
         let Some(genomes) = self.batches.get(&batch) else {
             if batch < self.first_id {
@@ -234,8 +380,109 @@ impl Dispatch {
         }
         for &(i, f) in fitness {
             self.fitness.insert(i, f);
+            if self.checked(i) {
+                let id = self.next_id;
+                self.next_id += 1;
+                self.checks.insert(
+                    id,
+                    Check {
+                        genome: i,
+                        first_worker: worker.to_string(),
+                        value: f,
+                        failed_by: None,
+                    },
+                );
+                self.check_queue.push_back(id);
+            }
         }
+        self.accepted_from.insert(batch, worker.to_string());
         Outcome::Accepted
+    }
+
+    /// Settles a failed check with the true fitness: workers that reported
+    /// anything else are excluded, and what they reported in this generation
+    /// is done again.
+    pub fn resolve(&mut self, check: u64, truth: f64) -> Resolution {
+        let mut res = Resolution::default();
+        let Some(c) = self.checks.remove(&check) else {
+            return res;
+        };
+        self.check_queue.retain(|b| *b != check);
+        let mut liars = Vec::new();
+        if c.value.to_bits() != truth.to_bits() {
+            liars.push(c.first_worker.clone());
+        }
+        if let Some((w, v)) = &c.failed_by {
+            if v.to_bits() != truth.to_bits() {
+                liars.push(w.clone());
+            }
+        }
+        for liar in liars {
+            if !self.excluded.insert(liar.clone()) {
+                continue;
+            }
+            res.excluded.push(liar.clone());
+            if let Some(w) = self.workers.remove(&liar) {
+                for b in w.holding.keys().rev() {
+                    self.requeue_front(*b);
+                }
+            }
+            // Its accepted batches of this generation are done again.
+            let theirs: Vec<u64> = self
+                .accepted_from
+                .iter()
+                .filter(|(_, w)| **w == liar)
+                .map(|(b, _)| *b)
+                .collect();
+            for b in theirs.into_iter().rev() {
+                self.accepted_from.remove(&b);
+                self.done.remove(&b);
+                for &i in &self.batches[&b] {
+                    self.fitness.remove(&i);
+                    res.redo.push(i);
+                }
+                self.requeue_front(b);
+            }
+            // Checks of its values are moot now.
+            let moot: Vec<u64> = self
+                .checks
+                .iter()
+                .filter(|(_, k)| k.first_worker == liar)
+                .map(|(id, _)| *id)
+                .collect();
+            for id in moot {
+                self.checks.remove(&id);
+                self.check_queue.retain(|b| *b != id);
+            }
+        }
+        res.redo.sort_unstable();
+        res
+    }
+
+    /// Whether the generation's checks are all settled. Checks that no worker
+    /// but the first one could run are skipped (and counted) once every batch
+    /// is done; a failed check waits for [`Dispatch::resolve`].
+    pub fn settled(&mut self) -> bool {
+        if !self.finished() {
+            return false;
+        }
+        let orphans: Vec<u64> = self
+            .check_queue
+            .iter()
+            .copied()
+            .filter(|c| !self.workers.keys().any(|w| *w != self.checks[c].first_worker))
+            .collect();
+        for c in orphans {
+            self.checks.remove(&c);
+            self.check_queue.retain(|b| *b != c);
+            self.checks_skipped += 1;
+        }
+        self.checks.is_empty()
+    }
+
+    /// Workers excluded by failed spot checks.
+    pub fn excluded(&self) -> &BTreeSet<String> {
+        &self.excluded
     }
 
     /// Requeues batches whose lease ran out by `now` (their workers keep the
@@ -347,6 +594,7 @@ mod tests {
             batch_size: 5,
             lease_ms: 100,
             max_copies: 1,
+            ..Default::default()
         });
         d.start_generation(0, 0, 5);
         d.worker_ready("slow", 1);
@@ -415,5 +663,117 @@ mod tests {
         assert!(!d.finished(), "the second batch is still out");
         assert_eq!(d.complete("a", now[1].batch, &fit(&now[1].genomes)), Outcome::Accepted);
         assert!(d.finished(), "{d:?}");
+    }
+
+    fn checking(fraction: f64) -> Dispatch {
+        Dispatch::new(DispatchParams {
+            batch_size: 2,
+            spot_check: fraction,
+            ..Default::default()
+        })
+    }
+
+    #[test]
+    fn spot_checks_go_to_another_worker_and_agreement_settles_them() {
+        let mut d = checking(1.0);
+        d.worker_ready("a", 1);
+        d.worker_ready("b", 1);
+        d.start_generation(0, 0, 4);
+        let mut checks = 0;
+        for round in 0..20 {
+            for x in d.assign(round) {
+                let out = d.complete(&x.worker, x.batch, &fit(&x.genomes));
+                match out {
+                    Outcome::Accepted => {}
+                    Outcome::CheckPassed => checks += 1,
+                    other => panic!("{other:?}"),
+                }
+            }
+        }
+        assert_eq!(checks, 4, "every genome checked once");
+        assert_eq!(d.checks_passed, 4);
+        assert!(d.settled());
+    }
+
+    #[test]
+    fn a_lying_worker_is_caught_excluded_and_its_work_redone() {
+        let mut d = checking(1.0);
+        d.worker_ready("honest", 1);
+        d.worker_ready("liar", 1);
+        d.start_generation(0, 0, 4);
+        let lie = |g: &[u32]| -> Vec<(u32, f64)> { g.iter().map(|&i| (i, i as f64 / 10.0 + 0.5)).collect() };
+        let mut failures = Vec::new();
+        let mut redo = Vec::new();
+        for round in 0..50 {
+            for x in d.assign(round) {
+                let vals = if x.worker == "liar" {
+                    lie(&x.genomes)
+                } else {
+                    fit(&x.genomes)
+                };
+                match d.complete(&x.worker, x.batch, &vals) {
+                    Outcome::CheckFailed(f) => {
+                        // Both values are reported, and who gave them.
+                        let (liar_side, honest_side) = if f.first.0 == "liar" {
+                            (&f.first, &f.second)
+                        } else {
+                            (&f.second, &f.first)
+                        };
+                        assert_eq!(liar_side.0, "liar");
+                        assert_eq!(honest_side.0, "honest");
+                        assert_eq!(liar_side.1, f.genome as f64 / 10.0 + 0.5);
+                        assert_eq!(honest_side.1, f.genome as f64 / 10.0);
+                        let r = d.resolve(f.check, f.genome as f64 / 10.0);
+                        redo.extend(r.redo);
+                        failures.push(r.excluded);
+                    }
+                    Outcome::Accepted | Outcome::CheckPassed | Outcome::Excluded => {}
+                    other => panic!("{other:?}"),
+                }
+            }
+        }
+        assert_eq!(failures[0], vec!["liar".to_string()], "{failures:?}");
+        assert!(
+            failures[1..].iter().all(|f| f.is_empty()),
+            "excluded once: {failures:?}"
+        );
+        assert!(d.excluded().contains("liar"));
+        d.worker_ready("liar", 4);
+        assert_eq!(d.workers(), 1, "an excluded worker stays out");
+        assert!(d.settled(), "{d:?}");
+        // Every fitness is the honest one: the liar's accepted values were redone.
+        assert_eq!(d.fitness().unwrap(), vec![0.0, 0.1, 0.2, 0.3]);
+        assert!(d.checks_failed >= 1);
+        let _ = redo;
+        assert_eq!(d.complete("liar", 0, &fit(&[0, 1])), Outcome::Excluded);
+    }
+
+    #[test]
+    fn checks_with_no_second_worker_are_skipped_and_counted() {
+        let mut d = checking(1.0);
+        d.worker_ready("alone", 2);
+        d.start_generation(0, 0, 4);
+        run_all(&mut d, 0);
+        assert!(d.assign(1).is_empty(), "never its own check");
+        assert!(d.settled());
+        assert_eq!(d.checks_skipped, 4);
+    }
+
+    #[test]
+    fn the_checked_genomes_are_a_fraction_chosen_by_index_not_by_timing() {
+        let mut d = checking(0.25);
+        d.start_generation(3, 7, 400);
+        let a: Vec<u32> = (0..400).filter(|&i| d.checked(i)).collect();
+        assert!((60..=140).contains(&a.len()), "{} of 400", a.len());
+        let mut e = checking(0.25);
+        e.start_generation(3, 7, 400);
+        assert_eq!(a, (0..400).filter(|&i| e.checked(i)).collect::<Vec<_>>());
+        e.start_generation(3, 8, 400);
+        assert_ne!(
+            a,
+            (0..400).filter(|&i| e.checked(i)).collect::<Vec<_>>(),
+            "another generation, another sample"
+        );
+        assert!(!(0..400).any(|i| checking(0.0).checked(i)));
     }
 }

@@ -281,6 +281,23 @@ impl Engine {
         }
     }
 
+    /// Forgets the fitness of genome `index` of the current generation (its
+    /// worker was caught reporting wrong values; it is evaluated again).
+    pub fn forget(&mut self, module: usize, stage: usize, generation: u32, index: usize) -> bool {
+        let s = &mut self.state;
+        if s.done || (module, stage, generation) != (s.module, s.stage, s.generation) {
+            return false;
+        }
+        match s.fitness.get_mut(index) {
+            Some(slot @ Some(_)) => {
+                *slot = None;
+                s.evaluations -= 1;
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// Whether every genome of the current generation has a fitness.
     pub fn generation_complete(&self) -> bool {
         !self.state.done && self.state.fitness.iter().all(Option::is_some)

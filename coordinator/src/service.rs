@@ -25,7 +25,7 @@ use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
 use zenoh::Session;
 
-use crate::dispatch::{Dispatch, DispatchParams, Outcome};
+use crate::dispatch::{CheckFailure, Dispatch, DispatchParams, Outcome};
 use crate::engine::{Advance, Checkpoint, Engine, Job, Summary};
 
 /// What can stop the coordinator.
@@ -268,6 +268,9 @@ pub async fn serve(
                             Outcome::Stale | Outcome::Duplicate => {
                                 debug!(worker = %r.worker, batch = r.batch, "late copy of a finished batch; dropped");
                             }
+                            Outcome::CheckPassed => debug!(worker = %r.worker, batch = r.batch, "spot check agreed"),
+                            Outcome::CheckFailed(f) => settle_check(&mut st, f),
+                            Outcome::Excluded => debug!(worker = %r.worker, "result from an excluded worker; dropped"),
                             other => warn!(worker = %r.worker, batch = r.batch, outcome = ?other, "result dropped"),
                         }
                     }
@@ -302,7 +305,7 @@ pub async fn serve(
                 }
             }
         }
-        if st.engine.generation_complete() {
+        if st.engine.generation_complete() && st.dispatch.settled() {
             if let Some(summary) = finish_generation(&session, &mut st, &opts, &mut on_progress).await? {
                 return Ok(summary);
             }
@@ -320,6 +323,35 @@ pub async fn serve(
         }
     }
     Err(ServiceError::Zenoh("the session closed before the run finished".into()))
+}
+
+/// Two workers disagree on a genome: the coordinator evaluates it itself
+/// (the same evaluator, so the truth to the bit), and whoever reported
+/// something else is excluded; what they reported this generation is redone.
+fn settle_check(st: &mut State, f: CheckFailure) {
+    let Some(job) = st.generation.jobs.get(&f.genome) else {
+        return;
+    };
+    let brain = &st.engine.experiment().spec.brain;
+    let truth = match cambrain_eval::evaluate(brain, &job.chromosome, st.engine.task(), job.seed) {
+        Ok(e) => e.fitness,
+        Err(e) => {
+            error!(genome = f.genome, error = %e, "cannot settle a spot check: the coordinator's own evaluation failed");
+            return;
+        }
+    };
+    error!(genome = f.genome, first_worker = %f.first.0, first_value = f.first.1, second_worker = %f.second.0,
+        second_value = f.second.1, coordinator_value = truth, "spot check failed: two workers disagree");
+    let res = st.dispatch.resolve(f.check, truth);
+    let cp = st.engine.checkpoint();
+    let (m, stage, g) = (cp.module, cp.stage, cp.generation);
+    for &i in &res.redo {
+        st.engine.forget(m, stage, g, i as usize);
+    }
+    for w in &res.excluded {
+        error!(worker = %w, genomes_redone = res.redo.len(),
+            "worker excluded from the run: it reported fitness that the coordinator's own evaluation contradicts");
+    }
 }
 
 fn load_artifacts(out: &Path, into: &mut BTreeMap<String, String>) {
@@ -372,8 +404,8 @@ async fn finish_generation(
         mean: report.mean,
         evaluations: report.evaluations,
         evaluations_per_s: n / secs,
-        workers: st.alive.len() as u32,
-        spot_check_failures: 0,
+        workers: st.alive.iter().filter(|w| !st.dispatch.excluded().contains(*w)).count() as u32,
+        spot_check_failures: st.dispatch.checks_failed as u32,
         rejected_messages: st.rejected + st.dispatch.rejected,
     };
     let line = st.latest.to_json();

@@ -393,3 +393,75 @@ async fn bad_messages_are_counted_and_change_nothing() {
     let last: serde_json::Value = serde_json::from_str(last.lines().last().unwrap()).unwrap();
     assert!(last["rejected_messages"].as_u64().unwrap() >= 5, "{last}");
 }
+
+#[test]
+fn a_worker_reporting_wrong_fitness_is_caught_by_spot_checks_and_excluded() {
+    let dir = scratch("e2e-liar");
+    let exp = experiment(&dir, 20);
+    let want = reference(&dir, &exp);
+    let out = dir.join("run");
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let log = dir.join("coordinator.log");
+    let mut coord = Command::new(cambrain_bin())
+        .args([
+            "coordinator",
+            "--listen",
+            &ep,
+            "--experiment",
+            exp.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--spot-check",
+            "1.0",
+        ])
+        .env("RUST_LOG", "error")
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .unwrap();
+    let mut workers = spawn_workers(&ep, 1, "honest");
+    wait_until("the first generation", Duration::from_secs(120), || {
+        progress_lines(&out) >= 1
+    });
+    // A worker that adds 0.25 to every fitness it reports joins mid-run.
+    workers.push(spawn(&[
+        "worker",
+        "--connect",
+        &ep,
+        "--threads",
+        "1",
+        "--id",
+        "liar",
+        "--lie-by",
+        "0.25",
+    ]));
+    assert!(
+        wait_exit(&mut coord, Duration::from_secs(240)),
+        "the coordinator failed"
+    );
+    stop_all(&mut workers);
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(text.contains("spot check failed"), "{text}");
+    assert!(
+        text.lines()
+            .any(|l| l.contains("worker excluded") && l.contains("liar")),
+        "{text}"
+    );
+    assert!(
+        !text
+            .lines()
+            .any(|l| l.contains("worker excluded") && l.contains("honest")),
+        "{text}"
+    );
+    let last: serde_json::Value = serde_json::from_str(
+        std::fs::read_to_string(out.join("progress.jsonl"))
+            .unwrap()
+            .lines()
+            .last()
+            .unwrap(),
+    )
+    .unwrap();
+    assert!(last["spot_check_failures"].as_u64().unwrap() >= 1, "{last}");
+    // Nothing the liar said survived: the same summary as an honest run.
+    assert_eq!(summary(&out), want);
+}

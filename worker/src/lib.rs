@@ -56,6 +56,9 @@ pub struct WorkerOptions {
     pub run: String,
     /// Evaluation threads, and batches held at once.
     pub threads: usize,
+    /// Fault injection for testing the coordinator's spot checks: report
+    /// every fitness plus this amount. Never set it in a real run.
+    pub lie_by: Option<f64>,
 }
 
 /// What a worker did.
@@ -131,9 +134,10 @@ pub async fn run(
                 }
                 let permit = pool.clone().acquire_owned().await.expect("the pool is never closed");
                 let (session, cache, stats, id) = (session.clone(), cache.clone(), stats.clone(), opts.id.clone());
+                let lie_by = opts.lie_by;
                 tokio::spawn(async move {
                     let _permit = permit;
-                    match answer(&session, &cache, &id, batch).await {
+                    match answer(&session, &cache, &id, batch, lie_by).await {
                         Ok(()) => stats.lock().expect("stats").batches += 1,
                         Err(e) => warn!(error = %e, "batch not answered; the coordinator will send it again"),
                     }
@@ -170,7 +174,7 @@ async fn fetch_task(
     Err(format!("no coordinator answered for task {}", hex(&hash)))
 }
 
-async fn answer(session: &Session, cache: &Cache, id: &str, batch: Batch) -> Result<(), String> {
+async fn answer(session: &Session, cache: &Cache, id: &str, batch: Batch, lie_by: Option<f64>) -> Result<(), String> {
     let task = fetch_task(session, cache, &batch.run, batch.task).await?;
     let genomes = batch.genomes.clone();
     let fitness = tokio::task::spawn_blocking(move || -> Result<Vec<(u32, f64)>, String> {
@@ -181,7 +185,7 @@ async fn answer(session: &Session, cache: &Cache, id: &str, batch: Batch) -> Res
             .map(|g| {
                 let c = Chromosome::from_segments(dims, g.segments.clone()).map_err(|e| e.to_string())?;
                 let e = evaluate(brain, &c, task, g.seed).map_err(|e| e.to_string())?;
-                Ok((g.index, e.fitness))
+                Ok((g.index, e.fitness + lie_by.unwrap_or(0.0)))
             })
             .collect()
     })

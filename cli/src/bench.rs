@@ -12,9 +12,14 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use cambrain_brain::oracle::initial_activations;
 use cambrain_brain::{grow, BrainConfig, Chromosome, Dims, FastNet, IoLayout, Network, OracleNet, SignalParams};
+use cambrain_coordinator::dispatch::DispatchParams;
+use cambrain_coordinator::engine::Engine;
+use cambrain_coordinator::experiment::Experiment;
+use cambrain_coordinator::service::ServiceOptions;
 use cambrain_eval::arenas::{default_avoid_task, obstacle_arena};
 use cambrain_eval::{evaluate_with, Options};
 use cambrain_khepera::{Object, ObjectKind, Pose, Robot, World};
+use cambrain_protocol::report::Progress;
 use clap::Args as ClapArgs;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -31,6 +36,9 @@ pub struct Args {
     /// Measure only evaluations (for profiling).
     #[arg(long, hide = true)]
     evals_only: bool,
+    /// Leave out the dispatch section (it runs the service: about a minute).
+    #[arg(long)]
+    no_dispatch: bool,
 }
 
 /// Runs `f` (which does `unit` units of work per call) until `budget` has
@@ -124,6 +132,133 @@ fn eval_rate(budget: Duration, prune: bool) -> f64 {
     })
 }
 
+/// A one-module, one-stage experiment of `pop` genomes for `gens`
+/// generations (the target is out of reach, so every generation runs).
+fn bench_experiment(pop: usize, gens: u32, steps: u32, trials: u32) -> Experiment {
+    let mut e = Experiment::default_experiment();
+    e.spec.name = "bench".into();
+    e.spec.ga.population = pop;
+    e.spec.modules.truncate(1);
+    e.modules.truncate(1);
+    e.spec.modules[0].stages.truncate(1);
+    e.modules[0].stages.truncate(1);
+    let ss = &mut e.spec.modules[0].stages[0];
+    (ss.max_generations, ss.target, ss.steps, ss.trials) = (gens, 2.0, steps, trials);
+    let st = &mut e.modules[0].stages[0];
+    (st.max_generations, st.target, st.task.steps, st.task.trials) = (gens, 2.0, steps, trials);
+    e
+}
+
+/// Runs a bench experiment through the whole service path (an embedded
+/// router, `workers` worker sessions over loopback TCP); returns seconds and
+/// evaluations between the first and the last generation's progress, so
+/// start-up is left out.
+/// How the bench's workers run.
+#[derive(Clone, Copy, Debug)]
+enum Workers {
+    /// Worker sessions inside this process (as `cambrain run`).
+    InProcess { n: usize, null_eval: bool },
+    /// `cambrain worker` child processes, one thread each (as deployed).
+    Processes { n: usize },
+}
+
+fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<(f64, u64)> {
+    let count = match workers {
+        Workers::InProcess { n, .. } | Workers::Processes { n } => n,
+    };
+    let run = format!("bench-{count}-{}", exp.spec.ga.population);
+    let out = std::env::temp_dir().join(format!("cambrain-bench-{}-{run}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let opts = ServiceOptions {
+        run: run.clone(),
+        out: out.clone(),
+        dispatch: DispatchParams {
+            batch_size,
+            lease_ms: 120_000,
+            max_copies: 2,
+            spot_check: 0.0,
+        },
+    };
+    let marks = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let m = marks.clone();
+    let mark = move |p: &Progress| m.lock().expect("marks").push((Instant::now(), p.evaluations));
+    let listen = crate::run::free_endpoint()?;
+    let engine = Engine::new(exp, &run);
+    match workers {
+        Workers::InProcess { n, null_eval } => {
+            crate::run::in_process(engine, opts, listen, n, null_eval, mark)?;
+        }
+        Workers::Processes { n } => {
+            let exe = std::env::current_exe()?;
+            let mut children = Vec::new();
+            for k in 0..n {
+                let child = std::process::Command::new(&exe)
+                    .args(["worker", "--connect", &listen, "--run", &run, "--threads", "1"])
+                    .args(["--id", &format!("bench{k}")])
+                    .stdout(std::process::Stdio::null())
+                    .stderr(std::process::Stdio::null())
+                    .spawn()?;
+                children.push(child);
+            }
+            let result = crate::run::coordinator_only(listen, engine, opts, mark);
+            for mut c in children {
+                let _ = c.kill();
+                let _ = c.wait();
+            }
+            result?;
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    let marks = marks.lock().expect("marks");
+    let (first, last) = (
+        marks.first().expect("a generation"),
+        marks.last().expect("a generation"),
+    );
+    Ok(((last.0 - first.0).as_secs_f64(), last.1 - first.1))
+}
+
+/// The dispatch section: per-genome overhead with a null evaluator, the
+/// speed-up of 2 workers over 1 with the real evaluator, and null
+/// evaluations per second with 64 workers.
+///
+/// `small` (a `--seconds` under 0.2) scales every run down, for a quick look
+/// and for the tests.
+fn dispatch(say: &dyn Fn(&str), small: bool) -> Result<Vec<(&'static str, f64)>> {
+    let k = if small { 8 } else { 1 };
+    say("dispatch overhead: null evaluator, 1 worker, batches of 256");
+    let (secs, n) = service_rate(
+        bench_experiment(2048 / k, 6, 10, 1),
+        Workers::InProcess { n: 1, null_eval: true },
+        256,
+    )?;
+    let overhead = secs / n as f64 * 1e6;
+    say("dispatch: 64 workers, null evaluator, batches of 16");
+    let (secs, n) = service_rate(
+        bench_experiment(4096 / k, 6, 10, 1),
+        Workers::InProcess { n: 64, null_eval: true },
+        16,
+    )?;
+    let null64 = n as f64 / secs;
+    say("dispatch: real evaluator, 1 worker process, then 2, three rounds");
+    // Worker processes, as deployed; the default population and batch size.
+    // 1 and 2 workers alternate over three rounds and the median ratio is
+    // reported, so both see the same load. (Worker sessions inside one
+    // process, as `cambrain run` has them, scale worse: about 1.6x here.)
+    let real = || bench_experiment(100 / k, 3, 800 / k as u32, 2);
+    let mut ratios = Vec::new();
+    for _ in 0..(if small { 1 } else { 3 }) {
+        let (s1, n1) = service_rate(real(), Workers::Processes { n: 1 }, 2)?;
+        let (s2, n2) = service_rate(real(), Workers::Processes { n: 2 }, 2)?;
+        ratios.push((n2 as f64 / s2) / (n1 as f64 / s1));
+    }
+    let speedup = median(ratios);
+    Ok(vec![
+        ("dispatch_overhead_us_per_genome", overhead),
+        ("null_evals_per_s_64_workers", null64),
+        ("speedup_2_workers", speedup),
+    ])
+}
+
 pub fn run(args: Args) -> Result<()> {
     let budget = Duration::from_secs_f64(args.seconds.clamp(0.05, 60.0));
     if args.evals_only {
@@ -149,6 +284,11 @@ pub fn run(args: Args) -> Result<()> {
     say("evaluations");
     let evals = median((0..3).map(|_| eval_rate(budget, true)).collect());
     let evals_full = median((0..3).map(|_| eval_rate(budget, false)).collect());
+    let disp = if args.no_dispatch {
+        vec![]
+    } else {
+        dispatch(&say, budget < Duration::from_millis(200))?
+    };
     let mut m = Map::new();
     for (k, v) in [
         ("ca_fast_cells_per_s_2d", f2),
@@ -164,6 +304,9 @@ pub fn run(args: Args) -> Result<()> {
         ("evaluations_per_s_unpruned", evals_full),
     ] {
         m.insert(k.into(), json!(v));
+    }
+    for (k, v) in &disp {
+        m.insert(k.to_string(), json!(v));
     }
     if args.json {
         println!("{}", Value::Object(m));
@@ -199,5 +342,22 @@ pub fn run(args: Args) -> Result<()> {
         "{:<44}{evals_full:>14.1}{:>24}   (every cell simulated: any genome's worst case)",
         "evaluations/s (same, unpruned)", ""
     );
+    for (k, v) in &disp {
+        let (name, target) = match *k {
+            "dispatch_overhead_us_per_genome" => (
+                "dispatch overhead, us/genome (null eval)",
+                format!("<= 20 {}", pass(*v <= 20.0)),
+            ),
+            "null_evals_per_s_64_workers" => (
+                "null evaluations/s, 64 workers",
+                format!(">= 20000 {}", pass(*v >= 20_000.0)),
+            ),
+            _ => (
+                "speed-up, 2 workers over 1 (real eval)",
+                format!(">= 1.8 {}", pass(*v >= 1.8)),
+            ),
+        };
+        println!("{name:<44}{v:>14.2}{:>24}   {target}", "");
+    }
     Ok(())
 }

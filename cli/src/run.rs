@@ -187,32 +187,37 @@ fn free_port() -> Result<u16> {
     Ok(l.local_addr()?.port())
 }
 
-async fn coordinate(listen: Vec<String>, engine: Engine, opts: ServiceOptions) -> Result<()> {
+async fn coordinate(
+    listen: Vec<String>,
+    engine: Engine,
+    opts: ServiceOptions,
+    on_progress: impl FnMut(&Progress),
+) -> Result<cambrain_coordinator::engine::Summary> {
     let session = zenoh::open(service::router_config(&listen)?)
         .await
         .map_err(|e| anyhow::anyhow!("opening the router session on {listen:?}: {e}"))?;
-    let out = opts.out.clone();
-    let summary = service::serve(session.clone(), engine, opts, print_progress).await?;
+    let summary = service::serve(session.clone(), engine, opts, on_progress).await?;
     let _ = session.close().await;
+    Ok(summary)
+}
+
+fn print_summary(out: &Path, summary: &cambrain_coordinator::engine::Summary) -> Result<()> {
     println!("{}", out.join("summary.json").display());
-    println!("{}", serde_json::to_string_pretty(&summary)?);
+    println!("{}", serde_json::to_string_pretty(summary)?);
     Ok(())
 }
 
-pub fn run(args: Run) -> Result<()> {
-    let (engine, opts) = prepare(&args.run)?;
-    let listen = match args.listen {
-        Some(l) => l,
-        None => format!("tcp/127.0.0.1:{}", free_port()?),
-    };
-    let n = args.workers.unwrap_or_else(cores).max(1);
+/// A coordinator listening on `listen` and `n` worker sessions connected to
+/// it over zenoh, all in this process; returns the run's summary.
+pub fn in_process(
+    engine: Engine,
+    opts: ServiceOptions,
+    listen: String,
+    n: usize,
+    null_eval: bool,
+    on_progress: impl FnMut(&Progress) + Send,
+) -> Result<cambrain_coordinator::engine::Summary> {
     let run_id = opts.run.clone();
-    let out = opts.out.clone();
-    let seed = engine.experiment().spec.seed;
-    eprintln!(
-        "run {run_id}: coordinator on {listen}, {n} workers, output {}",
-        opts.out.display()
-    );
     runtime()?.block_on(async move {
         let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
         let mut workers = Vec::new();
@@ -224,6 +229,7 @@ pub fn run(args: Run) -> Result<()> {
                 run: run_id.clone(),
                 threads: 1,
                 lie_by: None,
+                null_eval,
             };
             workers.push(tokio::spawn(async move {
                 let cfg = cambrain_worker::client_config(&[endpoint])?;
@@ -238,7 +244,7 @@ pub fn run(args: Run) -> Result<()> {
                 anyhow::Ok(stats)
             }));
         }
-        let result = coordinate(vec![listen], engine, opts).await;
+        let result = coordinate(vec![listen], engine, opts, on_progress).await;
         let _ = stop_tx.send(true);
         for w in workers {
             match w.await {
@@ -248,7 +254,40 @@ pub fn run(args: Run) -> Result<()> {
             }
         }
         result
-    })?;
+    })
+}
+
+/// A coordinator alone, listening on `listen`, until its run is finished.
+pub fn coordinator_only(
+    listen: String,
+    engine: Engine,
+    opts: ServiceOptions,
+    on_progress: impl FnMut(&Progress),
+) -> Result<cambrain_coordinator::engine::Summary> {
+    runtime()?.block_on(coordinate(vec![listen], engine, opts, on_progress))
+}
+
+/// A free loopback TCP endpoint.
+pub fn free_endpoint() -> Result<String> {
+    Ok(format!("tcp/127.0.0.1:{}", free_port()?))
+}
+
+pub fn run(args: Run) -> Result<()> {
+    let (engine, opts) = prepare(&args.run)?;
+    let listen = match args.listen {
+        Some(l) => l,
+        None => free_endpoint()?,
+    };
+    let n = args.workers.unwrap_or_else(cores).max(1);
+    let out = opts.out.clone();
+    let seed = engine.experiment().spec.seed;
+    eprintln!(
+        "run {}: coordinator on {listen}, {n} workers, output {}",
+        opts.run,
+        out.display()
+    );
+    let summary = in_process(engine, opts, listen, n, false, print_progress)?;
+    print_summary(&out, &summary)?;
     if !args.no_survive {
         // The paper's last step: the evolved modules under Maes's action
         // selection, surviving on a battery.
@@ -276,7 +315,9 @@ pub fn coordinator(args: Coordinator) -> Result<()> {
         args.listen,
         opts.out.display()
     );
-    runtime()?.block_on(coordinate(args.listen, engine, opts))
+    let out = opts.out.clone();
+    let summary = runtime()?.block_on(coordinate(args.listen, engine, opts, print_progress))?;
+    print_summary(&out, &summary)
 }
 
 pub fn worker(args: Worker) -> Result<()> {
@@ -301,6 +342,7 @@ pub fn worker(args: Worker) -> Result<()> {
                 run,
                 threads,
                 lie_by: args.lie_by,
+                null_eval: false,
             },
             async {
                 let _ = tokio::signal::ctrl_c().await;

@@ -131,7 +131,7 @@ pub struct Engine {
 }
 
 fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
+    cambrain_protocol::hex_bytes(bytes)
 }
 
 fn unhex(s: &str) -> Option<Vec<u8>> {

@@ -105,21 +105,33 @@ pub fn ranking(fitness: &[f64]) -> Vec<usize> {
     idx
 }
 
+/// Flips each used bit with probability `p`. Rather than one draw per bit,
+/// it draws the gap to the next flipped bit from the geometric distribution
+/// (one draw per flip): the same distribution, about 200 times fewer draws
+/// at p = 0.005. `libm`'s log keeps it identical on every machine.
 fn mutate(c: &Chromosome, p: f64, r: &mut Pcg64Mcg) -> Chromosome {
     let used = used_bits(c.dims());
-    let segs = c
-        .segments()
-        .iter()
-        .map(|&s| {
-            let mut s = s;
-            for b in 0..7 {
-                if used >> b & 1 == 1 && r.random_bool(p) {
-                    s ^= 1 << b;
-                }
+    let lanes: Vec<u8> = (0..7).filter(|b| used >> b & 1 == 1).collect();
+    let mut segs = c.segments().to_vec();
+    let n = segs.len() * lanes.len();
+    let mut flip = |pos: usize| segs[pos / lanes.len()] ^= 1 << lanes[pos % lanes.len()];
+    if p >= 1.0 {
+        (0..n).for_each(&mut flip);
+    } else if p > 0.0 {
+        let log_q = libm::log(1.0 - p);
+        let mut pos = 0usize;
+        loop {
+            // U in (0, 1]: the gap is floor(ln U / ln(1 - p)) >= 0.
+            let u = 1.0 - r.random::<f64>();
+            let gap = libm::floor(libm::log(u) / log_q);
+            if gap >= (n - pos) as f64 {
+                break;
             }
-            s
-        })
-        .collect();
+            pos += gap as usize;
+            flip(pos);
+            pos += 1;
+        }
+    }
     Chromosome::from_segments(c.dims(), segs).expect("mutation keeps bits 0-6")
 }
 
@@ -275,5 +287,25 @@ mod tests {
         let next = carry_over(&pop, &fit, &p, 3, 1);
         assert_eq!(next.len(), 10);
         assert_eq!(&next[..2], &pop[..2]);
+    }
+
+    #[test]
+    fn mutation_flips_each_used_bit_with_its_probability() {
+        let dims = Dims::new(24, 24, 1).unwrap();
+        let c = Chromosome::from_segments(dims, vec![0; dims.cells()]).unwrap();
+        let mut r = Pcg64Mcg::seed_from_u64(3);
+        let used = used_bits(dims);
+        let bits = dims.cells() as f64 * used.count_ones() as f64;
+        let (mut flips, rounds) = (0u32, 400);
+        for _ in 0..rounds {
+            let m = mutate(&c, 0.005, &mut r);
+            assert!(m.segments().iter().all(|s| s & !used == 0), "only used bits");
+            flips += m.segments().iter().map(|s| s.count_ones()).sum::<u32>();
+        }
+        let rate = flips as f64 / (bits * rounds as f64);
+        // 400 x 2880 bits at p = 0.005: mean 5760 flips, sd about 76.
+        assert!((rate - 0.005).abs() < 0.0004, "rate {rate}");
+        assert_eq!(mutate(&c, 0.0, &mut r).segments(), c.segments());
+        assert!(mutate(&c, 1.0, &mut r).segments().iter().all(|&s| s == used));
     }
 }

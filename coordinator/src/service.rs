@@ -373,7 +373,9 @@ async fn finish_generation(
 ) -> Result<Option<Summary>, ServiceError> {
     let secs = st.generation.started.elapsed().as_secs_f64().max(1e-6);
     let n = st.generation.jobs.len() as f64;
+    let t0 = Instant::now();
     let adv = st.engine.advance();
+    let bred = t0.elapsed();
     let (report, artifact, summary) = match adv {
         Advance::Generation(r) => (r, None, None),
         Advance::Module(r, a) => (r, Some(a), None),
@@ -394,6 +396,12 @@ async fn finish_generation(
     }
     let cp = serde_json::to_vec_pretty(st.engine.checkpoint()).expect("checkpoints serialise");
     write_atomic(&checkpoint_path(&opts.out), &cp)?;
+    debug!(
+        breed_ms = bred.as_secs_f64() * 1e3,
+        checkpoint_ms = (t0.elapsed() - bred).as_secs_f64() * 1e3,
+        generation_ms = secs * 1e3,
+        "generation closed"
+    );
     st.latest = Progress {
         run: opts.run.clone(),
         module: report.module.clone(),

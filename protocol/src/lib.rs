@@ -36,7 +36,19 @@ pub fn hash(bytes: &[u8]) -> Hash {
 
 /// A hash as lower-case hex, as it appears in keys and file names.
 pub fn hex(h: &Hash) -> String {
-    h.iter().map(|b| format!("{b:02x}")).collect()
+    hex_bytes(h)
+}
+
+/// Lower-case hex of any bytes (a table lookup per byte: checkpoints hex
+/// whole populations every generation).
+pub fn hex_bytes(bytes: &[u8]) -> String {
+    const DIGITS: &[u8; 16] = b"0123456789abcdef";
+    let mut s = String::with_capacity(bytes.len() * 2);
+    for &b in bytes {
+        s.push(DIGITS[(b >> 4) as usize] as char);
+        s.push(DIGITS[(b & 15) as usize] as char);
+    }
+    s
 }
 
 /// Worker -> coordinator: "my batch subscriber is declared; send me work".
@@ -164,6 +176,14 @@ pub fn decode(bytes: &[u8]) -> Result<Message, DecodeError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn hex_is_lower_case_two_digits_per_byte() {
+        let all: Vec<u8> = (0..=255).collect();
+        let want: String = all.iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!(hex_bytes(&all), want);
+        assert_eq!(hex_bytes(&[]), "");
+    }
 
     #[test]
     fn wrong_version_is_named_before_the_body_is_read() {

@@ -207,6 +207,9 @@ fn bench_reports_every_key() {
         "ca_oracle_cells_per_s_3d",
         "robot_steps_per_s",
         "evaluations_per_s",
+        "dispatch_overhead_us_per_genome",
+        "speedup_2_workers",
+        "null_evals_per_s_64_workers",
     ] {
         let x = v[key].as_f64().unwrap_or_else(|| panic!("no {key} in {v}"));
         assert!(x.is_finite() && x > 0.0, "{key} = {x}");

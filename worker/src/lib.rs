@@ -16,6 +16,7 @@
 
 use std::collections::HashMap;
 use std::future::Future;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -25,7 +26,7 @@ use cambrain_eval::{evaluate, Task, EVALUATOR_VERSION};
 use cambrain_protocol::{decode, encode, hex, keys, Batch, Hash, Message, Ready, Results};
 use thiserror::Error;
 use tokio::sync::Semaphore;
-use tracing::{error, info, warn};
+use tracing::{debug, error, info, warn};
 use zenoh::qos::CongestionControl;
 use zenoh::Session;
 
@@ -59,6 +60,9 @@ pub struct WorkerOptions {
     /// Fault injection for testing the coordinator's spot checks: report
     /// every fitness plus this amount. Never set it in a real run.
     pub lie_by: Option<f64>,
+    /// Skip evaluation and report 0 for every genome: the dispatch
+    /// benchmarks measure the path without the work.
+    pub null_eval: bool,
 }
 
 /// What a worker did.
@@ -92,7 +96,9 @@ pub async fn run(
         .map_err(z)?;
     let ready = encode(&Message::Ready(Ready {
         worker: opts.id.clone(),
-        capacity: threads as u32,
+        // One batch queued behind each running one: the next is already here
+        // when a thread finishes, so no thread waits for a round trip.
+        capacity: 2 * threads as u32,
         evaluator: EVALUATOR_VERSION.into(),
     }));
     let ready_key = keys::ready(&opts.run, &opts.id);
@@ -100,6 +106,7 @@ pub async fn run(
     let pool = Arc::new(Semaphore::new(threads));
     let stats = Arc::new(Mutex::new(WorkerStats::default()));
     let mut tick = tokio::time::interval(READY_EVERY);
+    let latest = Arc::new(AtomicU64::new(0));
     tokio::pin!(shutdown);
     info!(worker = %opts.id, run = %opts.run, threads, "worker ready");
     loop {
@@ -132,12 +139,20 @@ pub async fn run(
                     stats.lock().expect("stats").rejected += 1;
                     continue;
                 }
-                let permit = pool.clone().acquire_owned().await.expect("the pool is never closed");
+                // The key of the newest batch received: a queued batch of an
+                // earlier generation is finished business (the coordinator has
+                // moved on), so it is dropped instead of evaluated.
+                let key = (batch.stage as u64) << 32 | batch.generation as u64;
+                latest.store(key, Ordering::SeqCst);
                 let (session, cache, stats, id) = (session.clone(), cache.clone(), stats.clone(), opts.id.clone());
-                let lie_by = opts.lie_by;
+                let (lie_by, null_eval, pool, latest) = (opts.lie_by, opts.null_eval, pool.clone(), latest.clone());
                 tokio::spawn(async move {
-                    let _permit = permit;
-                    match answer(&session, &cache, &id, batch, lie_by).await {
+                    let _permit = pool.acquire_owned().await.expect("the pool is never closed");
+                    if latest.load(Ordering::SeqCst) > key {
+                        debug!(batch = batch.batch, "skipping a batch of a finished generation");
+                        return;
+                    }
+                    match answer(&session, &cache, &id, batch, lie_by, null_eval).await {
                         Ok(()) => stats.lock().expect("stats").batches += 1,
                         Err(e) => warn!(error = %e, "batch not answered; the coordinator will send it again"),
                     }
@@ -174,23 +189,21 @@ async fn fetch_task(
     Err(format!("no coordinator answered for task {}", hex(&hash)))
 }
 
-async fn answer(session: &Session, cache: &Cache, id: &str, batch: Batch, lie_by: Option<f64>) -> Result<(), String> {
+async fn answer(
+    session: &Session,
+    cache: &Cache,
+    id: &str,
+    batch: Batch,
+    lie_by: Option<f64>,
+    null_eval: bool,
+) -> Result<(), String> {
     let task = fetch_task(session, cache, &batch.run, batch.task).await?;
     let genomes = batch.genomes.clone();
-    let fitness = tokio::task::spawn_blocking(move || -> Result<Vec<(u32, f64)>, String> {
-        let (brain, task) = &*task;
-        let dims = brain.space().map_err(|e| e.to_string())?;
-        genomes
-            .iter()
-            .map(|g| {
-                let c = Chromosome::from_segments(dims, g.segments.clone()).map_err(|e| e.to_string())?;
-                let e = evaluate(brain, &c, task, g.seed).map_err(|e| e.to_string())?;
-                Ok((g.index, e.fitness + lie_by.unwrap_or(0.0)))
-            })
-            .collect()
-    })
-    .await
-    .map_err(|e| format!("evaluation thread: {e}"))??;
+    let fitness = if null_eval {
+        genomes.iter().map(|g| (g.index, 0.0)).collect()
+    } else {
+        evaluate_batch(task, genomes, lie_by).await?
+    };
     let results = Results {
         run: batch.run.clone(),
         batch: batch.batch,
@@ -225,4 +238,26 @@ pub fn client_config(endpoints: &[String]) -> Result<zenoh::Config, WorkerError>
     set(&mut c, "scouting/multicast/enabled", "false".into())?;
     set(&mut c, "transport/link/tx/lease", "3000".into())?;
     Ok(c)
+}
+
+/// Evaluates a batch's genomes on the blocking pool, off zenoh's threads.
+async fn evaluate_batch(
+    task: Arc<(BrainConfig, Task)>,
+    genomes: Vec<cambrain_protocol::Genome>,
+    lie_by: Option<f64>,
+) -> Result<Vec<(u32, f64)>, String> {
+    tokio::task::spawn_blocking(move || -> Result<Vec<(u32, f64)>, String> {
+        let (brain, task) = &*task;
+        let dims = brain.space().map_err(|e| e.to_string())?;
+        genomes
+            .iter()
+            .map(|g| {
+                let c = Chromosome::from_segments(dims, g.segments.clone()).map_err(|e| e.to_string())?;
+                let e = evaluate(brain, &c, task, g.seed).map_err(|e| e.to_string())?;
+                Ok((g.index, e.fitness + lie_by.unwrap_or(0.0)))
+            })
+            .collect()
+    })
+    .await
+    .map_err(|e| format!("evaluation thread: {e}"))?
 }

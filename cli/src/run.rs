@@ -84,6 +84,14 @@ pub struct Coordinator {
     /// workers from other machines).
     #[arg(short, long, default_value = "tcp/127.0.0.1:7447")]
     listen: Vec<String>,
+    /// Also connect to these routers (zenoh endpoints), e.g. a zenohd that
+    /// links sites.
+    #[arg(short = 'e', long)]
+    connect: Vec<String>,
+    /// A zenoh configuration file (JSON5) to start from; --listen and
+    /// --connect are applied on top. Without one, multicast scouting is off.
+    #[arg(short, long)]
+    config: Option<PathBuf>,
 }
 
 /// `cambrain worker`: evaluate batches for a coordinator.
@@ -92,6 +100,10 @@ pub struct Worker {
     /// The coordinator's (or a router's) endpoint, e.g. tcp/10.0.0.5:7447.
     #[arg(short = 'e', long)]
     connect: Vec<String>,
+    /// A zenoh configuration file (JSON5) to start from; --connect is
+    /// applied on top. Without one, multicast scouting is off.
+    #[arg(short, long)]
+    config: Option<PathBuf>,
     /// The run to serve (default: the first coordinator found).
     #[arg(long)]
     run: Option<String>,
@@ -193,9 +205,18 @@ async fn coordinate(
     opts: ServiceOptions,
     on_progress: impl FnMut(&Progress),
 ) -> Result<cambrain_coordinator::engine::Summary> {
-    let session = zenoh::open(service::router_config(&listen)?)
+    coordinate_with(service::router_config(&listen)?, engine, opts, on_progress).await
+}
+
+async fn coordinate_with(
+    cfg: zenoh::Config,
+    engine: Engine,
+    opts: ServiceOptions,
+    on_progress: impl FnMut(&Progress),
+) -> Result<cambrain_coordinator::engine::Summary> {
+    let session = zenoh::open(cfg)
         .await
-        .map_err(|e| anyhow::anyhow!("opening the router session on {listen:?}: {e}"))?;
+        .map_err(|e| anyhow::anyhow!("opening the router session: {e}"))?;
     let summary = service::serve(session.clone(), engine, opts, on_progress).await?;
     let _ = session.close().await;
     Ok(summary)
@@ -316,20 +337,24 @@ pub fn coordinator(args: Coordinator) -> Result<()> {
         opts.out.display()
     );
     let out = opts.out.clone();
-    let summary = runtime()?.block_on(coordinate(args.listen, engine, opts, print_progress))?;
+    let cfg = service::router_config_from(args.config.as_deref(), &args.listen, &args.connect)?;
+    let summary = runtime()?.block_on(coordinate_with(cfg, engine, opts, print_progress))?;
     print_summary(&out, &summary)
 }
 
 pub fn worker(args: Worker) -> Result<()> {
-    if args.connect.is_empty() {
+    if args.connect.is_empty() && args.config.is_none() {
         bail!("give the coordinator's endpoint with --connect (e.g. --connect tcp/127.0.0.1:7447)");
     }
     let threads = args.threads.unwrap_or_else(cores).max(1);
     let id = args.id.unwrap_or_else(|| format!("worker-{}", std::process::id()));
     runtime()?.block_on(async move {
-        let session = zenoh::open(cambrain_worker::client_config(&args.connect)?)
-            .await
-            .map_err(|e| anyhow::anyhow!("connecting to {:?}: {e}", args.connect))?;
+        let session = zenoh::open(cambrain_worker::client_config_from(
+            args.config.as_deref(),
+            &args.connect,
+        )?)
+        .await
+        .map_err(|e| anyhow::anyhow!("connecting to {:?}: {e}", args.connect))?;
         let run = match args.run {
             Some(r) => r,
             None => find_run(&session).await?,
@@ -380,23 +405,31 @@ async fn find_run(session: &zenoh::Session) -> Result<String> {
 /// `cambrain status` and `cambrain watch`: a running coordinator's progress.
 #[derive(ClapArgs, Debug)]
 pub struct Observe {
-    /// The coordinator's (or a router's) endpoint.
-    #[arg(short = 'e', long, default_value = "tcp/127.0.0.1:7447")]
+    /// The coordinator's (or a router's) endpoint [default: tcp/127.0.0.1:7447].
+    #[arg(short = 'e', long)]
     connect: Vec<String>,
+    /// A zenoh configuration file (JSON5) to start from.
+    #[arg(short, long)]
+    config: Option<PathBuf>,
     /// The run (default: the first coordinator found).
     #[arg(long)]
     run: Option<String>,
 }
 
 async fn observer(args: &Observe) -> Result<(zenoh::Session, String)> {
-    let session = zenoh::open(cambrain_worker::client_config(&args.connect)?)
+    let connect = if args.connect.is_empty() && args.config.is_none() {
+        vec!["tcp/127.0.0.1:7447".to_string()]
+    } else {
+        args.connect.clone()
+    };
+    let session = zenoh::open(cambrain_worker::client_config_from(args.config.as_deref(), &connect)?)
         .await
-        .map_err(|e| anyhow::anyhow!("connecting to {:?}: {e}", args.connect))?;
+        .map_err(|e| anyhow::anyhow!("connecting to {connect:?}: {e}"))?;
     let run = match &args.run {
         Some(r) => r.clone(),
         None => tokio::time::timeout(std::time::Duration::from_secs(10), find_run(&session))
             .await
-            .map_err(|_| anyhow::anyhow!("no coordinator found at {:?} within 10 s", args.connect))??,
+            .map_err(|_| anyhow::anyhow!("no coordinator found at {connect:?} within 10 s"))??,
     };
     Ok((session, run))
 }
@@ -514,7 +547,12 @@ pub fn artifacts(cmd: Artifacts) -> Result<()> {
         Artifacts::Get {
             module, run, connect, ..
         } if !connect.is_empty() => runtime()?.block_on(async move {
-            let (session, run) = observer(&Observe { connect, run }).await?;
+            let (session, run) = observer(&Observe {
+                connect,
+                run,
+                config: None,
+            })
+            .await?;
             let replies = session
                 .get(cambrain_protocol::keys::artifact(&run, &module))
                 .timeout(std::time::Duration::from_secs(10))

@@ -444,18 +444,47 @@ async fn finish_generation(
 /// A zenoh router configuration for the coordinator: listen on `endpoints`,
 /// multicast scouting off, a 3 s lease.
 pub fn router_config(endpoints: &[String]) -> Result<zenoh::Config, ServiceError> {
-    let mut c = zenoh::Config::default();
+    router_config_from(None, endpoints, &[])
+}
+
+/// As [`router_config`], starting from a zenoh configuration file (JSON5)
+/// if one is given, and also connecting to `connect` (other routers). With a
+/// file, its multicast and lease settings are kept; without one, multicast
+/// scouting is off and the lease is 3 s.
+pub fn router_config_from(
+    file: Option<&Path>,
+    listen: &[String],
+    connect: &[String],
+) -> Result<zenoh::Config, ServiceError> {
+    let mut c = match file {
+        Some(f) => zenoh::Config::from_file(f).map_err(|e| ServiceError::File {
+            file: f.display().to_string(),
+            why: format!("not a zenoh configuration: {e}"),
+        })?,
+        None => zenoh::Config::default(),
+    };
     let set = |c: &mut zenoh::Config, k: &str, v: String| {
         c.insert_json5(k, &v)
             .map_err(|e| ServiceError::Zenoh(format!("config {k}: {e}")))
     };
     set(&mut c, "mode", "\"router\"".into())?;
-    set(
-        &mut c,
-        "listen/endpoints",
-        serde_json::to_string(endpoints).expect("strings"),
-    )?;
-    set(&mut c, "scouting/multicast/enabled", "false".into())?;
-    set(&mut c, "transport/link/tx/lease", "3000".into())?;
+    if !listen.is_empty() {
+        set(
+            &mut c,
+            "listen/endpoints",
+            serde_json::to_string(listen).expect("strings"),
+        )?;
+    }
+    if !connect.is_empty() {
+        set(
+            &mut c,
+            "connect/endpoints",
+            serde_json::to_string(connect).expect("strings"),
+        )?;
+    }
+    if file.is_none() {
+        set(&mut c, "scouting/multicast/enabled", "false".into())?;
+        set(&mut c, "transport/link/tx/lease", "3000".into())?;
+    }
     Ok(c)
 }

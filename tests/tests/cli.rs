@@ -449,3 +449,25 @@ fn the_replay_page_renders_and_steps_through_the_trace_in_headless_chromium() {
     assert_eq!(attr(&dom, "status", "data-battery"), r[col("battery")]);
     assert!(dom.contains("id=\"slider\""), "the time slider is there");
 }
+
+#[test]
+fn a_bad_zenoh_configuration_file_is_named_in_the_error() {
+    let dir = scratch("zenoh-config");
+    let bad = dir.join("bad.json5");
+    std::fs::write(&bad, "{ mode: ").unwrap();
+    let bad = bad.to_str().unwrap();
+    fails_with(&["worker", "--config", bad], "bad.json5");
+    fails_with(
+        &[
+            "coordinator",
+            "--config",
+            bad,
+            "--preset",
+            "quick",
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ],
+        "bad.json5",
+    );
+    fails_with(&["worker"], "--connect");
+}

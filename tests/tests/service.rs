@@ -296,8 +296,15 @@ fn status_answers_with_the_latest_progress_while_the_run_goes_on() {
     wait_until("two generations", Duration::from_secs(120), || {
         progress_lines(&out) >= 2
     });
+    // The endpoint comes from a zenoh configuration file this time.
+    let cfg = dir.join("client.json5");
+    std::fs::write(
+        &cfg,
+        format!("{{ mode: \"client\", connect: {{ endpoints: [\"{ep}\"] }}, scouting: {{ multicast: {{ enabled: false }} }} }}"),
+    )
+    .unwrap();
     let status = Command::new(cambrain_bin())
-        .args(["status", "--connect", &ep])
+        .args(["status", "--config", cfg.to_str().unwrap()])
         .output()
         .unwrap();
     assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));

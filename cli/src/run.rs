@@ -187,11 +187,64 @@ fn prepare(args: &RunArgs) -> Result<(Engine, ServiceOptions)> {
     Ok((engine, ServiceOptions { run, out, dispatch }))
 }
 
-fn print_progress(p: &Progress) {
-    eprintln!(
+fn progress_line(p: &Progress) -> String {
+    format!(
         "{:<16} stage {} {:<22} gen {:>3}  best {:.4}  mean {:.4}  evals {:>7} ({:.0}/s)  workers {}",
         p.module, p.stage, p.stage_name, p.generation, p.best, p.mean, p.evaluations, p.evaluations_per_s, p.workers
-    );
+    )
+}
+
+/// Progress as people see it: a bar on a terminal (the schedule's
+/// generations, with the latest numbers), a line per generation otherwise.
+pub struct ProgressView {
+    bar: Option<indicatif::ProgressBar>,
+    last: Option<Progress>,
+}
+
+impl ProgressView {
+    pub fn new() -> Self {
+        let bar = std::io::IsTerminal::is_terminal(&std::io::stderr()).then(|| {
+            let b = indicatif::ProgressBar::new(0);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{elapsed_precise} [{bar:30.cyan/blue}] {pos}/{len} generations  {msg}",
+                )
+                .expect("a valid template")
+                .progress_chars("=> "),
+            );
+            b
+        });
+        ProgressView { bar, last: None }
+    }
+
+    pub fn update(&mut self, p: &Progress) {
+        let Some(bar) = &self.bar else {
+            eprintln!("{}", progress_line(p));
+            return;
+        };
+        // The last generation of each stage stays behind as a line.
+        if let Some(last) = &self.last {
+            if (last.module.as_str(), last.stage) != (p.module.as_str(), p.stage) {
+                bar.println(progress_line(last));
+            }
+        }
+        self.last = Some(p.clone());
+        bar.set_length(p.schedule_length.max(p.schedule_position) as u64);
+        bar.set_position(p.schedule_position as u64);
+        bar.set_message(format!(
+            "{} stage {} ({}) gen {}  best {:.4}  {:.0} evals/s  {} workers",
+            p.module, p.stage, p.stage_name, p.generation, p.best, p.evaluations_per_s, p.workers
+        ));
+    }
+
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            if let Some(last) = &self.last {
+                b.println(progress_line(last));
+            }
+            b.finish_and_clear();
+        }
+    }
 }
 
 fn free_port() -> Result<u16> {
@@ -307,7 +360,10 @@ pub fn run(args: Run) -> Result<()> {
         opts.run,
         out.display()
     );
-    let summary = in_process(engine, opts, listen, n, false, print_progress)?;
+    let mut view = ProgressView::new();
+    let summary = in_process(engine, opts, listen, n, false, |p: &Progress| view.update(p));
+    view.finish();
+    let summary = summary?;
     print_summary(&out, &summary)?;
     if !args.no_survive {
         // The paper's last step: the evolved modules under Maes's action
@@ -338,7 +394,10 @@ pub fn coordinator(args: Coordinator) -> Result<()> {
     );
     let out = opts.out.clone();
     let cfg = service::router_config_from(args.config.as_deref(), &args.listen, &args.connect)?;
-    let summary = runtime()?.block_on(coordinate_with(cfg, engine, opts, print_progress))?;
+    let mut view = ProgressView::new();
+    let summary = runtime()?.block_on(coordinate_with(cfg, engine, opts, |p: &Progress| view.update(p)));
+    view.finish();
+    let summary = summary?;
     print_summary(&out, &summary)
 }
 
@@ -464,18 +523,20 @@ pub fn watch(args: Observe) -> Result<()> {
             .await
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         eprintln!("watching run {run} (Ctrl-C to stop)");
+        let mut view = ProgressView::new();
         loop {
             tokio::select! {
                 _ = tokio::signal::ctrl_c() => break,
                 s = sub.recv_async() => {
                     let Ok(s) = s else { break };
                     match serde_json::from_slice::<Progress>(&s.payload().to_bytes()) {
-                        Ok(p) => print_progress(&p),
+                        Ok(p) => view.update(&p),
                         Err(e) => tracing::warn!(error = %e, "unreadable progress message"),
                     }
                 }
             }
         }
+        view.finish();
         let _ = session.close().await;
         Ok(())
     })

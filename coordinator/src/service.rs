@@ -414,6 +414,15 @@ async fn finish_generation(
         evaluations_per_s: n / secs,
         workers: st.alive.iter().filter(|w| !st.dispatch.excluded().contains(*w)).count() as u32,
         spot_check_failures: st.dispatch.checks_failed as u32,
+        schedule_position: schedule_position(st.engine.experiment(), &report),
+        schedule_length: st
+            .engine
+            .experiment()
+            .modules
+            .iter()
+            .flat_map(|m| &m.stages)
+            .map(|s| s.max_generations)
+            .sum(),
         rejected_messages: st.rejected + st.dispatch.rejected,
     };
     let line = st.latest.to_json();
@@ -439,6 +448,20 @@ async fn finish_generation(
     }
     st.begin_generation();
     Ok(None)
+}
+
+/// Generation caps of the stages before `r`'s, plus `r`'s generation + 1.
+fn schedule_position(exp: &crate::experiment::Experiment, r: &crate::engine::GenerationReport) -> u32 {
+    let mut pos = 0;
+    for m in &exp.modules {
+        for (k, s) in m.stages.iter().enumerate() {
+            if m.name == r.module && k == r.stage {
+                return pos + r.generation + 1;
+            }
+            pos += s.max_generations;
+        }
+    }
+    pos
 }
 
 /// A zenoh router configuration for the coordinator: listen on `endpoints`,

@@ -30,6 +30,14 @@ pub struct Progress {
     pub spot_check_failures: u32,
     /// Messages refused (malformed, wrong version, unknown or duplicate).
     pub rejected_messages: u64,
+    /// Where the run is on its schedule: the generation caps of every
+    /// earlier stage plus this generation's number within its stage, plus
+    /// one. Stages that reach their target early make it jump.
+    #[serde(default)]
+    pub schedule_position: u32,
+    /// The schedule's length: the sum of every stage's generation cap.
+    #[serde(default)]
+    pub schedule_length: u32,
 }
 
 impl Progress {

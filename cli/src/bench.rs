@@ -240,11 +240,13 @@ fn dispatch(say: &dyn Fn(&str), small: bool) -> Result<Vec<(&'static str, f64)>>
     )?;
     let null64 = n as f64 / secs;
     say("dispatch: real evaluator, 1 worker process, then 2, three rounds");
-    // Worker processes, as deployed; the default population and batch size.
+    // Worker processes, as deployed; 200 genomes a generation (the barrier at
+    // the end of each generation costs 100-genome generations a few per cent
+    // more), the default batch size.
     // 1 and 2 workers alternate over three rounds and the median ratio is
     // reported, so both see the same load. (Worker sessions inside one
     // process, as `cambrain run` has them, scale worse: about 1.6x here.)
-    let real = || bench_experiment(100 / k, 3, 800 / k as u32, 2);
+    let real = || bench_experiment(200 / k, 3, 800 / k as u32, 2);
     let mut ratios = Vec::new();
     for _ in 0..(if small { 1 } else { 3 }) {
         let (s1, n1) = service_rate(real(), Workers::Processes { n: 1 }, 2)?;

@@ -61,22 +61,34 @@ pub fn scratch(name: &str) -> PathBuf {
 
 /// Headless Chromium for the replay page's test: `$CHROMIUM`, or Debian's
 /// `/usr/bin/chromium` (`.ci/run` installs it: `apt-get install chromium`).
-pub fn chromium() -> PathBuf {
+/// `None` when there is none and `CAMBRAIN_REQUIRE_BROWSER` is unset (a
+/// fresh machine without it); with that variable set (as `.ci/run` does) a
+/// missing browser fails the test.
+pub fn chromium() -> Option<PathBuf> {
     let p = std::env::var_os("CHROMIUM")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"));
+    if p.is_file() {
+        return Some(p);
+    }
     assert!(
-        p.is_file(),
+        std::env::var_os("CAMBRAIN_REQUIRE_BROWSER").is_none(),
         "no Chromium at {}: install Debian's chromium (apt-get install chromium) or set CHROMIUM",
         p.display()
     );
-    p
+    eprintln!(
+        "SKIPPED the browser check: no Chromium at {} (apt-get install chromium, or set CHROMIUM)",
+        p.display()
+    );
+    None
 }
 
-/// The DOM of `url` after its scripts ran, from headless Chromium.
-pub fn dump_dom(url: &str) -> String {
+/// The DOM of `url` after its scripts ran, from headless Chromium (`None`
+/// when there is no browser, see [`chromium`]).
+pub fn dump_dom(url: &str) -> Option<String> {
+    let browser = chromium()?;
     let profile = scratch("chromium-profile");
-    let out = Command::new(chromium())
+    let out = Command::new(browser)
         .args([
             "--headless",
             "--no-sandbox",
@@ -99,5 +111,5 @@ pub fn dump_dom(url: &str) -> String {
         "chromium failed on {url}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    Some(String::from_utf8_lossy(&out.stdout).into_owned())
 }

@@ -29,6 +29,10 @@ pub fn motor_commands(mode: OutputMode, counts: &[u32], k: u32) -> (i32, i32) {
             wheel(20 * counts[0] as i64 - 10 * k as i64),
             wheel(20 * counts[1] as i64 - 10 * k as i64),
         ),
+        OutputMode::Inverted => (
+            wheel(10 * k as i64 - 20 * counts[0] as i64),
+            wheel(10 * k as i64 - 20 * counts[1] as i64),
+        ),
     }
 }
 
@@ -123,6 +127,13 @@ mod tests {
         assert_eq!(motor_commands(OutputMode::Paired, &[0, 0, 0, 0], 32), (0, 0));
         assert_eq!(motor_commands(OutputMode::Single, &[0, 0], 32), (-10, -10));
         assert_eq!(motor_commands(OutputMode::Single, &[16, 32], 32), (0, 10));
+        assert_eq!(
+            motor_commands(OutputMode::Inverted, &[0, 0], 32),
+            (10, 10),
+            "silence is full ahead"
+        );
+        assert_eq!(motor_commands(OutputMode::Inverted, &[16, 32], 32), (0, -10));
+        assert_eq!(motor_commands(OutputMode::Inverted, &[8, 24], 32), (5, -5));
     }
 
     #[test]

@@ -132,6 +132,11 @@ pub enum OutputMode {
     Paired,
     /// Two outputs (left, right); wheel = round(20 * n / K - 10).
     Single,
+    /// Two outputs (left, right); wheel = round(10 - 20 * n / K): a silent
+    /// network drives straight ahead at full speed and spikes slow a wheel,
+    /// then reverse it. CoDi signals only excite, so this is the one coding
+    /// here in which a stimulus can reverse a wheel (see EXPERIMENTS.md).
+    Inverted,
 }
 
 impl OutputMode {
@@ -139,7 +144,7 @@ impl OutputMode {
     pub fn outputs(&self) -> usize {
         match self {
             OutputMode::Paired => 4,
-            OutputMode::Single => 2,
+            OutputMode::Single | OutputMode::Inverted => 2,
         }
     }
 }

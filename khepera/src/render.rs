@@ -125,24 +125,8 @@ pub fn svg(world: &World, scene: &Scene) -> String {
         hex(BACKGROUND)
     );
     let _ = write!(s, r#"<g fill="{}">"#, hex(OBSTACLE));
-    for y in 0..BITMAP_SIDE as i32 {
-        let mut x = 0;
-        while x < BITMAP_SIDE as i32 {
-            if world.bitmap.get(x, y) {
-                let start = x;
-                while x < BITMAP_SIDE as i32 && world.bitmap.get(x, y) {
-                    x += 1;
-                }
-                let _ = write!(
-                    s,
-                    r#"<rect x="{}" y="{}" width="{}" height="2"/>"#,
-                    start * 2,
-                    y * 2,
-                    (x - start) * 2
-                );
-            }
-            x += 1;
-        }
+    for (x, y, n) in world.bitmap.runs() {
+        let _ = write!(s, r#"<rect x="{}" y="{}" width="{}" height="2"/>"#, x * 2, y * 2, n * 2);
     }
     s.push_str("</g>\n");
     for l in world.lamps() {

@@ -60,6 +60,26 @@ impl Bitmap {
             self.rows[y][x >> 6] &= !bit;
         }
     }
+    /// The obstacle cells as horizontal runs `(x, y, length)`, row by row,
+    /// for drawing.
+    pub fn runs(&self) -> Vec<(i32, i32, i32)> {
+        let side = BITMAP_SIDE as i32;
+        let mut out = Vec::new();
+        for y in 0..side {
+            let mut x = 0;
+            while x < side {
+                if self.get(x, y) {
+                    let start = x;
+                    while x < side && self.get(x, y) {
+                        x += 1;
+                    }
+                    out.push((start, y, x - start));
+                }
+                x += 1;
+            }
+        }
+        out
+    }
     /// Number of obstacle cells.
     pub fn count(&self) -> usize {
         self.rows.iter().flatten().map(|w| w.count_ones() as usize).sum()

@@ -9,7 +9,6 @@
 //! `#status` (`data-step`, `data-selected`, `data-battery`) and how many arena
 //! pixels it drew (`data-drawn`), so a headless browser can check it.
 
-use cambrain_khepera::world::BITMAP_SIDE;
 use cambrain_khepera::World;
 use serde_json::json;
 
@@ -26,20 +25,7 @@ fn r2(v: f64) -> f64 {
 
 /// The data the page plays, as JSON.
 pub fn data(trace: &Trace, world: &World) -> serde_json::Value {
-    let mut runs = Vec::new();
-    for y in 0..BITMAP_SIDE as i32 {
-        let mut x = 0;
-        while x < BITMAP_SIDE as i32 {
-            if world.bitmap.get(x, y) {
-                let s = x;
-                while x < BITMAP_SIDE as i32 && world.bitmap.get(x, y) {
-                    x += 1;
-                }
-                runs.push([s, y, x - s]);
-            }
-            x += 1;
-        }
-    }
+    let runs: Vec<[i32; 3]> = world.bitmap.runs().into_iter().map(|(x, y, n)| [x, y, n]).collect();
     let lamps: Vec<[f64; 2]> = world.lamps().iter().map(|l| [l.x, l.y]).collect();
     let rows = &trace.rows;
     let props: Vec<u8> = rows

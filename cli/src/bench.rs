@@ -245,7 +245,7 @@ fn dispatch(say: &dyn Fn(&str), small: bool) -> Result<Vec<(&'static str, f64)>>
     // more), the default batch size.
     // 1 and 2 workers alternate over three rounds and the median ratio is
     // reported, so both see the same load. (Worker sessions inside one
-    // process, as `cambrain run` has them, scale worse: about 1.6x here.)
+    // process, as `cambrain run` has them, scale worse: 1.4-1.8x here.)
     let real = || bench_experiment(200 / k, 3, 800 / k as u32, 2);
     let mut ratios = Vec::new();
     for _ in 0..(if small { 1 } else { 3 }) {

@@ -270,9 +270,18 @@ async fn coordinate_with(
     let session = zenoh::open(cfg)
         .await
         .map_err(|e| anyhow::anyhow!("opening the router session: {e}"))?;
-    let summary = service::serve(session.clone(), engine, opts, on_progress).await?;
+    serve_on(session, engine, opts, on_progress).await
+}
+
+async fn serve_on(
+    session: zenoh::Session,
+    engine: Engine,
+    opts: ServiceOptions,
+    on_progress: impl FnMut(&Progress),
+) -> Result<cambrain_coordinator::engine::Summary> {
+    let summary = service::serve(session.clone(), engine, opts, on_progress).await;
     let _ = session.close().await;
-    Ok(summary)
+    Ok(summary?)
 }
 
 fn print_summary(out: &Path, summary: &cambrain_coordinator::engine::Summary) -> Result<()> {
@@ -292,7 +301,12 @@ pub fn in_process(
     on_progress: impl FnMut(&Progress) + Send,
 ) -> Result<cambrain_coordinator::engine::Summary> {
     let run_id = opts.run.clone();
-    runtime()?.block_on(async move {
+    let rt = runtime()?;
+    let result = rt.block_on(async move {
+        // The router first, so the workers connect at their first attempt.
+        let router = zenoh::open(service::router_config(std::slice::from_ref(&listen))?)
+            .await
+            .map_err(|e| anyhow::anyhow!("opening the router session on {listen}: {e}"))?;
         let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
         let mut workers = Vec::new();
         for k in 0..n {
@@ -307,9 +321,13 @@ pub fn in_process(
             };
             workers.push(tokio::spawn(async move {
                 let cfg = cambrain_worker::client_config(&[endpoint])?;
-                let session = zenoh::open(cfg)
-                    .await
-                    .map_err(|e| anyhow::anyhow!("worker session: {e}"))?;
+                // A short run can finish before every session has connected:
+                // stop waiting for the router then.
+                let mut gave_up = stop.clone();
+                let session = tokio::select! {
+                    s = zenoh::open(cfg) => s.map_err(|e| anyhow::anyhow!("worker session: {e}"))?,
+                    _ = gave_up.wait_for(|s| *s) => return anyhow::Ok(cambrain_worker::WorkerStats::default()),
+                };
                 let stats = cambrain_worker::run(session.clone(), opts, async move {
                     let _ = stop.wait_for(|s| *s).await;
                 })
@@ -318,17 +336,26 @@ pub fn in_process(
                 anyhow::Ok(stats)
             }));
         }
-        let result = coordinate(vec![listen], engine, opts, on_progress).await;
+        let result = serve_on(router, engine, opts, on_progress).await;
         let _ = stop_tx.send(true);
         for w in workers {
-            match w.await {
-                Ok(Ok(_)) => {}
-                Ok(Err(e)) => tracing::warn!(error = %e, "a worker stopped with an error"),
-                Err(e) => tracing::warn!(error = %e, "a worker task failed"),
+            // Workers stop at once when told; one that does not is left behind
+            // after a few seconds rather than holding the run's end hostage.
+            let abort = w.abort_handle();
+            match tokio::time::timeout(std::time::Duration::from_secs(5), w).await {
+                Ok(Ok(Ok(_))) => {}
+                Ok(Ok(Err(e))) => tracing::warn!(error = %e, "a worker stopped with an error"),
+                Ok(Err(e)) => tracing::warn!(error = %e, "a worker task failed"),
+                Err(_) => {
+                    tracing::warn!("a worker did not stop within 5 s; leaving it");
+                    abort.abort();
+                }
             }
         }
         result
-    })
+    });
+    rt.shutdown_timeout(std::time::Duration::from_secs(2));
+    result
 }
 
 /// A coordinator alone, listening on `listen`, until its run is finished.

@@ -36,8 +36,10 @@ fn main() {
     for side in [24u32, 12] {
         for density in [0.02, 0.05, 0.08, 0.15, 0.3] {
             for out_thr in [None, Some(0)] {
-                let mut cfg = BrainConfig::default();
-                cfg.dims = [side, side, 1];
+                let mut cfg = BrainConfig {
+                    dims: [side, side, 1],
+                    ..BrainConfig::default()
+                };
                 cfg.signal.output_threshold = out_thr;
                 let dims = Dims::new(side, side, 1).expect("valid dims");
                 let mut rng = Pcg64Mcg::seed_from_u64(7);

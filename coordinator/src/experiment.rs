@@ -311,8 +311,23 @@ mod tests {
         );
         assert_eq!(names[1], ["lamp ahead", "lamp at any bearing", "lamp behind obstacles"]);
         assert_eq!(e.modules[0].name, "avoid_obstacle");
-        assert_eq!(e.spec.ga, GaParams::default());
-        assert_eq!(e.spec.brain, BrainConfig::default());
+        // The shipped file departs from spec section 5 in exactly the five
+        // settings its comments give the evidence for.
+        assert_eq!(
+            e.spec.ga,
+            GaParams {
+                seed_density: 0.02,
+                ..GaParams::default()
+            }
+        );
+        let mut want = BrainConfig {
+            dims: [12, 12, 1],
+            ..BrainConfig::default()
+        };
+        want.signal.output_threshold = Some(0);
+        want.io.bias = false;
+        want.io.outputs = cambrain_brain::OutputMode::Inverted;
+        assert_eq!(e.spec.brain, want);
         assert!(e.modules[1].stages[0].task.world.lamps().len() == 1);
     }
 

@@ -252,15 +252,6 @@ fn free_port() -> Result<u16> {
     Ok(l.local_addr()?.port())
 }
 
-async fn coordinate(
-    listen: Vec<String>,
-    engine: Engine,
-    opts: ServiceOptions,
-    on_progress: impl FnMut(&Progress),
-) -> Result<cambrain_coordinator::engine::Summary> {
-    coordinate_with(service::router_config(&listen)?, engine, opts, on_progress).await
-}
-
 async fn coordinate_with(
     cfg: zenoh::Config,
     engine: Engine,
@@ -365,7 +356,12 @@ pub fn coordinator_only(
     opts: ServiceOptions,
     on_progress: impl FnMut(&Progress),
 ) -> Result<cambrain_coordinator::engine::Summary> {
-    runtime()?.block_on(coordinate(vec![listen], engine, opts, on_progress))
+    runtime()?.block_on(coordinate_with(
+        service::router_config(&[listen])?,
+        engine,
+        opts,
+        on_progress,
+    ))
 }
 
 /// A free loopback TCP endpoint.

@@ -486,6 +486,22 @@ pub fn trace_csv(trace: &Trace) -> String {
     s
 }
 
+/// Every file [`write_outputs`] writes, as the issue lists them (what users
+/// and the tests can expect in an output folder).
+pub const OUTPUT_FILES: [&str; 11] = [
+    "trace.csv",
+    "summary.json",
+    "trajectory.png",
+    "trajectory.svg",
+    "actions.png",
+    "actions.svg",
+    "activation.png",
+    "activation.svg",
+    "zoom.png",
+    "zoom.svg",
+    "replay.html",
+];
+
 /// Writes `trace.csv`, `summary.json`, the figures and `replay.html` into
 /// `out`.
 pub fn write_outputs(trace: &Trace, world: &World, out: &std::path::Path) -> std::io::Result<Vec<std::path::PathBuf>> {

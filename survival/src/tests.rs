@@ -194,19 +194,8 @@ fn every_output_file_is_written_and_the_csv_has_one_row_per_step() {
     .unwrap();
     let dir = std::env::temp_dir().join(format!("cambrain-survival-test-{}", std::process::id()));
     let files = write_outputs(&t, &world, &dir).unwrap();
-    for name in [
-        "trace.csv",
-        "summary.json",
-        "trajectory.png",
-        "trajectory.svg",
-        "actions.png",
-        "actions.svg",
-        "activation.png",
-        "activation.svg",
-        "zoom.png",
-        "zoom.svg",
-        "replay.html",
-    ] {
+    assert_eq!(files.len(), OUTPUT_FILES.len(), "nothing more, nothing less: {files:?}");
+    for name in OUTPUT_FILES {
         let p = dir.join(name);
         assert!(files.contains(&p), "{name} listed");
         assert!(std::fs::metadata(&p).unwrap().len() > 100, "{name} written");

@@ -337,19 +337,7 @@ fn survive_writes_every_file_from_artifacts_and_names_what_is_wrong() {
         out.to_str().unwrap(),
         "--json",
     ]);
-    for f in [
-        "trace.csv",
-        "summary.json",
-        "trajectory.png",
-        "trajectory.svg",
-        "actions.png",
-        "actions.svg",
-        "activation.png",
-        "activation.svg",
-        "zoom.png",
-        "zoom.svg",
-        "replay.html",
-    ] {
+    for f in cambrain_survival::OUTPUT_FILES {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let summary: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

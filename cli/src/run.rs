@@ -327,23 +327,30 @@ pub fn in_process(
                 anyhow::Ok(stats)
             }));
         }
-        let result = serve_on(router, engine, opts, on_progress).await;
+        let result = service::serve(router.clone(), engine, opts, on_progress).await;
+        // Tell the workers first, while the router is still up for their
+        // last messages; then give them all together a few seconds, so one
+        // that is stuck (still connecting, say) does not hold the run's end.
         let _ = stop_tx.send(true);
-        for w in workers {
-            // Workers stop at once when told; one that does not is left behind
-            // after a few seconds rather than holding the run's end hostage.
-            let abort = w.abort_handle();
-            match tokio::time::timeout(std::time::Duration::from_secs(5), w).await {
-                Ok(Ok(Ok(_))) => {}
-                Ok(Ok(Err(e))) => tracing::warn!(error = %e, "a worker stopped with an error"),
-                Ok(Err(e)) => tracing::warn!(error = %e, "a worker task failed"),
-                Err(_) => {
-                    tracing::warn!("a worker did not stop within 5 s; leaving it");
-                    abort.abort();
+        let aborts: Vec<_> = workers.iter().map(|w| w.abort_handle()).collect();
+        let all = async {
+            for w in workers {
+                match w.await {
+                    Ok(Ok(_)) => {}
+                    Ok(Err(e)) => tracing::warn!(error = %e, "a worker stopped with an error"),
+                    Err(e) => tracing::warn!(error = %e, "a worker task failed"),
                 }
             }
+        };
+        if tokio::time::timeout(std::time::Duration::from_secs(5), all)
+            .await
+            .is_err()
+        {
+            tracing::warn!("workers did not stop within 5 s; leaving them");
+            aborts.iter().for_each(|a| a.abort());
         }
-        result
+        let _ = router.close().await;
+        Ok(result?)
     });
     rt.shutdown_timeout(std::time::Duration::from_secs(2));
     result

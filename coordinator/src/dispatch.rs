@@ -240,6 +240,16 @@ impl Dispatch {
     pub fn assign(&mut self, now: u64) -> Vec<Assignment> {
         let mut out = Vec::new();
         let ids: Vec<String> = self.workers.keys().cloned().collect();
+        // Copies in flight per batch, kept up to date as batches go out: the
+        // search for a straggler looks at the batches in flight only. (It
+        // used to count holders of every batch for every idle worker, which
+        // with 64 workers cost more than the rest of the coordinator.)
+        let mut flight: BTreeMap<u64, usize> = BTreeMap::new();
+        for w in self.workers.values() {
+            for b in w.holding.keys() {
+                *flight.entry(*b).or_default() += 1;
+            }
+        }
         let mut progress = true;
         while progress {
             progress = false;
@@ -255,12 +265,13 @@ impl Dispatch {
                     Some(c) => Some(c),
                     None => match self.queue.pop_front() {
                         Some(b) => Some(b),
-                        None => self.straggler_for(id),
+                        None => self.straggler_for(id, &flight),
                     },
                 };
                 if let Some(b) = pick {
                     let w = self.workers.get_mut(id).expect("listed above");
                     w.holding.insert(b, now + self.params.lease_ms);
+                    *flight.entry(b).or_default() += 1;
                     let genomes = match self.checks.get(&b) {
                         Some(c) => vec![c.genome],
                         None => self.batches[&b].clone(),
@@ -302,16 +313,15 @@ impl Dispatch {
         (z >> 11) as f64 / (1u64 << 53) as f64 <= f
     }
 
-    fn straggler_for(&self, worker: &str) -> Option<u64> {
+    /// The oldest batch in flight elsewhere with fewer than `max_copies`
+    /// copies out; `flight` counts the copies of each batch in flight.
+    fn straggler_for(&self, worker: &str, flight: &BTreeMap<u64, usize>) -> Option<u64> {
         let holding = &self.workers[worker].holding;
-        self.batches
-            .keys()
-            .copied()
-            .filter(|b| !self.done.contains(b) && !holding.contains_key(b))
-            .find(|&b| {
-                let n = self.in_flight(b);
-                n > 0 && n < self.params.max_copies
-            })
+        flight
+            .iter()
+            .filter(|(b, _)| self.batches.contains_key(b) && !self.done.contains(b) && !holding.contains_key(b))
+            .find(|(_, &n)| n > 0 && n < self.params.max_copies)
+            .map(|(&b, _)| b)
     }
 
     /// Takes the result of `batch` from `worker`: `(genome index, fitness)`.

@@ -16,7 +16,7 @@
 
 use std::collections::BTreeMap;
 
-use cambrain_brain::Chromosome;
+use cambrain_brain::{BrainConfig, Chromosome};
 use cambrain_eval::artifact::{Artifact, StageResult};
 use cambrain_eval::EVALUATOR_VERSION;
 use serde::{Deserialize, Serialize};
@@ -180,7 +180,11 @@ impl Engine {
                 cp.experiment, exp.spec.name
             ));
         }
-        let dims = exp.spec.brain.space().map_err(|e| e.to_string())?;
+        let module = exp
+            .modules
+            .get(cp.module)
+            .ok_or("the checkpoint names a module the experiment lacks")?;
+        let dims = module.brain.space().map_err(|e| e.to_string())?;
         let population = cp
             .population
             .iter()
@@ -224,7 +228,7 @@ impl Engine {
     }
 
     fn start_module(&mut self, module: usize) {
-        let dims = self.exp.spec.brain.space().expect("validated experiment");
+        let dims = self.exp.modules[module].brain.space().expect("validated experiment");
         let seed = ga::eval_seed(self.exp.spec.seed, stage_key(module, 0), u32::MAX, 0);
         self.set_population(ga::initial(dims, &self.exp.spec.ga, seed));
         self.state.module = module;
@@ -256,6 +260,11 @@ impl Engine {
                 chromosome: self.population[i].clone(),
             })
             .collect()
+    }
+
+    /// The CA and I/O settings of the current module.
+    pub fn brain(&self) -> &BrainConfig {
+        &self.exp.modules[self.state.module].brain
     }
 
     /// The evaluation task of the current stage.
@@ -366,7 +375,7 @@ impl Engine {
             &self.state.run,
             spec.seed,
             g,
-            spec.brain,
+            self.exp.modules[m].brain,
             ms.inputs,
             ms.fitness,
             self.state.stage_results.clone(),

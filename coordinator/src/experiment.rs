@@ -85,6 +85,11 @@ pub struct ModuleSpec {
     pub name: String,
     /// Which sensors feed it.
     pub inputs: ModuleInputs,
+    /// Its own CA and I/O settings, key by key over the experiment's
+    /// `[brain]` (a `[module.brain]` table; nested tables such as
+    /// `[module.brain.io]` merge too). Absent: the experiment's `[brain]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub brain: Option<toml::Table>,
     /// Its fitness function.
     pub fitness: Fitness,
     /// Its stages, easiest first.
@@ -129,6 +134,9 @@ pub struct Stage {
 pub struct Module {
     /// Its name.
     pub name: String,
+    /// Its CA and I/O settings: the experiment's `[brain]` with the
+    /// module's overrides.
+    pub brain: BrainConfig,
     /// Its stages.
     pub stages: Vec<Stage>,
 }
@@ -178,6 +186,13 @@ impl Experiment {
         validate(&spec).map_err(|(f, w)| bad(f, w))?;
         let mut modules = Vec::new();
         for (m, ms) in spec.modules.iter().enumerate() {
+            let brain = module_brain(&spec.brain, ms.brain.as_ref())
+                .and_then(|b| {
+                    // The module's inputs must fit its space.
+                    cambrain_brain::io::layout(&b, ms.inputs.count()).map_err(|e| e.to_string())?;
+                    Ok(b)
+                })
+                .map_err(|why| bad(format!("module[{m}].brain"), why))?;
             let mut stages = Vec::new();
             for (s, ss) in ms.stages.iter().enumerate() {
                 let field = format!("module[{m}].stage[{s}].world");
@@ -202,11 +217,34 @@ impl Experiment {
             }
             modules.push(Module {
                 name: ms.name.clone(),
+                brain,
                 stages,
             });
         }
         Ok(Self { spec, modules })
     }
+}
+
+/// The experiment's brain with a module's overrides merged in, key by key.
+fn module_brain(base: &BrainConfig, over: Option<&toml::Table>) -> Result<BrainConfig, String> {
+    let Some(over) = over else {
+        return Ok(*base);
+    };
+    fn merge(into: &mut toml::Table, over: &toml::Table) {
+        for (k, v) in over {
+            match (into.get_mut(k), v) {
+                (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge(a, b),
+                _ => {
+                    into.insert(k.clone(), v.clone());
+                }
+            }
+        }
+    }
+    let mut table = toml::Table::try_from(base).map_err(|e| e.to_string())?;
+    merge(&mut table, over);
+    let brain: BrainConfig = table.try_into().map_err(|e: toml::de::Error| e.message().to_string())?;
+    brain.validate().map_err(|e| e.to_string())?;
+    Ok(brain)
 }
 
 fn validate(e: &ExperimentSpec) -> Result<(), (String, String)> {
@@ -331,8 +369,65 @@ mod tests {
         assert!(e.modules[1].stages[0].task.world.lamps().len() == 1);
     }
 
+    /// The shipped file with `extra` lines added to the Following Light
+    /// module, before its stages.
+    fn with_module_lines(extra: &str) -> String {
+        let at = DEFAULT_EXPERIMENT.find("name = \"follow_light\"").expect("the module");
+        let stage = at + DEFAULT_EXPERIMENT[at..].find("[[module.stage]]").expect("its stages");
+        format!(
+            "{}{extra}\n\n{}",
+            &DEFAULT_EXPERIMENT[..stage],
+            &DEFAULT_EXPERIMENT[stage..]
+        )
+    }
+
+    #[test]
+    fn a_module_brain_overrides_the_experiments_key_by_key() {
+        let text = with_module_lines("[module.brain]\ndims = [12, 20, 1]\n[module.brain.signal]\nthreshold = 3");
+        let e = Experiment::parse(&text, "x.toml", None).unwrap();
+        let base = e.spec.brain;
+        let fl = &e.modules[1];
+        assert_eq!(fl.name, "follow_light");
+        // The two keys given change; every other key is the experiment's.
+        let mut want = base;
+        want.dims = [12, 20, 1];
+        want.signal.threshold = 3;
+        assert_eq!(fl.brain, want);
+        assert_eq!(want.signal.output_threshold, base.signal.output_threshold);
+        assert_eq!(e.modules[0].brain, base, "a module without overrides keeps [brain]");
+        // The engine grows each module's genomes for its own space.
+        let mut engine = crate::engine::Engine::new(e, "t");
+        assert_eq!(engine.brain().dims, base.dims);
+        assert_eq!(engine.pending()[0].chromosome.dims(), base.space().unwrap());
+        while engine.checkpoint().module == 0 {
+            for j in engine.pending() {
+                engine.record(j.module, j.stage, j.generation, j.index, 0.0);
+            }
+            engine.advance();
+        }
+        assert_eq!(engine.brain().dims, [12, 20, 1]);
+        assert_eq!(engine.pending()[0].chromosome.dims(), engine.brain().space().unwrap());
+    }
+
+    #[test]
+    fn a_bad_module_brain_names_the_module() {
+        let e = err(&with_module_lines("[module.brain.signal]\nthreshold = 5000"));
+        assert!(e.contains("x.toml: module[1].brain") && e.contains("threshold"), "{e}");
+        let e = err(&with_module_lines("[module.brain]\ncolour = 1"));
+        assert!(e.contains("module[1].brain") && e.contains("colour"), "{e}");
+        // Eight light inputs do not fit four rows; the file says so at once,
+        // not when a worker first grows a brain.
+        let e = err(&with_module_lines("[module.brain]\ndims = [12, 4, 1]\n"));
+        assert!(e.contains("module[1].brain") && e.contains("inputs"), "{e}");
+        let e = err(&DEFAULT_EXPERIMENT.replace("inputs = \"light\"", "inputs = \"light_and_ir\""));
+        assert!(e.contains("module[1].brain"), "{e}");
+    }
+
     fn err(text: &str) -> String {
-        Experiment::parse(text, "x.toml", None).unwrap_err().to_string()
+        match Experiment::parse(text, "x.toml", None) {
+            Ok(_) => panic!("the experiment was accepted"),
+            Err(e) => e.to_string(),
+        }
     }
 
     #[test]

@@ -21,7 +21,7 @@ pub fn run_local(
     loop {
         let jobs: Arc<Mutex<Vec<Job>>> = Arc::new(Mutex::new(engine.pending()));
         let task = engine.task().clone();
-        let brain = engine.experiment().spec.brain;
+        let brain = *engine.brain();
         let (tx, rx) = mpsc::channel();
         std::thread::scope(|s| {
             for _ in 0..threads {

@@ -117,7 +117,7 @@ impl State {
 
     fn begin_generation(&mut self) {
         let jobs: BTreeMap<u32, Job> = self.engine.pending().into_iter().map(|j| (j.index as u32, j)).collect();
-        let spec = TaskSpec::of(&self.engine.experiment().spec.brain, self.engine.task());
+        let spec = TaskSpec::of(self.engine.brain(), self.engine.task());
         let hash = spec.hash();
         self.tasks.entry(hash).or_insert_with(|| spec.to_bytes());
         let cp = self.engine.checkpoint();
@@ -332,7 +332,7 @@ fn settle_check(st: &mut State, f: CheckFailure) {
     let Some(job) = st.generation.jobs.get(&f.genome) else {
         return;
     };
-    let brain = &st.engine.experiment().spec.brain;
+    let brain = st.engine.brain();
     let truth = match cambrain_eval::evaluate(brain, &job.chromosome, st.engine.task(), job.seed) {
         Ok(e) => e.fitness,
         Err(e) => {

@@ -91,9 +91,7 @@ fn results_in_any_order_give_the_same_summary() {
             let n = jobs.len().max(1);
             jobs.rotate_left(rotate % n);
             for j in jobs {
-                let f = evaluate(&e.experiment().spec.brain, &j.chromosome, e.task(), j.seed)
-                    .unwrap()
-                    .fitness;
+                let f = evaluate(e.brain(), &j.chromosome, e.task(), j.seed).unwrap().fitness;
                 assert!(e.record(j.module, j.stage, j.generation, j.index, f));
                 // A duplicate is refused and changes nothing.
                 assert!(!e.record(j.module, j.stage, j.generation, j.index, 0.5));

@@ -32,9 +32,13 @@ pub mod spec;
 
 pub use driver::{BrainDriver, Braitenberg, Driver};
 
-/// Changes whenever the same inputs could give a different fitness. Workers
-/// refuse a run whose evaluator version differs from theirs.
-pub const EVALUATOR_VERSION: &str = "cambrain-eval/1";
+/// Changes whenever the same inputs could give a different fitness, or a
+/// task could name something an older evaluator cannot run. Workers refuse a
+/// run whose evaluator version differs from theirs.
+///
+/// 2: the `reach_light` fitness (the fitness of every task /1 could run is
+/// unchanged).
+pub const EVALUATOR_VERSION: &str = "cambrain-eval/2";
 
 /// What went wrong in an evaluation.
 #[derive(Debug, Error)]
@@ -98,10 +102,22 @@ pub enum Fitness {
     AvoidObstacle,
     /// The same times lambda = (500 - min light) / 450.
     FollowLight,
+    /// Reaching a lamp, scored per trial (spec 1.6's alternative for
+    /// Following Light: reward the approach, and a bonus for arriving). A
+    /// trial that comes within [`REACH_MM`] of a lamp at step t of T scores
+    /// 1 - t / 2T; one that never does scores half the fraction of the start
+    /// distance it closed at best. Either is multiplied by the fraction of
+    /// steps before arriving (or of all steps) without a collision.
+    ///
+    /// The per-step product above is zero wherever the lamp is out of the
+    /// light sensors' 250 mm reach, so it says nothing about finding a lamp
+    /// the robot cannot yet see; this fitness does.
+    ReachLight,
 }
 
 impl Fitness {
-    /// The score of one step with wheel speeds `l`, `r` and readings `s`.
+    /// The score of one step with wheel speeds `l`, `r` and readings `s`
+    /// (0 for [`Fitness::ReachLight`], which scores whole trials).
     pub fn step_score(&self, l: i32, r: i32, s: &SensorReadings) -> f64 {
         let max = MAX_SPEED as f64;
         let v = ((l + r) as f64 / 2.0 / max).max(0.0);
@@ -111,8 +127,40 @@ impl Fitness {
         match self {
             Fitness::AvoidObstacle => base,
             Fitness::FollowLight => base * ((500.0 - s.min_light() as f64) / 450.0).clamp(0.0, 1.0),
+            Fitness::ReachLight => 0.0,
         }
     }
+
+    /// The score of a whole trial of `steps` steps, from the mean step score
+    /// and what [`run_trials`] saw of the lamps.
+    fn trial_score(&self, mean_step_score: f64, steps: u32, lamp: &LampTrack) -> f64 {
+        match self {
+            Fitness::AvoidObstacle | Fitness::FollowLight => mean_step_score,
+            Fitness::ReachLight => {
+                let t = steps as f64;
+                let (score, window) = match lamp.reached {
+                    Some(at) => (1.0 - at as f64 / (2.0 * t), at.max(1) as f64),
+                    None if lamp.start.is_finite() && lamp.start > 0.0 => {
+                        (0.5 * ((lamp.start - lamp.closest) / lamp.start).clamp(0.0, 1.0), t)
+                    }
+                    None => (0.0, t),
+                };
+                score * (1.0 - lamp.collisions_before as f64 / window).clamp(0.0, 1.0)
+            }
+        }
+    }
+}
+
+/// What a trial saw of the lamps, for [`Fitness::ReachLight`].
+struct LampTrack {
+    /// Distance to the nearest lamp at the start, mm (infinite with none on).
+    start: f64,
+    /// The closest the robot came, mm.
+    closest: f64,
+    /// The step it came within [`REACH_MM`], if it did.
+    reached: Option<u32>,
+    /// Collisions before that step (or in the whole trial).
+    collisions_before: u32,
 }
 
 /// How a trial's start pose is chosen.
@@ -338,6 +386,13 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
         let mut robot = Robot::new(pose);
         let mut rep = TrialReport::default();
         let (mut score, mut speed) = (0.0, 0.0);
+        let d0 = lamp_distance(&robot.pose, &lamps);
+        let mut track = LampTrack {
+            start: d0,
+            closest: d0,
+            reached: None,
+            collisions_before: 0,
+        };
         for step in 0..task.steps {
             if record {
                 rep.poses.push(robot.pose);
@@ -354,6 +409,10 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
             } else {
                 score += task.fitness.step_score(l, r, &s);
             }
+            if rep.reached_lamp.is_none() {
+                track.collisions_before += bumped as u32;
+                track.closest = track.closest.min(lamp_distance(&robot.pose, &lamps));
+            }
         }
         if record {
             rep.poses.push(robot.pose);
@@ -361,7 +420,8 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
         if rep.reached_lamp.is_none() && near_lamp(&robot.pose, &lamps) {
             rep.reached_lamp = Some(task.steps);
         }
-        rep.fitness = score / task.steps as f64;
+        track.reached = rep.reached_lamp;
+        rep.fitness = task.fitness.trial_score(score / task.steps as f64, task.steps, &track);
         rep.mean_speed = speed / task.steps as f64;
         out.trials.push(rep);
     }
@@ -371,6 +431,14 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
 
 /// A robot within this distance of a lamp (centre to centre, mm) has reached it.
 pub const REACH_MM: f64 = 100.0;
+
+/// Distance from `p` to the nearest lamp, mm (infinite with no lamp on).
+fn lamp_distance(p: &Pose, lamps: &[(f64, f64)]) -> f64 {
+    lamps
+        .iter()
+        .map(|&(x, y)| sqrt((p.x - x) * (p.x - x) + (p.y - y) * (p.y - y)))
+        .fold(f64::INFINITY, f64::min)
+}
 
 fn near_lamp(p: &Pose, lamps: &[(f64, f64)]) -> bool {
     lamps

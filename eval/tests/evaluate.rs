@@ -156,3 +156,92 @@ fn corridor_starts_are_free_and_walls_are_close() {
         }
     }
 }
+
+/// Drives each `(steps, (l, r))` phase in turn, then stands still.
+struct Scripted {
+    phases: Vec<(u32, (i32, i32))>,
+    step: u32,
+}
+
+impl cambrain_eval::Driver for Scripted {
+    fn start_trial(&mut self, _: &mut Pcg64Mcg) {
+        self.step = 0;
+    }
+    fn drive(&mut self, _: &cambrain_khepera::SensorReadings, _: &mut Pcg64Mcg) -> (i32, i32) {
+        self.step += 1;
+        let mut end = 0;
+        for &(n, wheels) in &self.phases {
+            end += n;
+            if self.step <= end {
+                return wheels;
+            }
+        }
+        (0, 0)
+    }
+}
+
+#[test]
+fn reaching_a_lamp_scores_the_approach_and_the_arrival() {
+    use cambrain_eval::{run_trials, Fitness, ModuleInputs, Task};
+    // The lamp of lamp-ahead.world is at (500, 200); the robot starts 230 mm
+    // below it, facing it, without noise.
+    let task = |x: f64, y: f64, deg: f64| Task {
+        world: std::sync::Arc::new(cambrain_eval::arenas::lamp_ahead()),
+        starts: StartPoses::Fixed {
+            poses: vec![[x, y, deg]],
+            jitter_mm: 0.0,
+            jitter_deg: 0.0,
+        },
+        inputs: ModuleInputs::Light,
+        fitness: Fitness::ReachLight,
+        steps: 300,
+        trials: 1,
+        noise: false,
+    };
+    let run = |t: &Task, phases: &[(u32, (i32, i32))]| {
+        let mut d = Scripted {
+            phases: phases.to_vec(),
+            step: 0,
+        };
+        run_trials(&mut d, t, 5, false).unwrap()
+    };
+    let ahead = task(500.0, 430.0, 90.0);
+    // Straight at it: 5 mm a step, within 100 mm after 130 mm.
+    let e = run(&ahead, &[(300, (10, 10))]);
+    let at = e.trials[0].reached_lamp.expect("drives straight into reach");
+    assert!((25..=27).contains(&at), "reached at step {at}");
+    assert_eq!(e.fitness, 1.0 - at as f64 / 600.0);
+    // Arriving later scores less, and never below a half.
+    let slow = run(&ahead, &[(300, (3, 3))]);
+    let slow_at = slow.trials[0].reached_lamp.expect("slowly into reach");
+    assert!(
+        slow_at > at && slow.fitness < e.fitness && slow.fitness >= 0.5,
+        "{slow:?}"
+    );
+    // Part of the way: 10 steps forward (50 mm of the 230), then still.
+    let part = run(&ahead, &[(10, (10, 10))]);
+    assert_eq!(part.trials[0].reached_lamp, None);
+    assert!((part.fitness - 0.5 * 50.0 / 230.0).abs() < 1e-6, "{}", part.fitness);
+    // Standing still or backing away closes nothing.
+    assert_eq!(run(&ahead, &[(300, (0, 0))]).fitness, 0.0);
+    assert_eq!(run(&ahead, &[(300, (-10, -10))]).fitness, 0.0);
+    // Collisions before arriving cost their share of the steps: push into
+    // the bottom wall for 45 steps, turn round, drive to the lamp and stop.
+    let bumpy = run(
+        &task(500.0, 930.0, -90.0),
+        &[(45, (10, 10)), (16, (-10, 10)), (150, (10, 10))],
+    );
+    let (c, at) = (
+        bumpy.trials[0].collisions,
+        bumpy.trials[0].reached_lamp.expect("arrives"),
+    );
+    assert!(c > 20, "{bumpy:?}");
+    let want = (1.0 - at as f64 / 600.0) * (1.0 - c as f64 / at as f64);
+    assert!((bumpy.fitness - want).abs() < 1e-12, "{} against {want}", bumpy.fitness);
+    // The per-step fitness is unchanged: it scores the same approach.
+    let fl = Task {
+        fitness: Fitness::FollowLight,
+        ..ahead.clone()
+    };
+    assert!(run(&fl, &[(300, (10, 10))]).fitness > 0.0);
+}

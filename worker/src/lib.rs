@@ -107,11 +107,16 @@ pub async fn run(
     let stats = Arc::new(Mutex::new(WorkerStats::default()));
     let mut tick = tokio::time::interval(READY_EVERY);
     let latest = Arc::new(AtomicU64::new(0));
+    // Batches being evaluated; on shutdown they are dropped unanswered (the
+    // coordinator sends unanswered batches again), so nothing is published
+    // on a session that is closing.
+    let mut running = tokio::task::JoinSet::new();
     tokio::pin!(shutdown);
     info!(worker = %opts.id, run = %opts.run, threads, "worker ready");
     loop {
         tokio::select! {
             _ = &mut shutdown => break,
+            Some(_) = running.join_next(), if !running.is_empty() => {}
             _ = tick.tick() => {
                 if let Err(e) = session.put(&ready_key, ready.clone()).congestion_control(CongestionControl::Block).await {
                     warn!(error = %e, "could not say ready; will try again");
@@ -146,7 +151,7 @@ pub async fn run(
                 latest.store(key, Ordering::SeqCst);
                 let (session, cache, stats, id) = (session.clone(), cache.clone(), stats.clone(), opts.id.clone());
                 let (lie_by, null_eval, pool, latest) = (opts.lie_by, opts.null_eval, pool.clone(), latest.clone());
-                tokio::spawn(async move {
+                running.spawn(async move {
                     let _permit = pool.acquire_owned().await.expect("the pool is never closed");
                     if latest.load(Ordering::SeqCst) > key {
                         debug!(batch = batch.batch, "skipping a batch of a finished generation");
@@ -160,6 +165,7 @@ pub async fn run(
             }
         }
     }
+    running.abort_all();
     let out = stats.lock().expect("stats").clone();
     Ok(out)
 }

@@ -125,6 +125,12 @@ pub fn run(cmd: Command) -> Result<()> {
     let reached: Vec<u32> = e.trials.iter().filter_map(|t| t.reached_lamp).collect();
     let reach_rate = reached.len() as f64 / trials as f64;
     let mean_steps_to_reach = (!reached.is_empty()).then(|| reached.iter().sum::<u32>() as f64 / reached.len() as f64);
+    // Collisions on the way to a lamp, per step on the way: a light-follower
+    // that arrives and then pushes against the lamp (an obstacle) collides
+    // at every step after, which the overall rate mixes in.
+    let on_the_way: u32 = e.trials.iter().map(|t| t.collisions_on_the_way).sum();
+    let way_steps: u32 = e.trials.iter().map(|t| t.reached_lamp.unwrap_or(steps)).sum();
+    let collision_rate_before_reach = on_the_way as f64 / way_steps.max(1) as f64;
     if let Some(out) = &png {
         let first = e.trials.first().map(|t| t.poses.clone()).unwrap_or_default();
         write_png(
@@ -146,6 +152,7 @@ pub fn run(cmd: Command) -> Result<()> {
                 "trials": trials,
                 "steps": steps,
                 "collision_rate": collision_rate,
+                "collision_rate_before_reach": collision_rate_before_reach,
                 "mean_speed": mean_speed,
                 "reach_rate": reach_rate,
                 "mean_steps_to_reach": mean_steps_to_reach,
@@ -159,6 +166,12 @@ pub fn run(cmd: Command) -> Result<()> {
             world.display()
         );
         println!("collision rate      {:.2} % of steps", 100.0 * collision_rate);
+        if !reached.is_empty() {
+            println!(
+                "  before a lamp     {:.2} % of the steps before reaching one",
+                100.0 * collision_rate_before_reach
+            );
+        }
         println!("mean speed          {mean_speed:.3} of the maximum");
         println!(
             "reached a lamp      {:.0} % of trials (within {} mm)",

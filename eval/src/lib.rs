@@ -107,7 +107,10 @@ pub enum Fitness {
     /// trial that comes within [`REACH_MM`] of a lamp at step t of T scores
     /// 1 - t / 2T; one that never does scores half the fraction of the start
     /// distance it closed at best. Either is multiplied by the fraction of
-    /// steps before arriving (or of all steps) without a collision.
+    /// steps before arriving (or of all steps) without a collision. What the
+    /// robot does once it has arrived is not scored: the lamp is an obstacle,
+    /// and staying at it is the next behaviour's business (in the survival
+    /// run, Recharging Battery's).
     ///
     /// The per-step product above is zero wherever the lamp is out of the
     /// light sensors' 250 mm reach, so it says nothing about finding a lamp
@@ -278,6 +281,9 @@ pub struct TrialReport {
     /// The first step at which the robot was within [`REACH_MM`] of a lamp
     /// that is on (the step count if only after the last step), if ever.
     pub reached_lamp: Option<u32>,
+    /// Steps that ended in a collision before that step (of all steps, if
+    /// the robot never arrived).
+    pub collisions_on_the_way: u32,
 }
 
 /// The result of an evaluation.
@@ -421,6 +427,7 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
             rep.reached_lamp = Some(task.steps);
         }
         track.reached = rep.reached_lamp;
+        rep.collisions_on_the_way = track.collisions_before;
         rep.fitness = task.fitness.trial_score(score / task.steps as f64, task.steps, &track);
         rep.mean_speed = speed / task.steps as f64;
         out.trials.push(rep);

@@ -211,6 +211,13 @@ fn reaching_a_lamp_scores_the_approach_and_the_arrival() {
     let at = e.trials[0].reached_lamp.expect("drives straight into reach");
     assert!((25..=27).contains(&at), "reached at step {at}");
     assert_eq!(e.fitness, 1.0 - at as f64 / 600.0);
+    // It drives on into the lamp and pushes: after arriving, that costs
+    // nothing.
+    assert!(e.trials[0].collisions > 200, "{e:?}");
+    assert_eq!(e.trials[0].collisions_on_the_way, 0);
+    let stop = run(&ahead, &[(30, (10, 10))]);
+    assert_eq!(stop.trials[0].collisions, 0);
+    assert_eq!(stop.fitness, e.fitness);
     // Arriving later scores less, and never below a half.
     let slow = run(&ahead, &[(300, (3, 3))]);
     let slow_at = slow.trials[0].reached_lamp.expect("slowly into reach");
@@ -236,6 +243,7 @@ fn reaching_a_lamp_scores_the_approach_and_the_arrival() {
         bumpy.trials[0].reached_lamp.expect("arrives"),
     );
     assert!(c > 20, "{bumpy:?}");
+    assert_eq!(bumpy.trials[0].collisions_on_the_way, c);
     let want = (1.0 - at as f64 / 600.0) * (1.0 - c as f64 / at as f64);
     assert!((bumpy.fitness - want).abs() < 1e-12, "{} against {want}", bumpy.fitness);
     // The per-step fitness is unchanged: it scores the same approach.

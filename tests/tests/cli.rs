@@ -231,7 +231,12 @@ fn module_test_reports_the_metrics_of_a_baseline_and_of_an_artifact() {
         lamp,
     ];
     let v = ok_json(&[&args[..], &["--trials", "6", "--steps", "400", "--json"]].concat());
-    for key in ["collision_rate", "mean_speed", "reach_rate"] {
+    for key in [
+        "collision_rate",
+        "collision_rate_before_reach",
+        "mean_speed",
+        "reach_rate",
+    ] {
         let x = v[key].as_f64().unwrap_or_else(|| panic!("no {key} in {v}"));
         assert!((0.0..=1.0).contains(&x), "{key} = {x}");
     }

@@ -366,13 +366,34 @@ mod tests {
         want.io.bias = false;
         want.io.outputs = cambrain_brain::OutputMode::Inverted;
         assert_eq!(e.spec.brain, want);
+        assert_eq!(e.modules[0].brain, want);
+        assert_eq!(
+            (e.spec.modules[0].inputs, e.spec.modules[0].fitness),
+            (ModuleInputs::Ir, Fitness::AvoidObstacle)
+        );
+        // Following Light departs in three more: it sees the IR sensors too,
+        // in a 12x16 space so the 16 inputs fit, and is scored by reaching
+        // the lamp.
+        assert_eq!(
+            e.modules[1].brain,
+            BrainConfig {
+                dims: [12, 16, 1],
+                ..want
+            }
+        );
+        assert_eq!(
+            (e.spec.modules[1].inputs, e.spec.modules[1].fitness),
+            (ModuleInputs::LightAndIr, Fitness::ReachLight)
+        );
         assert!(e.modules[1].stages[0].task.world.lamps().len() == 1);
     }
 
-    /// The shipped file with `extra` lines added to the Following Light
-    /// module, before its stages.
+    /// The shipped file with `extra` lines added to the Avoiding Obstacle
+    /// module (which has no brain of its own), before its stages.
     fn with_module_lines(extra: &str) -> String {
-        let at = DEFAULT_EXPERIMENT.find("name = \"follow_light\"").expect("the module");
+        let at = DEFAULT_EXPERIMENT
+            .find("name = \"avoid_obstacle\"")
+            .expect("the module");
         let stage = at + DEFAULT_EXPERIMENT[at..].find("[[module.stage]]").expect("its stages");
         format!(
             "{}{extra}\n\n{}",
@@ -386,40 +407,43 @@ mod tests {
         let text = with_module_lines("[module.brain]\ndims = [12, 20, 1]\n[module.brain.signal]\nthreshold = 3");
         let e = Experiment::parse(&text, "x.toml", None).unwrap();
         let base = e.spec.brain;
-        let fl = &e.modules[1];
-        assert_eq!(fl.name, "follow_light");
+        let ao = &e.modules[0];
+        assert_eq!(ao.name, "avoid_obstacle");
         // The two keys given change; every other key is the experiment's.
         let mut want = base;
         want.dims = [12, 20, 1];
         want.signal.threshold = 3;
-        assert_eq!(fl.brain, want);
+        assert_eq!(ao.brain, want);
         assert_eq!(want.signal.output_threshold, base.signal.output_threshold);
-        assert_eq!(e.modules[0].brain, base, "a module without overrides keeps [brain]");
+        assert_eq!(want.io, base.io);
         // The engine grows each module's genomes for its own space.
+        let fl_dims = e.modules[1].brain.dims;
+        assert_ne!(fl_dims, want.dims);
         let mut engine = crate::engine::Engine::new(e, "t");
-        assert_eq!(engine.brain().dims, base.dims);
-        assert_eq!(engine.pending()[0].chromosome.dims(), base.space().unwrap());
+        assert_eq!(engine.brain().dims, [12, 20, 1]);
+        assert_eq!(engine.pending()[0].chromosome.dims(), want.space().unwrap());
         while engine.checkpoint().module == 0 {
             for j in engine.pending() {
                 engine.record(j.module, j.stage, j.generation, j.index, 0.0);
             }
             engine.advance();
         }
-        assert_eq!(engine.brain().dims, [12, 20, 1]);
+        assert_eq!(engine.brain().dims, fl_dims);
         assert_eq!(engine.pending()[0].chromosome.dims(), engine.brain().space().unwrap());
     }
 
     #[test]
     fn a_bad_module_brain_names_the_module() {
         let e = err(&with_module_lines("[module.brain.signal]\nthreshold = 5000"));
-        assert!(e.contains("x.toml: module[1].brain") && e.contains("threshold"), "{e}");
+        assert!(e.contains("x.toml: module[0].brain") && e.contains("threshold"), "{e}");
         let e = err(&with_module_lines("[module.brain]\ncolour = 1"));
-        assert!(e.contains("module[1].brain") && e.contains("colour"), "{e}");
-        // Eight light inputs do not fit four rows; the file says so at once,
+        assert!(e.contains("module[0].brain") && e.contains("colour"), "{e}");
+        // Eight IR inputs do not fit four rows; the file says so at once,
         // not when a worker first grows a brain.
         let e = err(&with_module_lines("[module.brain]\ndims = [12, 4, 1]\n"));
-        assert!(e.contains("module[1].brain") && e.contains("inputs"), "{e}");
-        let e = err(&DEFAULT_EXPERIMENT.replace("inputs = \"light\"", "inputs = \"light_and_ir\""));
+        assert!(e.contains("module[0].brain") && e.contains("inputs"), "{e}");
+        // Nor do Following Light's sixteen fit the experiment's 12x12.
+        let e = err(&DEFAULT_EXPERIMENT.replace("[module.brain]\ndims = [12, 16, 1]", "[module.brain]"));
         assert!(e.contains("module[1].brain"), "{e}");
     }
 

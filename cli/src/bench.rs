@@ -132,6 +132,18 @@ fn eval_rate(budget: Duration, prune: bool) -> f64 {
     })
 }
 
+/// Evaluations per second on two threads at once over one thread alone,
+/// in process: what two cores give this evaluator at best.
+fn threads_ratio(budget: Duration) -> f64 {
+    let one = eval_rate(budget, true);
+    let two: f64 = std::thread::scope(|s| {
+        let a = s.spawn(|| eval_rate(budget, true));
+        let b = s.spawn(|| eval_rate(budget, true));
+        a.join().expect("a bench thread") + b.join().expect("a bench thread")
+    });
+    two / one
+}
+
 /// A one-module, one-stage experiment of `pop` genomes for `gens`
 /// generations (the target is out of reach, so every generation runs).
 fn bench_experiment(pop: usize, gens: u32, steps: u32, trials: u32) -> Experiment {
@@ -246,18 +258,25 @@ fn dispatch(say: &dyn Fn(&str), small: bool) -> Result<Vec<(&'static str, f64)>>
     // 1 and 2 workers alternate over three rounds and the median ratio is
     // reported, so both see the same load. (Worker sessions inside one
     // process, as `cambrain run` has them, scale worse: 1.4-1.8x here.)
-    let real = || bench_experiment(200 / k, 3, 800 / k as u32, 2);
-    let mut ratios = Vec::new();
+    let real = || bench_experiment(200 / k, 6, 800 / k as u32, 2);
+    // Each round also measures the machine's own ceiling: the evaluator on
+    // two threads against one, with no zenoh and no coordinator. On a
+    // shared 2-core machine two busy cores rarely give twice one.
+    let (mut ratios, mut ceiling) = (Vec::new(), Vec::new());
+    let budget = Duration::from_millis(if small { 50 } else { 1500 });
     for _ in 0..(if small { 1 } else { 3 }) {
         let (s1, n1) = service_rate(real(), Workers::Processes { n: 1 }, 2)?;
         let (s2, n2) = service_rate(real(), Workers::Processes { n: 2 }, 2)?;
         ratios.push((n2 as f64 / s2) / (n1 as f64 / s1));
+        ceiling.push(threads_ratio(budget));
     }
     let speedup = median(ratios);
+    let machine = median(ceiling);
     Ok(vec![
         ("dispatch_overhead_us_per_genome", overhead),
         ("null_evals_per_s_64_workers", null64),
         ("speedup_2_workers", speedup),
+        ("machine_speedup_2_threads", machine),
     ])
 }
 
@@ -353,6 +372,10 @@ pub fn run(args: Args) -> Result<()> {
             "null_evals_per_s_64_workers" => (
                 "null evaluations/s, 64 workers",
                 format!(">= 20000 {}", pass(*v >= 20_000.0)),
+            ),
+            "machine_speedup_2_threads" => (
+                "  the machine: 2 threads over 1, no zenoh",
+                "(the ceiling of the line above)".to_string(),
             ),
             _ => (
                 "speed-up, 2 workers over 1 (real eval)",

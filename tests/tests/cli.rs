@@ -209,6 +209,7 @@ fn bench_reports_every_key() {
         "evaluations_per_s",
         "dispatch_overhead_us_per_genome",
         "speedup_2_workers",
+        "machine_speedup_2_threads",
         "null_evals_per_s_64_workers",
     ] {
         let x = v[key].as_f64().unwrap_or_else(|| panic!("no {key} in {v}"));

@@ -108,9 +108,10 @@ pub fn run(cmd: Command) -> Result<()> {
         },
     };
     let task = Task {
-        world: w.clone(),
+        worlds: vec![w.clone()],
         starts: StartPoses::Random {
             region: [60.0, 60.0, 940.0, 940.0],
+            away_from_lamp_mm: 0.0,
         },
         inputs,
         fitness,

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
+use cambrain_eval::generate::{self, ArenaKind};
 use cambrain_khepera::render::{write_png, write_svg, Scene};
 use cambrain_khepera::{worldfile, ObjectKind, Pose, Robot, SensorReadings};
 use clap::Subcommand;
@@ -39,6 +40,33 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Generate an arena from a seed and write it as a KSim .world file.
+    ///
+    /// Example: cambrain world generate --kind maze --seed 3 --out maze-3.world --png maze-3.png
+    ///
+    /// The same kind and seed always give the same file. Training and
+    /// validation draw seeds with the top bit set; use small seeds (below
+    /// 2^63) for test arenas, and no run will ever have trained on them.
+    Generate {
+        /// What kind of arena: room (cluttered), corridor (with turns),
+        /// maze, lamp (a lamp anywhere, corners and walls included),
+        /// survival (a lamp near a corner, its recharge area clear).
+        #[arg(long, value_parser = parse_kind)]
+        kind: ArenaKind,
+        /// The seed.
+        #[arg(long)]
+        seed: u64,
+        /// The .world file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write a PNG picture of it.
+        #[arg(long, value_name = "OUT")]
+        png: Option<PathBuf>,
+    },
+}
+
+fn parse_kind(s: &str) -> Result<ArenaKind, String> {
+    s.parse()
 }
 
 fn parse_pose(s: &str) -> Result<Pose, String> {
@@ -52,16 +80,45 @@ fn parse_pose(s: &str) -> Result<Pose, String> {
 }
 
 pub fn run(cmd: Command) -> Result<()> {
-    let Command::Show {
-        file,
-        pose,
-        no_noise,
-        seed,
-        png,
-        svg,
-        scale,
-        json,
-    } = cmd;
+    match cmd {
+        Command::Show {
+            file,
+            pose,
+            no_noise,
+            seed,
+            png,
+            svg,
+            scale,
+            json,
+        } => show(file, pose, no_noise, seed, png, svg, scale, json),
+        Command::Generate { kind, seed, out, png } => {
+            let world = generate::generate(kind, seed);
+            worldfile::save(&world, &out)?;
+            if let Some(p) = &png {
+                let scene = Scene {
+                    robot: None,
+                    trail: &[],
+                };
+                write_png(&world, &scene, 1, p).with_context(|| format!("rendering {}", p.display()))?;
+            }
+            let lamps = world.lamps().iter().filter(|l| l.on).count();
+            println!("{}: {kind} arena, seed {seed}, {} objects, {lamps} lamp(s) on", out.display(), world.objects.len());
+            Ok(())
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn show(
+    file: PathBuf,
+    pose: Pose,
+    no_noise: bool,
+    seed: u64,
+    png: Option<PathBuf>,
+    svg: Option<PathBuf>,
+    scale: usize,
+    json: bool,
+) -> Result<()> {
     if !(1..=8).contains(&scale) {
         bail!("--scale {scale}: must be between 1 and 8");
     }

@@ -13,7 +13,7 @@ use rand_pcg::Pcg64Mcg;
 fn main() {
     let n: u64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(200);
     let task = Task {
-        world: Arc::new(arenas::straight_corridor()),
+        worlds: vec![Arc::new(arenas::straight_corridor())],
         starts: StartPoses::Fixed {
             poses: vec![[500.0, 860.0, 90.0]],
             jitter_mm: 0.0,

@@ -75,9 +75,10 @@ fn main() {
         .unwrap_or_else(|| "../shared/ksim/worlds/chaos.world".into());
     let w = Arc::new(worldfile::load(std::path::Path::new(&world)).expect("world loads"));
     let test = Task {
-        world: w,
+        worlds: vec![w],
         starts: StartPoses::Random {
             region: [60.0, 60.0, 940.0, 940.0],
+            away_from_lamp_mm: 0.0,
         },
         trials: 10,
         ..task

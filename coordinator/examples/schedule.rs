@@ -17,7 +17,7 @@ use cambrain_khepera::{worldfile, World};
 
 fn task(world: World, starts: StartPoses, steps: u32) -> Task {
     Task {
-        world: Arc::new(world),
+        worlds: vec![Arc::new(world)],
         starts,
         inputs: ModuleInputs::Ir,
         fitness: Fitness::AvoidObstacle,
@@ -127,9 +127,10 @@ fn main() {
         let path = format!("../shared/ksim/worlds/{world}.world");
         let w = worldfile::load(std::path::Path::new(&path)).expect("world loads");
         let t = Task {
-            world: Arc::new(w),
+            worlds: vec![Arc::new(w)],
             starts: StartPoses::Random {
                 region: [60.0, 60.0, 940.0, 940.0],
+                away_from_lamp_mm: 0.0,
             },
             trials: 10,
             ..arenas::default_avoid_task()

@@ -13,17 +13,35 @@
 //! and evaluation seeds are fixed before any evaluation starts, and fitness
 //! values are stored by genome index, so neither the number of evaluators nor
 //! the order results arrive in can change anything.
+//!
+//! # Fair comparison and validation
+//! Every genome of a generation meets the same arenas and start poses: they
+//! all get the generation's one evaluation seed (common random numbers), and
+//! a generated family of arenas is drawn from the run seed and the
+//! generation. No fitness is cached: elites are scored again each
+//! generation. A generation whose best reaches the stage's target is not
+//! taken at its word: its best candidates ([`ga::candidates`]) go through a
+//! *validation round* on arenas and poses the training never uses, and the
+//! target counts only if one of them clears it there. The last stage's
+//! validation round also chooses the module's champion. On the wire a
+//! validation round is generation `g | VALIDATION_ROUND`.
 
 use std::collections::BTreeMap;
 
 use cambrain_brain::{BrainConfig, Chromosome};
-use cambrain_eval::artifact::{Artifact, StageResult};
-use cambrain_eval::EVALUATOR_VERSION;
+use cambrain_eval::artifact::{Artifact, StageResult, Validation};
+use cambrain_eval::{Task, EVALUATOR_VERSION};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::experiment::Experiment;
+use crate::experiment::{family_arenas, stage_key, Arenas, Experiment};
 use crate::ga;
+
+pub use cambrain_protocol::VALIDATION_ROUND;
+
+/// The generation number under which validation evaluation seeds are drawn
+/// (no stage runs this many generations).
+const VALIDATION_SEED_GENERATION: u32 = u32::MAX - 1;
 
 /// One evaluation to do.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -32,9 +50,11 @@ pub struct Job {
     pub module: usize,
     /// Stage index within the module.
     pub stage: usize,
-    /// Generation within the stage.
+    /// Generation within the stage (`| VALIDATION_ROUND` in a validation
+    /// round).
     pub generation: u32,
-    /// Genome index within the generation.
+    /// Genome index within the generation (within the candidates, in a
+    /// validation round).
     pub index: usize,
     /// The evaluation seed.
     pub seed: u64,
@@ -70,6 +90,11 @@ pub struct GenerationReport {
     pub mean: f64,
     /// Evaluations so far in the run.
     pub evaluations: u64,
+    /// After a validation round: the best validation fitness of its
+    /// candidates (best and mean are then those of the generation it
+    /// validated).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation: Option<f64>,
 }
 
 /// A finished module in the summary.
@@ -77,9 +102,26 @@ pub struct GenerationReport {
 pub struct ModuleSummary {
     /// SHA-256 of the champion's artifact JSON.
     pub champion_hash: String,
-    /// The champion's fitness in its last generation (JSON numbers written by
-    /// serde_json read back to the same bits).
+    /// The champion's fitness: on validation if it was chosen there, else
+    /// in its last generation (JSON numbers written by serde_json read back
+    /// to the same bits).
     pub fitness: f64,
+}
+
+/// What the current round of evaluations is.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Phase {
+    /// The whole population on the generation's training arenas.
+    #[default]
+    Train,
+    /// Candidates of the generation on the validation arenas.
+    Validate {
+        /// Genome indices of the candidates, best (on training) first.
+        candidates: Vec<usize>,
+        /// The generation's training fitness (bits), kept to breed from.
+        training: Vec<u64>,
+    },
 }
 
 /// The run's summary (`summary.json`).
@@ -108,7 +150,11 @@ pub struct Checkpoint {
     pub generation: u32,
     /// The current generation's genomes, hex.
     pub population: Vec<String>,
-    /// Fitness received so far for the current generation (bits).
+    /// Training or validation round.
+    #[serde(default)]
+    pub phase: Phase,
+    /// Fitness received so far for the current round (bits): one per genome
+    /// in training, one per candidate in validation.
     pub fitness: Vec<Option<u64>>,
     /// Evaluations so far.
     pub evaluations: u64,
@@ -128,6 +174,8 @@ pub struct Engine {
     exp: Experiment,
     state: Checkpoint,
     population: Vec<Chromosome>,
+    /// The current round's task.
+    task: Task,
 }
 
 fn hex(bytes: &[u8]) -> String {
@@ -142,14 +190,10 @@ fn unhex(s: &str) -> Option<Vec<u8>> {
         .collect()
 }
 
-/// The stage key used in random streams: unique per (module, stage).
-fn stage_key(module: usize, stage: usize) -> u32 {
-    (module as u32) << 16 | stage as u32
-}
-
 impl Engine {
     /// A fresh run of `exp` named `run`.
     pub fn new(exp: Experiment, run: &str) -> Self {
+        let task = exp.modules[0].stages[0].task.clone();
         let mut e = Self {
             state: Checkpoint {
                 experiment: exp.spec.name.clone(),
@@ -158,6 +202,7 @@ impl Engine {
                 stage: 0,
                 generation: 0,
                 population: Vec::new(),
+                phase: Phase::Train,
                 fitness: Vec::new(),
                 evaluations: 0,
                 history: hex(&[0; 32]),
@@ -167,6 +212,7 @@ impl Engine {
             },
             exp,
             population: Vec::new(),
+            task,
         };
         e.start_module(0);
         e
@@ -193,14 +239,32 @@ impl Engine {
                 Chromosome::from_segments(dims, bytes).map_err(|e| e.to_string())
             })
             .collect::<Result<Vec<_>, String>>()?;
-        if population.len() != cp.fitness.len() {
+        let stage = module
+            .stages
+            .get(cp.stage)
+            .ok_or("the checkpoint names a stage the module lacks")?;
+        let want = match &cp.phase {
+            Phase::Train => population.len(),
+            Phase::Validate { candidates, training } => {
+                if training.len() != population.len() || candidates.iter().any(|&c| c >= population.len()) {
+                    return Err("the checkpoint's validation round does not fit its population".into());
+                }
+                candidates.len()
+            }
+        };
+        if !cp.done && want != cp.fitness.len() {
             return Err("the checkpoint's population and fitness lists differ in length".into());
         }
-        Ok(Self {
+        let mut e = Self {
+            task: stage.task.clone(),
             exp,
             state: cp,
             population,
-        })
+        };
+        if !e.state.done {
+            e.task = e.round_task();
+        }
+        Ok(e)
     }
 
     /// The whole state.
@@ -235,12 +299,40 @@ impl Engine {
         self.state.stage = 0;
         self.state.generation = 0;
         self.state.stage_results.clear();
+        self.task = self.round_task();
     }
 
     fn set_population(&mut self, pop: Vec<Chromosome>) {
         self.state.population = pop.iter().map(|c| hex(c.segments())).collect();
         self.state.fitness = vec![None; pop.len()];
+        self.state.phase = Phase::Train;
         self.population = pop;
+    }
+
+    /// The task of the current round: the stage's, with a generated
+    /// family's arenas for this generation (training) or its fixed
+    /// validation arenas and trials (validation).
+    fn round_task(&self) -> Task {
+        let (m, st, g) = (self.state.module, self.state.stage, self.state.generation);
+        let stage = &self.exp.modules[m].stages[st];
+        let mut task = stage.task.clone();
+        match &self.state.phase {
+            Phase::Train => {
+                if let Arenas::Generated(f) = &stage.arenas {
+                    task.worlds = family_arenas(self.exp.spec.seed, m, st, f, Some(g / f.every));
+                }
+            }
+            Phase::Validate { .. } => task.trials = stage.validation_trials,
+        }
+        task
+    }
+
+    /// The generation number of the current round as it goes on the wire.
+    pub fn round(&self) -> u32 {
+        match self.state.phase {
+            Phase::Train => self.state.generation,
+            Phase::Validate { .. } => self.state.generation | VALIDATION_ROUND,
+        }
     }
 
     /// The evaluations of the current generation still without a fitness.
@@ -249,14 +341,29 @@ impl Engine {
             return Vec::new();
         }
         let key = stage_key(self.state.module, self.state.stage);
-        (0..self.population.len())
-            .filter(|&i| self.state.fitness[i].is_none())
-            .map(|i| Job {
+        // One seed for the whole round: every genome meets the same start
+        // poses and noise (common random numbers).
+        let (seed, genomes): (u64, Vec<usize>) = match &self.state.phase {
+            Phase::Train => (
+                ga::eval_seed(self.exp.spec.seed, key, self.state.generation, 0),
+                (0..self.population.len()).collect(),
+            ),
+            Phase::Validate { candidates, .. } => (
+                ga::eval_seed(self.exp.spec.seed, key, VALIDATION_SEED_GENERATION, 0),
+                candidates.clone(),
+            ),
+        };
+        let round = self.round();
+        genomes
+            .into_iter()
+            .enumerate()
+            .filter(|&(k, _)| self.state.fitness[k].is_none())
+            .map(|(k, i)| Job {
                 module: self.state.module,
                 stage: self.state.stage,
-                generation: self.state.generation,
-                index: i,
-                seed: ga::eval_seed(self.exp.spec.seed, key, self.state.generation, i),
+                generation: round,
+                index: k,
+                seed,
                 chromosome: self.population[i].clone(),
             })
             .collect()
@@ -267,17 +374,19 @@ impl Engine {
         &self.exp.modules[self.state.module].brain
     }
 
-    /// The evaluation task of the current stage.
-    pub fn task(&self) -> &cambrain_eval::Task {
-        &self.exp.modules[self.state.module].stages[self.state.stage].task
+    /// The evaluation task of the current round.
+    pub fn task(&self) -> &Task {
+        &self.task
     }
 
-    /// Takes the fitness of genome `index` of `(module, stage, generation)`.
-    /// A result for another generation, or a second result for a genome, is
-    /// refused (`false`) and changes nothing.
+    /// Takes the fitness of genome `index` of `(module, stage, generation)`
+    /// (`generation` as in [`Engine::round`]). A result for another round,
+    /// or a second result for a genome, is refused (`false`) and changes
+    /// nothing.
     pub fn record(&mut self, module: usize, stage: usize, generation: u32, index: usize, fitness: f64) -> bool {
+        let round = self.round();
         let s = &mut self.state;
-        if s.done || (module, stage, generation) != (s.module, s.stage, s.generation) {
+        if s.done || (module, stage, generation) != (s.module, s.stage, round) {
             return false;
         }
         match s.fitness.get_mut(index) {
@@ -293,8 +402,9 @@ impl Engine {
     /// Forgets the fitness of genome `index` of the current generation (its
     /// worker was caught reporting wrong values; it is evaluated again).
     pub fn forget(&mut self, module: usize, stage: usize, generation: u32, index: usize) -> bool {
+        let round = self.round();
         let s = &mut self.state;
-        if s.done || (module, stage, generation) != (s.module, s.stage, s.generation) {
+        if s.done || (module, stage, generation) != (s.module, s.stage, round) {
             return false;
         }
         match s.fitness.get_mut(index) {
@@ -312,13 +422,13 @@ impl Engine {
         !self.state.done && self.state.fitness.iter().all(Option::is_some)
     }
 
-    /// Closes a complete generation. Panics if it is not complete.
+    /// Closes a complete round. Panics if it is not complete.
     pub fn advance(&mut self) -> Advance {
         assert!(
             self.generation_complete(),
             "advance() before the generation is complete"
         );
-        let fitness: Vec<f64> = self
+        let values: Vec<f64> = self
             .state
             .fitness
             .iter()
@@ -329,48 +439,119 @@ impl Engine {
         h.update(unhex(&self.state.history).expect("our own hex"));
         h.update((m as u64).to_le_bytes());
         h.update((st as u64).to_le_bytes());
-        h.update(g.to_le_bytes());
-        for f in &fitness {
+        h.update(self.round().to_le_bytes());
+        for f in &values {
             h.update(f.to_bits().to_le_bytes());
         }
         self.state.history = hex(&h.finalize());
-        let best = fitness.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let report = GenerationReport {
+        let stage = &self.exp.modules[m].stages[st];
+        let (target, capped) = (stage.target, g + 1 >= stage.max_generations);
+        let last_stage = st + 1 == self.exp.modules[m].stages.len();
+        let validation_trials = stage.validation_trials;
+        match std::mem::take(&mut self.state.phase) {
+            Phase::Train => {
+                let report = self.report(&values, None);
+                let reached = report.best >= target;
+                if validation_trials > 0 && (reached || (capped && last_stage)) {
+                    // Re-evaluate before believing the target, or to choose
+                    // the champion.
+                    let candidates = ga::candidates(&values, &self.exp.spec.ga);
+                    self.state.fitness = vec![None; candidates.len()];
+                    self.state.phase = Phase::Validate {
+                        candidates,
+                        training: values.iter().map(|f| f.to_bits()).collect(),
+                    };
+                    self.task = self.round_task();
+                    return Advance::Generation(report);
+                }
+                if reached || capped {
+                    let champion = ga::ranking(&values)[0];
+                    return self.end_stage(report, &values, champion, None);
+                }
+                self.breed(&values);
+                Advance::Generation(report)
+            }
+            Phase::Validate { candidates, training } => {
+                let training: Vec<f64> = training.into_iter().map(f64::from_bits).collect();
+                // The best on validation (ties: the better on training).
+                let k = ga::ranking(&values)[0];
+                let report = self.report(&training, Some(values[k]));
+                if values[k] >= target || capped {
+                    let mut order = vec![k];
+                    order.extend((0..candidates.len()).filter(|&j| j != k));
+                    let validation = Validation {
+                        trials: validation_trials,
+                        worlds: self.task.worlds.iter().map(|w| w.name.clone()).collect(),
+                        candidates: order.iter().map(|&j| (training[candidates[j]], values[j])).collect(),
+                    };
+                    return self.end_stage(report, &training, candidates[k], Some(validation));
+                }
+                self.breed(&training);
+                Advance::Generation(report)
+            }
+        }
+    }
+
+    fn report(&self, fitness: &[f64], validation: Option<f64>) -> GenerationReport {
+        let (m, st) = (self.state.module, self.state.stage);
+        GenerationReport {
             module: self.exp.modules[m].name.clone(),
             stage: st,
             stage_name: self.exp.modules[m].stages[st].name.clone(),
-            generation: g,
-            best,
+            generation: self.state.generation,
+            best: fitness.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             mean: fitness.iter().sum::<f64>() / fitness.len() as f64,
             evaluations: self.state.evaluations,
-        };
-        let stage = &self.exp.modules[m].stages[st];
-        let stage_over = best >= stage.target || g + 1 >= stage.max_generations;
-        let params = self.exp.spec.ga;
-        let seed = self.exp.spec.seed;
-        if !stage_over {
-            let next = ga::next_generation(&self.population, &fitness, &params, seed, stage_key(m, st), g);
-            self.set_population(next);
-            self.state.generation += 1;
-            return Advance::Generation(report);
+            validation,
         }
+    }
+
+    /// The next generation of the same stage.
+    fn breed(&mut self, fitness: &[f64]) {
+        let (m, st, g) = (self.state.module, self.state.stage, self.state.generation);
+        let next = ga::next_generation(
+            &self.population,
+            fitness,
+            &self.exp.spec.ga,
+            self.exp.spec.seed,
+            stage_key(m, st),
+            g,
+        );
+        self.set_population(next);
+        self.state.generation += 1;
+        self.task = self.round_task();
+    }
+
+    /// The stage is over: on to the next, or the module is finished with
+    /// genome `champion` (and how validation chose it).
+    fn end_stage(
+        &mut self,
+        report: GenerationReport,
+        fitness: &[f64],
+        champion: usize,
+        validation: Option<Validation>,
+    ) -> Advance {
+        let (m, st, g) = (self.state.module, self.state.stage, self.state.generation);
+        let stage = &self.exp.modules[m].stages[st];
         self.state.stage_results.push(StageResult {
             stage: stage.name.clone(),
-            best,
+            best: report.best,
             generations: g + 1,
+            validation: report.validation,
         });
+        let params = self.exp.spec.ga;
+        let seed = self.exp.spec.seed;
         if st + 1 < self.exp.modules[m].stages.len() {
-            let next = ga::carry_over(&self.population, &fitness, &params, seed, stage_key(m, st + 1));
+            let next = ga::carry_over(&self.population, fitness, &params, seed, stage_key(m, st + 1));
             self.set_population(next);
             self.state.stage += 1;
             self.state.generation = 0;
+            self.task = self.round_task();
             return Advance::Generation(report);
         }
-        // The module's champion: the best genome of its last generation.
-        let champ = ga::ranking(&fitness)[0];
         let spec = &self.exp.spec;
         let ms = &spec.modules[m];
-        let artifact = Artifact::new(
+        let mut artifact = Artifact::new(
             &ms.name,
             &self.state.run,
             spec.seed,
@@ -379,13 +560,18 @@ impl Engine {
             ms.inputs,
             ms.fitness,
             self.state.stage_results.clone(),
-            &self.population[champ],
+            &self.population[champion],
         );
+        let score = validation
+            .as_ref()
+            .map(|v| v.candidates[0].1)
+            .unwrap_or(fitness[champion]);
+        artifact.validation = validation;
         self.state.finished.insert(
             ms.name.clone(),
             ModuleSummary {
                 champion_hash: artifact.hash(),
-                fitness: fitness[champ],
+                fitness: score,
             },
         );
         if m + 1 < self.exp.modules.len() {

@@ -9,12 +9,13 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use cambrain_brain::BrainConfig;
+use cambrain_eval::generate::{self, ArenaKind};
 use cambrain_eval::{arenas, Fitness, ModuleInputs, StartPoses, Task};
 use cambrain_khepera::{worldfile, World};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::ga::GaParams;
+use crate::ga::{self, GaParams};
 
 /// The paper's experiment, as shipped (`experiments/paper.toml`).
 pub const DEFAULT_EXPERIMENT: &str = include_str!("../../experiments/paper.toml");
@@ -50,14 +51,42 @@ pub enum ExperimentError {
     },
 }
 
+/// A family of generated arenas (`generate = { kinds = [...], count = N,
+/// every = G }` in a stage).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Family {
+    /// The kinds of arena; arena `i` is of kind `kinds[i % kinds.len()]`.
+    pub kinds: Vec<ArenaKind>,
+    /// Arenas per generation (trial `t` runs in arena `t % count`).
+    pub count: u32,
+    /// Generations between redraws of the arenas (start poses are new every
+    /// generation). Default 1.
+    #[serde(default = "one")]
+    pub every: u32,
+}
+
+fn one() -> u32 {
+    1
+}
+
 /// A stage as written in the file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StageSpec {
     /// A name for people.
     pub name: String,
-    /// The world file.
-    pub world: String,
+    /// The world file (or built-in arena). Give one of `world`, `worlds` or
+    /// `generate`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub world: Option<String>,
+    /// Several world files: trial `t` runs in `worlds[t % n]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub worlds: Vec<String>,
+    /// Generated arenas, drawn anew from the run seed every `every`
+    /// generations; validation uses a fixed family of the same kinds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub generate: Option<Family>,
     /// Start poses.
     pub start: StartPoses,
     /// Robot steps per trial.
@@ -71,6 +100,20 @@ pub struct StageSpec {
     /// Sensor and motor noise. Default true.
     #[serde(default = "yes")]
     pub noise: bool,
+    /// Trials of the re-evaluation that a generation's best candidates
+    /// (`ga.validate_top` of them) go through before the target counts, and
+    /// that chooses the module's champion in its last stage; 0 turns it off
+    /// (the target then counts on the training score, and the champion is
+    /// the best of the last generation). Default: twice `trials`, at least 20.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation_trials: Option<u32>,
+}
+
+impl StageSpec {
+    /// The validation trials in force.
+    pub fn validation_trials(&self) -> u32 {
+        self.validation_trials.unwrap_or((2 * self.trials).max(20))
+    }
 }
 
 fn yes() -> bool {
@@ -116,13 +159,27 @@ pub struct ExperimentSpec {
     pub modules: Vec<ModuleSpec>,
 }
 
+/// Where a stage's arenas come from.
+#[derive(Clone, Debug)]
+pub enum Arenas {
+    /// The same world files every generation.
+    Files,
+    /// Generated arenas.
+    Generated(Family),
+}
+
 /// A stage ready to run.
 #[derive(Clone, Debug)]
 pub struct Stage {
     /// Its name.
     pub name: String,
-    /// The evaluation task.
+    /// The evaluation task (its worlds: the files, or for a generated
+    /// family the validation arenas; the engine sets a generation's own).
     pub task: Task,
+    /// Where its arenas come from.
+    pub arenas: Arenas,
+    /// Re-evaluation trials (0: none).
+    pub validation_trials: u32,
     /// Target fitness.
     pub target: f64,
     /// Generation cap.
@@ -195,10 +252,28 @@ impl Experiment {
                 .map_err(|why| bad(format!("module[{m}].brain"), why))?;
             let mut stages = Vec::new();
             for (s, ss) in ms.stages.iter().enumerate() {
-                let field = format!("module[{m}].stage[{s}].world");
-                let world = find_world(&ss.world, dir).map_err(|why| bad(field, why))?;
+                let at = |x: &str| format!("module[{m}].stage[{s}]{x}");
+                let (worlds, arenas) = match (&ss.world, ss.worlds.is_empty(), &ss.generate) {
+                    (Some(w), true, None) => (vec![w.clone()], Arenas::Files),
+                    (None, false, None) => (ss.worlds.clone(), Arenas::Files),
+                    (None, true, Some(f)) => (Vec::new(), Arenas::Generated(f.clone())),
+                    _ => {
+                        return Err(bad(
+                            at(""),
+                            "give exactly one of world = \"FILE\", worlds = [\"FILE\", ...] or generate = { kinds = [...], count = N }".into(),
+                        ))
+                    }
+                };
+                let mut loaded = Vec::new();
+                for (k, w) in worlds.iter().enumerate() {
+                    let field = if ss.world.is_some() { at(".world") } else { at(&format!(".worlds[{k}]")) };
+                    loaded.push(Arc::new(find_world(w, dir).map_err(|why| bad(field, why))?));
+                }
+                if let Arenas::Generated(f) = &arenas {
+                    loaded = validation_arenas(spec.seed, m, s, f);
+                }
                 let task = Task {
-                    world: Arc::new(world),
+                    worlds: loaded,
                     starts: ss.start.clone(),
                     inputs: ms.inputs,
                     fitness: ms.fitness,
@@ -211,6 +286,8 @@ impl Experiment {
                 stages.push(Stage {
                     name: ss.name.clone(),
                     task,
+                    arenas,
+                    validation_trials: ss.validation_trials(),
                     target: ss.target,
                     max_generations: ss.max_generations,
                 });
@@ -223,6 +300,28 @@ impl Experiment {
         }
         Ok(Self { spec, modules })
     }
+}
+
+/// The key of `(module, stage)` in random streams and on the wire.
+pub fn stage_key(module: usize, stage: usize) -> u32 {
+    (module as u32) << 16 | stage as u32
+}
+
+/// The arenas of a generated family for `epoch` (training), or the fixed
+/// validation arenas with `epoch = None`. Their seeds all have
+/// [`generate::TRAINING_SEED_BIT`] set, so no test arena is among them.
+pub fn family_arenas(seed: u64, module: usize, stage: usize, family: &Family, epoch: Option<u32>) -> Vec<Arc<World>> {
+    (0..family.count)
+        .map(|i| {
+            let kind = family.kinds[i as usize % family.kinds.len()];
+            let s = ga::arena_seed(seed, stage_key(module, stage), epoch.unwrap_or(u32::MAX), i);
+            Arc::new(generate::generate(kind, s | generate::TRAINING_SEED_BIT))
+        })
+        .collect()
+}
+
+fn validation_arenas(seed: u64, module: usize, stage: usize, family: &Family) -> Vec<Arc<World>> {
+    family_arenas(seed, module, stage, family, None)
 }
 
 /// The experiment's brain with a module's overrides merged in, key by key.
@@ -307,6 +406,17 @@ fn validate(e: &ExperimentSpec) -> Result<(), (String, String)> {
             if !(ss.target.is_finite()) {
                 return f(&at("target"), format!("{}: a number", ss.target));
             }
+            if let Some(fam) = &ss.generate {
+                if fam.kinds.is_empty() || fam.count == 0 || fam.every == 0 {
+                    return f(
+                        &at("generate"),
+                        "kinds must name at least one kind, count and every must be at least 1".into(),
+                    );
+                }
+                if fam.count > 64 {
+                    return f(&at("generate.count"), format!("{}: at most 64 arenas", fam.count));
+                }
+            }
         }
     }
     Ok(())
@@ -385,7 +495,7 @@ mod tests {
             (e.spec.modules[1].inputs, e.spec.modules[1].fitness),
             (ModuleInputs::LightAndIr, Fitness::ReachLight)
         );
-        assert!(e.modules[1].stages[0].task.world.lamps().len() == 1);
+        assert!(e.modules[1].stages[0].task.worlds[0].lamps().len() == 1);
     }
 
     /// The shipped file with `extra` lines added to the Avoiding Obstacle

@@ -32,6 +32,18 @@ pub struct GaParams {
     /// Fraction of a stage's final population carried into the next stage
     /// (the rest are mutated copies of them). Default 0.2.
     pub carry: f64,
+    /// Sub-populations evolved side by side (the population is split into
+    /// this many equal islands, each bred on its own). Default 1.
+    pub islands: usize,
+    /// Generations between migrations: every this many, the best `migrants`
+    /// of each island replace the last children of the next island (a ring).
+    /// Default 10; 0 never migrates.
+    pub migration_interval: u32,
+    /// Genomes each island sends at a migration. Default 1.
+    pub migrants: usize,
+    /// Candidates re-evaluated on the validation trials: the best of every
+    /// island and the best overall, this many in all at least. Default 5.
+    pub validate_top: usize,
 }
 
 impl Default for GaParams {
@@ -44,6 +56,10 @@ impl Default for GaParams {
             mutation: 0.005,
             seed_density: 0.08,
             carry: 0.2,
+            islands: 1,
+            migration_interval: 10,
+            migrants: 1,
+            validate_top: 5,
         }
     }
 }
@@ -55,6 +71,7 @@ enum Purpose {
     Breed = 2,
     Carry = 3,
     Eval = 4,
+    Arena = 5,
 }
 
 fn mix(mut z: u64) -> u64 {
@@ -77,6 +94,39 @@ fn rng(seed: u64, stage: u32, generation: u32, purpose: Purpose) -> Pcg64Mcg {
 /// The evaluation seed of genome `index` of a generation.
 pub fn eval_seed(seed: u64, stage: u32, generation: u32, index: usize) -> u64 {
     stream_seed(seed, stage, generation, Purpose::Eval, index as u64)
+}
+
+/// The seed of arena `index` of a stage's generated family in `epoch`.
+pub fn arena_seed(seed: u64, stage: u32, epoch: u32, index: u32) -> u64 {
+    stream_seed(seed, stage, epoch, Purpose::Arena, index as u64)
+}
+
+/// The index ranges of the islands of a population of `n`.
+pub fn islands(n: usize, params: &GaParams) -> Vec<std::ops::Range<usize>> {
+    let k = params.islands.clamp(1, n.max(1));
+    (0..k).map(|i| i * n / k..(i + 1) * n / k).collect()
+}
+
+/// The genomes to re-evaluate on validation: the best of each island, then
+/// the best overall, until there are `validate_top` (each once, best first).
+pub fn candidates(fitness: &[f64], params: &GaParams) -> Vec<usize> {
+    let rank = ranking(fitness);
+    let mut out: Vec<usize> = Vec::new();
+    for r in islands(fitness.len(), params) {
+        if let Some(&best) = rank.iter().find(|&&i| r.contains(&i)) {
+            out.push(best);
+        }
+    }
+    for &i in &rank {
+        if out.len() >= params.validate_top.max(1) {
+            break;
+        }
+        if !out.contains(&i) {
+            out.push(i);
+        }
+    }
+    out.sort_by_key(|i| rank.iter().position(|r| r == i));
+    out
 }
 
 /// The bits of a segment that mean something in `dims`.
@@ -153,7 +203,8 @@ fn crossover(a: &Chromosome, b: &Chromosome, r: &mut Pcg64Mcg) -> Chromosome {
     Chromosome::from_segments(a.dims(), segs).expect("same dims")
 }
 
-/// The next generation from `pop` and its `fitness`.
+/// The next generation from `pop` and its `fitness`: each island bred on its
+/// own (one island: the whole population), then migration between them.
 pub fn next_generation(
     pop: &[Chromosome],
     fitness: &[f64],
@@ -163,7 +214,36 @@ pub fn next_generation(
     generation: u32,
 ) -> Vec<Chromosome> {
     assert_eq!(pop.len(), fitness.len(), "one fitness per genome");
-    let mut r = rng(seed, stage, generation, Purpose::Breed);
+    let ranges = islands(pop.len(), params);
+    if ranges.len() == 1 {
+        return breed(pop, fitness, params, &mut rng(seed, stage, generation, Purpose::Breed));
+    }
+    let mut next = Vec::with_capacity(pop.len());
+    for (k, r) in ranges.iter().enumerate() {
+        let p = GaParams {
+            population: r.len(),
+            elitism: params.elitism.min(r.len().saturating_sub(1)),
+            ..*params
+        };
+        let mut rg = Pcg64Mcg::seed_from_u64(stream_seed(seed, stage, generation, Purpose::Breed, 1 + k as u64));
+        next.extend(breed(&pop[r.clone()], &fitness[r.clone()], &p, &mut rg));
+    }
+    let interval = params.migration_interval;
+    if interval > 0 && (generation + 1) % interval == 0 {
+        for (k, from) in ranges.iter().enumerate() {
+            let to = &ranges[(k + 1) % ranges.len()];
+            let rank = ranking(&fitness[from.clone()]);
+            let n = params.migrants.min(to.len().saturating_sub(params.elitism)).min(from.len());
+            for (j, &best) in rank.iter().take(n).enumerate() {
+                next[to.end - 1 - j] = pop[from.start + best].clone();
+            }
+        }
+    }
+    next
+}
+
+/// One population bred into the next: elites, then tournament children.
+fn breed(pop: &[Chromosome], fitness: &[f64], params: &GaParams, r: &mut Pcg64Mcg) -> Vec<Chromosome> {
     let rank = ranking(fitness);
     let mut next: Vec<Chromosome> = rank
         .iter()
@@ -183,29 +263,46 @@ pub fn next_generation(
             .expect("at least one contestant")
     };
     while next.len() < params.population {
-        let a = pick(&mut r);
+        let a = pick(r);
         let child = if r.random_bool(params.crossover) {
-            let b = pick(&mut r);
-            crossover(&pop[a], &pop[b], &mut r)
+            let b = pick(r);
+            crossover(&pop[a], &pop[b], r)
         } else {
             pop[a].clone()
         };
-        next.push(mutate(&child, params.mutation, &mut r));
+        next.push(mutate(&child, params.mutation, r));
     }
     next
 }
 
 /// The first population of stage `stage` from the final population of the
-/// previous stage: its best `carry` fraction, then mutated copies of them.
+/// previous stage: its best `carry` fraction, then mutated copies of them
+/// (island by island, so each island carries its own).
 pub fn carry_over(pop: &[Chromosome], fitness: &[f64], params: &GaParams, seed: u64, stage: u32) -> Vec<Chromosome> {
-    let mut r = rng(seed, stage, 0, Purpose::Carry);
+    let ranges = islands(pop.len(), params);
+    if ranges.len() == 1 {
+        return carry(pop, fitness, params, &mut rng(seed, stage, 0, Purpose::Carry));
+    }
+    let mut next = Vec::with_capacity(pop.len());
+    for (k, r) in ranges.iter().enumerate() {
+        let p = GaParams {
+            population: r.len(),
+            ..*params
+        };
+        let mut rg = Pcg64Mcg::seed_from_u64(stream_seed(seed, stage, 0, Purpose::Carry, 1 + k as u64));
+        next.extend(carry(&pop[r.clone()], &fitness[r.clone()], &p, &mut rg));
+    }
+    next
+}
+
+fn carry(pop: &[Chromosome], fitness: &[f64], params: &GaParams, r: &mut Pcg64Mcg) -> Vec<Chromosome> {
     let rank = ranking(fitness);
     let keep = ((pop.len() as f64 * params.carry).ceil() as usize).clamp(1, pop.len());
     let best: Vec<&Chromosome> = rank.iter().take(keep).map(|&i| &pop[i]).collect();
     let mut next: Vec<Chromosome> = best.iter().map(|c| (*c).clone()).collect();
     let mut k = 0;
     while next.len() < params.population {
-        next.push(mutate(best[k % best.len()], params.mutation, &mut r));
+        next.push(mutate(best[k % best.len()], params.mutation, r));
         k += 1;
     }
     next
@@ -274,6 +371,66 @@ mod tests {
             .collect();
         let mean = parents.iter().sum::<usize>() as f64 / parents.len() as f64 / 300.0;
         assert!((0.6..0.73).contains(&mean), "mean parent rank {mean}");
+    }
+
+    #[test]
+    fn islands_breed_apart_and_migrate_on_schedule() {
+        let p = GaParams {
+            population: 40,
+            islands: 4,
+            migration_interval: 5,
+            migrants: 1,
+            mutation: 0.0,
+            crossover: 0.0,
+            ..GaParams::default()
+        };
+        let pop = initial(dims(), &p, 4);
+        let fit: Vec<f64> = (0..40).map(|i| ((i * 17) % 40) as f64).collect();
+        let ranges = islands(40, &p);
+        assert_eq!(ranges, vec![0..10, 10..20, 20..30, 30..40]);
+        // Without migration (generation 0 -> 1) every child of an island is
+        // a copy of a genome of that island, its elites first.
+        let next = next_generation(&pop, &fit, &p, 4, 0, 0);
+        assert_eq!(next, next_generation(&pop, &fit, &p, 4, 0, 0), "deterministic");
+        for r in &ranges {
+            let best = r.clone().max_by(|&a, &b| fit[a].total_cmp(&fit[b])).unwrap();
+            assert_eq!(next[r.start], pop[best]);
+            for c in &next[r.clone()] {
+                assert!(pop[r.clone()].contains(c), "a child from another island");
+            }
+        }
+        // At generation 4 (-> 5) each island's best lands last in the next island.
+        let next = next_generation(&pop, &fit, &p, 4, 0, 4);
+        for (k, r) in ranges.iter().enumerate() {
+            let to = &ranges[(k + 1) % 4];
+            let best = r.clone().max_by(|&a, &b| fit[a].total_cmp(&fit[b])).unwrap();
+            assert_eq!(next[to.end - 1], pop[best], "island {k}");
+        }
+        // One island is the classic GA, draw for draw.
+        let one = GaParams { islands: 1, ..p };
+        assert_eq!(
+            next_generation(&pop, &fit, &one, 4, 0, 0),
+            breed(&pop, &fit, &one, &mut rng(4, 0, 0, Purpose::Breed))
+        );
+    }
+
+    #[test]
+    fn candidates_hold_every_islands_best_and_the_best_overall() {
+        let p = GaParams {
+            population: 12,
+            islands: 3,
+            validate_top: 5,
+            ..GaParams::default()
+        };
+        // Islands 0..4, 4..8, 8..12; the best overall are 11, 10, 9 (island 2).
+        let fit: Vec<f64> = (0..12).map(|i| i as f64).collect();
+        assert_eq!(candidates(&fit, &p), vec![11, 10, 9, 7, 3]);
+        let p1 = GaParams {
+            islands: 1,
+            validate_top: 2,
+            ..p
+        };
+        assert_eq!(candidates(&fit, &p1), vec![11, 10]);
     }
 
     #[test]

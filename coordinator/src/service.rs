@@ -119,11 +119,16 @@ impl State {
         let jobs: BTreeMap<u32, Job> = self.engine.pending().into_iter().map(|j| (j.index as u32, j)).collect();
         let spec = TaskSpec::of(self.engine.brain(), self.engine.task());
         let hash = spec.hash();
+        // Keep the task of this round and of the one before (a straggler
+        // may still fetch it); generated arenas make a new task every few
+        // generations, and old ones are of no use.
+        let previous = self.generation.task_hash;
+        self.tasks.retain(|h, _| *h == previous || *h == hash);
         self.tasks.entry(hash).or_insert_with(|| spec.to_bytes());
         let cp = self.engine.checkpoint();
-        let key = (cp.module as u32) << 16 | cp.stage as u32;
+        let key = crate::experiment::stage_key(cp.module, cp.stage);
         let indices: Vec<u32> = jobs.keys().copied().collect();
-        self.dispatch.start_with(key, cp.generation, &indices);
+        self.dispatch.start_with(key, self.engine.round(), &indices);
         self.generation = Generation {
             jobs,
             task_hash: hash,
@@ -147,8 +152,8 @@ impl State {
         encode(&Message::Batch(Batch {
             run: run.to_string(),
             batch,
-            stage: (cp.module as u32) << 16 | cp.stage as u32,
-            generation: cp.generation,
+            stage: crate::experiment::stage_key(cp.module, cp.stage),
+            generation: self.engine.round(),
             evaluator: EVALUATOR_VERSION.into(),
             task: self.generation.task_hash,
             genomes,
@@ -260,7 +265,7 @@ pub async fn serve(
                         match st.dispatch.complete(&r.worker, r.batch, &r.fitness) {
                             Outcome::Accepted => {
                                 let cp = st.engine.checkpoint();
-                                let (m, stage, g) = (cp.module, cp.stage, cp.generation);
+                                let (m, stage, g) = (cp.module, cp.stage, st.engine.round());
                                 for &(i, f) in &r.fitness {
                                     st.engine.record(m, stage, g, i as usize, f);
                                 }
@@ -344,7 +349,7 @@ fn settle_check(st: &mut State, f: CheckFailure) {
         second_value = f.second.1, coordinator_value = truth, "spot check failed: two workers disagree");
     let res = st.dispatch.resolve(f.check, truth);
     let cp = st.engine.checkpoint();
-    let (m, stage, g) = (cp.module, cp.stage, cp.generation);
+    let (m, stage, g) = (cp.module, cp.stage, st.engine.round());
     for &i in &res.redo {
         st.engine.forget(m, stage, g, i as usize);
     }
@@ -424,6 +429,7 @@ async fn finish_generation(
             .map(|s| s.max_generations)
             .sum(),
         rejected_messages: st.rejected + st.dispatch.rejected,
+        validation: report.validation,
     };
     let line = st.latest.to_json();
     let _ = session

@@ -2,7 +2,7 @@
 //! whatever the number of evaluators, the order results arrive in, or a
 //! restart from a checkpoint.
 
-use cambrain_coordinator::engine::{Advance, Checkpoint, Engine, Summary};
+use cambrain_coordinator::engine::{Advance, Checkpoint, Engine, Summary, VALIDATION_ROUND};
 use cambrain_coordinator::experiment::Experiment;
 use cambrain_coordinator::local::run_local;
 use cambrain_eval::evaluate;
@@ -71,7 +71,9 @@ fn one_and_three_evaluators_give_the_same_summary() {
     let one = run_with(1);
     assert_eq!(one, run_with(3));
     assert_eq!(one.modules.len(), 2);
-    assert_eq!(one.evaluations, 8 * (3 + 2 + 2));
+    // Seven generations of 8, and each module's last stage ends with a
+    // validation round of its 5 best candidates, which chooses the champion.
+    assert_eq!(one.evaluations, 8 * (3 + 2 + 2) + 2 * 5);
     assert_ne!(
         one,
         summary_of(run_local(&mut Engine::new(quick(6), "r"), 2, |_, _| {}).unwrap()),
@@ -141,4 +143,190 @@ fn stale_results_and_foreign_checkpoints_are_refused() {
     assert!(Engine::restore(other, e.checkpoint().clone())
         .unwrap_err()
         .contains("quick"));
+}
+
+/// One module: a file stage, then a generated family of rooms, corridors and
+/// mazes redrawn every 2 generations; 2 islands.
+fn generated(seed: u64, validation: &str) -> Experiment {
+    let text = format!(
+        r#"
+name = "gen"
+seed = {seed}
+[brain]
+dims = [12, 12, 1]
+[ga]
+population = 8
+islands = 2
+migration_interval = 2
+validate_top = 3
+[[module]]
+name = "avoid_obstacle"
+inputs = "ir"
+fitness = "avoid_obstacle"
+[[module.stage]]
+name = "straight"
+world = "corridor-straight.world"
+start = {{ kind = "fixed", poses = [[500, 860, 90]], jitter_mm = 10, jitter_deg = 15 }}
+steps = 30
+trials = 1
+target = 0.9
+max_generations = 2
+[[module.stage]]
+name = "family"
+generate = {{ kinds = ["room", "corridor", "maze"], count = 3, every = 2 }}
+start = {{ kind = "random", region = [60, 60, 940, 940] }}
+steps = 30
+trials = 3
+target = 0.9
+max_generations = 5
+{validation}
+"#
+    );
+    Experiment::parse(&text, "gen.toml", None).unwrap()
+}
+
+/// Feeds every pending job of the current round `f(job)` and advances.
+fn feed(e: &mut Engine, f: impl Fn(&cambrain_coordinator::engine::Job) -> f64) -> Advance {
+    for j in e.pending() {
+        assert!(e.record(j.module, j.stage, j.generation, j.index, f(&j)));
+    }
+    e.advance()
+}
+
+fn names(e: &Engine) -> Vec<String> {
+    e.task().worlds.iter().map(|w| w.name.clone()).collect()
+}
+
+#[test]
+fn every_genome_of_a_generation_meets_the_same_arenas_and_poses() {
+    let mut e = Engine::new(generated(3, ""), "r");
+    feed(&mut e, |_| 0.0);
+    feed(&mut e, |_| 0.0);
+    assert_eq!(e.checkpoint().stage, 1, "on to the generated family");
+    let mut seen = Vec::new();
+    for g in 0..4 {
+        let jobs = e.pending();
+        assert_eq!(jobs.len(), 8);
+        assert!(jobs.iter().all(|j| j.seed == jobs[0].seed), "one evaluation seed for the generation");
+        // Fair to the bit: a genome scored as genome 0 or as genome 7 scores the same.
+        let (a, b) = (&jobs[0], &jobs[7]);
+        let fa = evaluate(e.brain(), &a.chromosome, e.task(), a.seed).unwrap().fitness;
+        let fa7 = evaluate(e.brain(), &a.chromosome, e.task(), b.seed).unwrap().fitness;
+        assert_eq!(fa.to_bits(), fa7.to_bits());
+        let w = names(&e);
+        assert_eq!(w.len(), 3);
+        assert!(w[0].starts_with("room-") && w[1].starts_with("corridor-") && w[2].starts_with("maze-"));
+        seen.push((w, jobs[0].seed));
+        assert_eq!(e.checkpoint().generation, g);
+        feed(&mut e, |_| 0.0);
+    }
+    // Arenas are redrawn every 2 generations; start poses every generation.
+    assert_eq!(seen[0].0, seen[1].0);
+    assert_ne!(seen[1].0, seen[2].0);
+    assert_eq!(seen[2].0, seen[3].0);
+    assert!(seen.windows(2).all(|w| w[0].1 != w[1].1));
+    // The same run seed draws the same arenas; another seed, others.
+    let mut again = Engine::new(generated(3, ""), "r");
+    feed(&mut again, |_| 0.0);
+    feed(&mut again, |_| 0.0);
+    assert_eq!(names(&again), seen[0].0);
+    let mut other = Engine::new(generated(4, ""), "r");
+    feed(&mut other, |_| 0.0);
+    feed(&mut other, |_| 0.0);
+    assert_ne!(names(&other), seen[0].0);
+}
+
+#[test]
+fn a_target_counts_only_after_validation_confirms_it() {
+    let mut e = Engine::new(generated(3, "validation_trials = 7"), "r");
+    // Generation 0 of the first stage: genome 5 scores above the target on
+    // its training trials.
+    let adv = feed(&mut e, |j| if j.index == 5 { 0.95 } else { 0.1 });
+    assert!(matches!(adv, Advance::Generation(ref r) if r.best == 0.95 && r.validation.is_none()));
+    // So its best candidates are re-evaluated on the validation trials.
+    let jobs = e.pending();
+    assert_eq!(jobs.len(), 3, "validate_top");
+    assert!(jobs.iter().all(|j| j.generation == VALIDATION_ROUND));
+    assert_eq!(jobs[0].chromosome, Engine::new(generated(3, "validation_trials = 7"), "r").pending()[5].chromosome);
+    assert_eq!(e.task().trials, 20, "the straight stage's default: twice its trials, at least 20");
+    // There it falls short: the stage goes on, generation 1.
+    let adv = feed(&mut e, |_| 0.5);
+    assert!(matches!(adv, Advance::Generation(ref r) if r.validation == Some(0.5) && r.generation == 0));
+    assert_eq!((e.checkpoint().stage, e.checkpoint().generation), (0, 1));
+    assert_eq!(e.task().trials, 1);
+    assert_eq!(e.pending().len(), 8);
+    // Generation 1 crosses again, and validation confirms it: next stage.
+    feed(&mut e, |j| if j.index == 2 { 0.92 } else { 0.1 });
+    feed(&mut e, |j| if j.index == 0 { 0.91 } else { 0.2 });
+    assert_eq!((e.checkpoint().stage, e.checkpoint().generation), (1, 0));
+    assert_eq!(e.checkpoint().stage_results[0].validation, Some(0.91));
+    // The generated stage's validation arenas are fixed and not the
+    // training ones.
+    let training = names(&e);
+    feed(&mut e, |j| if j.index == 1 { 0.99 } else { 0.0 });
+    assert_eq!(e.task().trials, 7);
+    let validation = names(&e);
+    assert!(validation.iter().all(|v| !training.contains(v)), "{validation:?} {training:?}");
+    feed(&mut e, |_| 0.0);
+    feed(&mut e, |j| if j.index == 1 { 0.99 } else { 0.0 });
+    assert_eq!(names(&e), validation);
+}
+
+#[test]
+fn the_champion_is_the_best_on_validation_not_on_training() {
+    let mut e = Engine::new(generated(3, ""), "r");
+    feed(&mut e, |_| 0.0);
+    feed(&mut e, |_| 0.0);
+    for _ in 0..4 {
+        feed(&mut e, |j| j.index as f64 / 100.0);
+    }
+    // The last generation of the last stage: genome 7 is best on training,
+    // and the candidates go to validation (the best of each island first).
+    feed(&mut e, |j| j.index as f64 / 100.0);
+    let jobs = e.pending();
+    assert_eq!(jobs.len(), 3);
+    let population: Vec<_> = {
+        let cp = e.checkpoint();
+        match &cp.phase {
+            cambrain_coordinator::engine::Phase::Validate { candidates, .. } => candidates.clone(),
+            other => panic!("not validating: {other:?}"),
+        }
+    };
+    assert_eq!(population, vec![7, 6, 3], "islands 0..4 and 4..8: 7 and 3, then 6");
+    // Candidate 2 (genome 3, third on training) is best on validation.
+    let champion = jobs[2].chromosome.clone();
+    let adv = feed(&mut e, |j| [0.3, 0.2, 0.6][j.index]);
+    let Advance::Finished(_, artifact, summary) = adv else {
+        panic!("not finished")
+    };
+    assert_eq!(artifact.chromosome().unwrap(), champion);
+    let v = artifact.validation.as_ref().expect("validation figures");
+    assert_eq!(v.trials, 20);
+    assert_eq!(v.candidates, vec![(0.03, 0.6), (0.07, 0.3), (0.06, 0.2)]);
+    assert_eq!(v.worlds.len(), 3);
+    assert_eq!(summary.modules["avoid_obstacle"].fitness, 0.6);
+}
+
+#[test]
+fn islands_and_generated_arenas_give_the_same_summary_for_1_and_3_evaluators_and_after_restarts() {
+    let run = |threads| {
+        let mut e = Engine::new(generated(8, ""), "r");
+        summary_of(run_local(&mut e, threads, |_, _| {}).unwrap())
+    };
+    let one = run(1);
+    assert_eq!(one, run(3));
+    for stop_after in [2usize, 4, 7] {
+        let mut e = Engine::new(generated(8, ""), "r");
+        let mut rounds = 0;
+        let mut saved = None;
+        let _ = run_local(&mut e, 2, |eng, _| {
+            rounds += 1;
+            if rounds == stop_after {
+                saved = Some(serde_json::to_string(eng.checkpoint()).unwrap());
+            }
+        });
+        let cp: Checkpoint = serde_json::from_str(&saved.unwrap()).unwrap();
+        let mut resumed = Engine::restore(generated(8, ""), cp).unwrap();
+        assert_eq!(summary_of(run_local(&mut resumed, 1, |_, _| {}).unwrap()), one, "after {stop_after}");
+    }
 }

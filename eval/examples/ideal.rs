@@ -101,9 +101,10 @@ fn main() {
         let world = Arc::new(worldfile::load(std::path::Path::new(&path)).expect("a world file"));
         for gain in [1.0, 2.0, 4.0, 8.0] {
             let task = Task {
-                world: world.clone(),
+                worlds: vec![world.clone()],
                 starts: StartPoses::Random {
                     region: [60.0, 60.0, 940.0, 940.0],
+                    away_from_lamp_mm: 0.0,
                 },
                 inputs: ModuleInputs::Ir,
                 fitness: Fitness::AvoidObstacle,

@@ -238,9 +238,10 @@ pub fn all() -> Vec<(&'static str, World)> {
 /// poses, the 8 IR inputs, 2 trials of 800 steps with noise (spec 5.9).
 pub fn default_avoid_task() -> Task {
     Task {
-        world: Arc::new(obstacle_arena()),
+        worlds: vec![Arc::new(obstacle_arena())],
         starts: StartPoses::Random {
             region: [60.0, 60.0, 940.0, 940.0],
+            away_from_lamp_mm: 0.0,
         },
         inputs: ModuleInputs::Ir,
         fitness: Fitness::AvoidObstacle,

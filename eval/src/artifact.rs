@@ -24,6 +24,24 @@ pub struct StageResult {
     pub best: f64,
     /// Generations run in the stage.
     pub generations: u32,
+    /// The best re-evaluated (validation) fitness of the stage's last
+    /// validation round, if it had one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation: Option<f64>,
+}
+
+/// How the champion was chosen: candidates of the final population
+/// re-evaluated on validation arenas and trials the training never used.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Validation {
+    /// Trials each candidate ran.
+    pub trials: u32,
+    /// The validation arenas' names.
+    pub worlds: Vec<String>,
+    /// Each candidate's training fitness and validation fitness, champion
+    /// first.
+    pub candidates: Vec<(f64, f64)>,
 }
 
 /// A finished module.
@@ -52,6 +70,9 @@ pub struct Artifact {
     pub stages: Vec<StageResult>,
     /// The chromosome: one byte per cell, as lower-case hex.
     pub chromosome: String,
+    /// How the champion was chosen on validation, if it was.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation: Option<Validation>,
 }
 
 /// An artifact file that cannot be used.
@@ -101,6 +122,7 @@ impl Artifact {
             fitness,
             stages,
             chromosome: chromo.segments().iter().map(|b| format!("{b:02x}")).collect(),
+            validation: None,
         }
     }
 
@@ -185,6 +207,7 @@ mod tests {
             stage: "straight".into(),
             best: 0.5,
             generations: 3,
+            validation: None,
         }];
         Artifact::new(
             "avoid_obstacle",

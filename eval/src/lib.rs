@@ -28,6 +28,7 @@ use thiserror::Error;
 pub mod arenas;
 pub mod artifact;
 pub mod driver;
+pub mod generate;
 pub mod spec;
 
 pub use driver::{BrainDriver, Braitenberg, Driver};
@@ -38,7 +39,9 @@ pub use driver::{BrainDriver, Braitenberg, Driver};
 ///
 /// 2: the `reach_light` fitness (the fitness of every task /1 could run is
 /// unchanged).
-pub const EVALUATOR_VERSION: &str = "cambrain-eval/2";
+/// 3: a task holds several worlds (trial `t` runs in world `t % n`), and
+/// random start poses may keep away from the lamps.
+pub const EVALUATOR_VERSION: &str = "cambrain-eval/3";
 
 /// What went wrong in an evaluation.
 #[derive(Debug, Error)]
@@ -174,6 +177,10 @@ pub enum StartPoses {
     Random {
         /// The region, mm.
         region: [f64; 4],
+        /// Keep at least this far (mm, centre to centre) from every lit lamp,
+        /// so a Following Light trial does not start at its goal. Default 0.
+        #[serde(default, skip_serializing_if = "is_zero")]
+        away_from_lamp_mm: f64,
     },
     /// Trial `t` starts at `poses[t % len]` (`[x mm, y mm, heading deg]`),
     /// moved by up to `jitter_mm` and turned by up to `jitter_deg`.
@@ -196,13 +203,20 @@ impl StartPoses {
     /// The start pose of a trial, drawn from `rng`.
     pub fn draw<R: Rng>(&self, world: &World, trial: u32, rng: &mut R) -> Result<Pose, EvalError> {
         match self {
-            StartPoses::Random { region } => {
+            StartPoses::Random {
+                region,
+                away_from_lamp_mm,
+            } => {
+                let lamps: Vec<(f64, f64)> = world.lamps().iter().filter(|l| l.on).map(|l| (l.x, l.y)).collect();
                 for _ in 0..START_TRIES {
                     let x = rng.random_range(region[0]..region[2]);
                     let y = rng.random_range(region[1]..region[3]);
                     let deg = rng.random_range(-180.0..180.0);
-                    if world.clearance((x / CELL_MM) as i32, (y / CELL_MM) as i32) >= START_CLEARANCE_CELLS {
-                        return Ok(Pose::from_degrees(x, y, deg));
+                    let p = Pose::from_degrees(x, y, deg);
+                    if world.clearance((x / CELL_MM) as i32, (y / CELL_MM) as i32) >= START_CLEARANCE_CELLS
+                        && lamp_distance(&p, &lamps) >= *away_from_lamp_mm
+                    {
+                        return Ok(p);
                     }
                 }
                 Err(EvalError::NoStartPose {
@@ -225,11 +239,15 @@ impl StartPoses {
     }
 }
 
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
 /// An evaluation task.
 #[derive(Clone, Debug)]
 pub struct Task {
-    /// The arena.
-    pub world: Arc<World>,
+    /// The arenas: trial `t` runs in `worlds[t % worlds.len()]`.
+    pub worlds: Vec<Arc<World>>,
     /// Start poses.
     pub starts: StartPoses,
     /// Sensors feeding the module.
@@ -245,8 +263,29 @@ pub struct Task {
 }
 
 impl Task {
+    /// A task in one world.
+    pub fn in_world(world: World, starts: StartPoses, inputs: ModuleInputs, fitness: Fitness, steps: u32, trials: u32) -> Self {
+        Self {
+            worlds: vec![Arc::new(world)],
+            starts,
+            inputs,
+            fitness,
+            steps,
+            trials,
+            noise: true,
+        }
+    }
+
+    /// The world trial `t` runs in.
+    pub fn world_of(&self, t: u32) -> &World {
+        &self.worlds[t as usize % self.worlds.len()]
+    }
+
     /// Checks the ranges.
     pub fn validate(&self) -> Result<(), EvalError> {
+        if self.worlds.is_empty() {
+            return Err(EvalError::BadTask("no worlds: a task needs at least one".into()));
+        }
         if self.steps == 0 || self.trials == 0 {
             return Err(EvalError::BadTask(format!(
                 "steps ({}) and trials ({}) must be at least 1",
@@ -257,7 +296,7 @@ impl Task {
             StartPoses::Fixed { poses, .. } if poses.is_empty() => {
                 Err(EvalError::BadTask("fixed start poses: the list is empty".into()))
             }
-            StartPoses::Random { region } if !(region[0] < region[2] && region[1] < region[3]) => {
+            StartPoses::Random { region, .. } if !(region[0] < region[2] && region[1] < region[3]) => {
                 Err(EvalError::BadTask(format!(
                     "random start region {region:?} is empty (want [x0, y0, x1, y1] with x0 < x1, y0 < y1)"
                 )))
@@ -382,10 +421,11 @@ pub fn evaluate_with(
 /// Runs every trial of `task` with `driver` at the wheel.
 pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool) -> Result<Evaluation, EvalError> {
     task.validate()?;
-    let lamps: Vec<(f64, f64)> = task.world.lamps().iter().filter(|l| l.on).map(|l| (l.x, l.y)).collect();
     let mut out = Evaluation::default();
     for t in 0..task.trials {
-        let pose = task.starts.draw(&task.world, t, &mut stream(seed, t, Stream::Pose))?;
+        let world = task.world_of(t);
+        let lamps: Vec<(f64, f64)> = world.lamps().iter().filter(|l| l.on).map(|l| (l.x, l.y)).collect();
+        let pose = task.starts.draw(world, t, &mut stream(seed, t, Stream::Pose))?;
         let mut brain_rng = stream(seed, t, Stream::Brain);
         let mut sim_rng = stream(seed, t, Stream::Sim);
         driver.start_trial(&mut brain_rng);
@@ -406,9 +446,9 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
             if rep.reached_lamp.is_none() && near_lamp(&robot.pose, &lamps) {
                 rep.reached_lamp = Some(step);
             }
-            let s = robot.sense(&task.world, &mut sim_rng, task.noise);
+            let s = robot.sense(world, &mut sim_rng, task.noise);
             let (l, r) = driver.drive(&s, &mut brain_rng);
-            let bumped = robot.act(&task.world, l, r, &mut sim_rng, task.noise);
+            let bumped = robot.act(world, l, r, &mut sim_rng, task.noise);
             speed += (l + r) as f64 / 2.0 / MAX_SPEED as f64;
             if bumped {
                 rep.collisions += 1;

@@ -17,10 +17,9 @@ use crate::{Fitness, ModuleInputs, StartPoses, Task};
 pub struct TaskSpec {
     /// CA and I/O settings.
     pub brain: BrainConfig,
-    /// The world's name, for messages.
-    pub world_name: String,
-    /// The world as a KSim `.world` file.
-    pub world: String,
+    /// The worlds as `(name, KSim .world file text)`: trial `t` runs in
+    /// world `t % n`.
+    pub worlds: Vec<(String, String)>,
     /// Start poses.
     pub starts: StartPoses,
     /// Module inputs.
@@ -40,8 +39,11 @@ impl TaskSpec {
     pub fn of(brain: &BrainConfig, task: &Task) -> Self {
         Self {
             brain: *brain,
-            world_name: task.world.name.clone(),
-            world: worldfile::write(&task.world),
+            worlds: task
+                .worlds
+                .iter()
+                .map(|w| (w.name.clone(), worldfile::write(w)))
+                .collect(),
             starts: task.starts.clone(),
             inputs: task.inputs,
             fitness: task.fitness,
@@ -73,9 +75,14 @@ impl TaskSpec {
     /// The brain settings and the task, world parsed.
     pub fn build(&self) -> Result<(BrainConfig, Task), String> {
         self.brain.validate().map_err(|e| e.to_string())?;
-        let world = worldfile::parse(&self.world, &self.world_name).map_err(|e| e.to_string())?;
+        let worlds = self
+            .worlds
+            .iter()
+            .map(|(name, text)| worldfile::parse(text, name).map(Arc::new))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| e.to_string())?;
         let task = Task {
-            world: Arc::new(world),
+            worlds,
             starts: self.starts.clone(),
             inputs: self.inputs,
             fitness: self.fitness,

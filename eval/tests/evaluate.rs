@@ -86,6 +86,7 @@ fn bad_inputs_are_errors() {
     let mut t = task.clone();
     t.starts = StartPoses::Random {
         region: [10.0, 10.0, 20.0, 20.0],
+        away_from_lamp_mm: 0.0,
     };
     let e = evaluate(&BrainConfig::default(), &chromosomes(1)[0], &t, 1).unwrap_err();
     assert!(matches!(e, EvalError::NoStartPose { .. }), "{e}");
@@ -186,7 +187,7 @@ fn reaching_a_lamp_scores_the_approach_and_the_arrival() {
     // The lamp of lamp-ahead.world is at (500, 200); the robot starts 230 mm
     // below it, facing it, without noise.
     let task = |x: f64, y: f64, deg: f64| Task {
-        world: std::sync::Arc::new(cambrain_eval::arenas::lamp_ahead()),
+        worlds: vec![std::sync::Arc::new(cambrain_eval::arenas::lamp_ahead())],
         starts: StartPoses::Fixed {
             poses: vec![[x, y, deg]],
             jitter_mm: 0.0,

@@ -51,6 +51,17 @@ pub fn hex_bytes(bytes: &[u8]) -> String {
     s
 }
 
+/// Set in [`Batch::generation`] for a validation round: the best candidates
+/// of generation `g` re-evaluated on validation arenas are round
+/// `g | VALIDATION_ROUND`; it comes after generation `g` and before `g + 1`.
+pub const VALIDATION_ROUND: u32 = 1 << 31;
+
+/// The order of rounds within a run: later rounds give larger values.
+pub fn round_order(stage: u32, generation: u32) -> u64 {
+    let g = (generation & !VALIDATION_ROUND) as u64;
+    (stage as u64) << 33 | g << 1 | (generation >> 31) as u64
+}
+
 /// Worker -> coordinator: "my batch subscriber is declared; send me work".
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Ready {
@@ -176,6 +187,14 @@ pub fn decode(bytes: &[u8]) -> Result<Message, DecodeError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn validation_rounds_fall_between_their_generation_and_the_next() {
+        let order = [(0, 0), (0, VALIDATION_ROUND), (0, 1), (0, 1 | VALIDATION_ROUND), (0, 2), (1, 0)];
+        for w in order.windows(2) {
+            assert!(round_order(w[0].0, w[0].1) < round_order(w[1].0, w[1].1), "{w:?}");
+        }
+    }
 
     #[test]
     fn hex_is_lower_case_two_digits_per_byte() {

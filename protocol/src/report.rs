@@ -38,6 +38,11 @@ pub struct Progress {
     /// The schedule's length: the sum of every stage's generation cap.
     #[serde(default)]
     pub schedule_length: u32,
+    /// Present after a validation round: the best fitness of the
+    /// generation's candidates re-evaluated on the validation arenas (the
+    /// line's best and mean are those of the generation it validated).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation: Option<f64>,
 }
 
 impl Progress {

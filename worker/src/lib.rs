@@ -147,7 +147,7 @@ pub async fn run(
                 // The key of the newest batch received: a queued batch of an
                 // earlier generation is finished business (the coordinator has
                 // moved on), so it is dropped instead of evaluated.
-                let key = (batch.stage as u64) << 32 | batch.generation as u64;
+                let key = cambrain_protocol::round_order(batch.stage, batch.generation);
                 latest.store(key, Ordering::SeqCst);
                 let (session, cache, stats, id) = (session.clone(), cache.clone(), stats.clone(), opts.id.clone());
                 let (lie_by, null_eval, pool, latest) = (opts.lie_by, opts.null_eval, pool.clone(), latest.clone());

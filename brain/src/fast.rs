@@ -99,6 +99,17 @@ pub struct FastNet {
     /// Word and bit of each input and output cell.
     inputs: Vec<(usize, u64)>,
     outputs: Vec<(usize, u64)>,
+    /// No signal is in flight: the last step sent nothing (or the net was
+    /// just reset). With no input spike and no gain, a step then changes
+    /// nothing and fires no output, so [`Network::step`] skips it.
+    quiet: bool,
+    /// Some neuron adds a gain every step (`codi`): it is never quiet.
+    gain: bool,
+    /// The bits of [`Network::step`]'s inputs that name an input cell.
+    input_mask: u32,
+    /// Per word: its out planes or fire plane may be non-zero (it acted in
+    /// its last step).
+    busy: Vec<bool>,
 }
 
 /// Word and bit of cell `i`.
@@ -128,7 +139,7 @@ fn word<const NS: usize, const CODI: bool, const B: usize>(
     s2: &[u64; SLOTS],
     out1: &mut [u64; SLOTS],
     out2: &mut [u64; SLOTS],
-) {
+) -> u64 {
     let s: [u64; NS] = std::array::from_fn(|j| s1[j]);
     let t: [u64; NS] = std::array::from_fn(|j| if CODI { s2[j] } else { 0 });
     let mut heard = if CODI { m.gain } else { 0 };
@@ -172,16 +183,20 @@ fn word<const NS: usize, const CODI: bool, const B: usize>(
     c.fire = fire;
     // Axon, neuron and dendrite bits are at cells of different types.
     let act = wire | fire | c.input_fire | (ge1 & !ge2);
+    let mut sent = 0;
     for j in 0..NS {
         let o = act & m.emit[j];
         if CODI {
             // A blank cell passes on what arrived (values 0 or 1).
             out1[j] = o | (s[j] & m.recv_blank[j]);
             out2[j] = ge2 & m.emit_dend[j];
+            sent |= out1[j] | out2[j];
         } else {
             out1[j] = o;
+            sent |= o;
         }
     }
+    sent
 }
 
 /// The kick on bit planes: slot `j` of cell `c` receives what cell `c + off_j`
@@ -389,7 +404,12 @@ impl FastNet {
         for m in &mut masks {
             m.recv_wire = std::array::from_fn(|j| m.recv_axon[j] | m.recv_dend[j]);
         }
+        let gain = masks.iter().any(|m| m.gain != 0);
         FastNet {
+            quiet: true,
+            gain,
+            input_mask: (0..grown.io.inputs.len().min(32)).fold(0, |m, k| m | 1 << k),
+            busy: vec![false; words],
             n,
             words,
             slots: if dims.z() > 1 { 6 } else { 4 },
@@ -435,13 +455,32 @@ impl FastNet {
         let out2 = &mut self.out2[pad..pad + words];
         let cells = self.masks.iter().zip(&self.live).zip(self.neurons_of.iter_mut());
         let planes = self.s1.iter().zip(&self.s2).zip(out1.iter_mut().zip(out2.iter_mut()));
-        for (((m, &live), c), ((s1, s2), (o1, o2))) in cells.zip(planes) {
+        let mut sent = 0;
+        let gain = self.gain;
+        for ((((m, &live), c), ((s1, s2), (o1, o2))), busy) in cells.zip(planes).zip(self.busy.iter_mut()) {
             // A word without compiled cells writes nothing, ever (its out
             // planes stay 0 from the start).
-            if live {
-                word::<NS, CODI, B>(m, c, s1, s2, o1, o2);
+            if !live {
+                continue;
             }
+            // Nothing arrived and no input spikes: no cell of the word acts,
+            // so it sends nothing and fires nothing. If it was idle the step
+            // before too, its planes already say so.
+            let arrived = (0..NS).fold(0, |a, j| a | s1[j] | if CODI { s2[j] } else { 0 });
+            if arrived | c.input_fire == 0 && !gain {
+                if *busy {
+                    o1[..NS].fill(0);
+                    o2[..NS].fill(0);
+                    c.fire = 0;
+                    *busy = false;
+                }
+                continue;
+            }
+            let w = word::<NS, CODI, B>(m, c, s1, s2, o1, o2);
+            *busy = w | c.fire != 0;
+            sent |= w;
         }
+        self.quiet = sent == 0;
         kick::<NS>(&mut self.s1, &self.out1, &self.shifts, words, pad);
         if CODI {
             kick::<NS>(&mut self.s2, &self.out2, &self.shifts, words, pad);
@@ -456,6 +495,14 @@ impl Network for FastNet {
         }
         self.s1.fill([0; SLOTS]);
         self.s2.fill([0; SLOTS]);
+        self.quiet = true;
+        for w in 0..self.words {
+            if self.busy[w] {
+                self.out1[self.pad + w] = [0; SLOTS];
+                self.out2[self.pad + w] = [0; SLOTS];
+                self.busy[w] = false;
+            }
+        }
         for (i, &v) in init.iter().enumerate().take(self.n) {
             let (w, b) = bit(i);
             if self.masks[w].neurons & b != 0 {
@@ -471,6 +518,12 @@ impl Network for FastNet {
     }
 
     fn step(&mut self, inputs: u32) -> u32 {
+        // Nothing in flight, nothing coming in: every cell keeps its state,
+        // no neuron hears anything, so none fires (the outputs included).
+        // The fire planes are only read in the step that sets them.
+        if self.quiet && !self.gain && inputs & self.input_mask == 0 {
+            return 0;
+        }
         let mut rest = inputs;
         while rest != 0 {
             let k = rest.trailing_zeros() as usize;

@@ -105,8 +105,10 @@ impl<N: Network> Controller<N> {
                 bits |= (((rng.next_u64() & 0xffff_ffff) < last) as u32) << (thresholds.len() - 1);
             }
             let fired = self.net.step(bits);
-            for (k, c) in self.counts.iter_mut().enumerate() {
-                *c += fired >> k & 1;
+            if fired != 0 {
+                for (k, c) in self.counts.iter_mut().enumerate() {
+                    *c += fired >> k & 1;
+                }
             }
         }
         motor_commands(self.io.outputs, &self.counts, self.io.ca_steps_per_robot_step)

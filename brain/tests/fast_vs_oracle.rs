@@ -9,7 +9,16 @@ use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
-fn check(dims: Dims, density: f64, params: SignalParams, seed: u64, steps: usize) -> Result<(), TestCaseError> {
+/// With `sparse`, most steps have no input spike at all, so the networks go
+/// quiet and the fast net's skip of quiet steps is exercised.
+fn check(
+    dims: Dims,
+    density: f64,
+    params: SignalParams,
+    seed: u64,
+    steps: usize,
+    sparse: bool,
+) -> Result<(), TestCaseError> {
     let mut rng = Pcg64Mcg::seed_from_u64(seed);
     let chromo = Chromosome::random(dims, density, &mut rng);
     let io = IoLayout::border(dims, dims.y().min(9), dims.y().min(4)).unwrap();
@@ -23,7 +32,11 @@ fn check(dims: Dims, density: f64, params: SignalParams, seed: u64, steps: usize
     pruned.reset(&init);
     let mut total = 0u32;
     for t in 0..steps {
-        let inputs: u32 = rng.random::<u32>() & ((1 << io.inputs.len()) - 1);
+        let inputs: u32 = if sparse && rng.random_bool(0.9) {
+            0
+        } else {
+            rng.random::<u32>() & ((1 << io.inputs.len()) - 1)
+        };
         let a = oracle.step(inputs);
         let b = fast.step(inputs);
         prop_assert_eq!(a, b, "output spikes differ at step {}", t);
@@ -62,14 +75,14 @@ proptest! {
 
     #[test]
     fn fast_equals_oracle_2d(x in 3u32..30, y in 4u32..30, density in 0.02f64..0.3,
-                             codi in any::<bool>(), sg in any::<bool>(), thr in 0u32..4, seed in any::<u64>()) {
-        check(Dims::new(x, y, 1).unwrap(), density, params(codi, sg, thr), seed, 150)?;
+                             codi in any::<bool>(), sg in any::<bool>(), thr in 0u32..4, seed in any::<u64>(), sparse in any::<bool>()) {
+        check(Dims::new(x, y, 1).unwrap(), density, params(codi, sg, thr), seed, 150, sparse)?;
     }
 
     #[test]
     fn fast_equals_oracle_3d(x in 3u32..12, y in 4u32..12, z in 2u32..10, density in 0.02f64..0.3,
-                             codi in any::<bool>(), sg in any::<bool>(), thr in 0u32..4, seed in any::<u64>()) {
-        check(Dims::new(x, y, z).unwrap(), density, params(codi, sg, thr), seed, 120)?;
+                             codi in any::<bool>(), sg in any::<bool>(), thr in 0u32..4, seed in any::<u64>(), sparse in any::<bool>()) {
+        check(Dims::new(x, y, z).unwrap(), density, params(codi, sg, thr), seed, 120, sparse)?;
     }
 }
 
@@ -81,7 +94,7 @@ fn fast_equals_oracle_on_the_default_cbm_and_largest_required_spaces() {
     ] {
         for codi in [false, true] {
             for seed in 0..3 {
-                check(dims, 0.08, params(codi, false, 2), seed, steps).unwrap();
+                check(dims, 0.08, params(codi, false, 2), seed, steps, seed == 1).unwrap();
             }
         }
     }

@@ -12,6 +12,7 @@ mod bench;
 mod brain;
 mod module;
 mod run;
+mod study;
 mod survive;
 mod world;
 
@@ -67,6 +68,8 @@ enum Command {
     SurvivalStudy(survive::StudyArgs),
     /// Measure CA, robot and evaluation speed on this machine.
     Bench(bench::Args),
+    /// Run the experiment for many run seeds and test every champion on unseen arenas.
+    Study(study::Args),
 }
 
 fn main() -> ExitCode {
@@ -89,6 +92,7 @@ fn main() -> ExitCode {
         Command::Survive(a) => survive::run(a),
         Command::SurvivalStudy(a) => survive::study(a),
         Command::Bench(a) => bench::run(a),
+        Command::Study(a) => study::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

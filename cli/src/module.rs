@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use cambrain_eval::artifact::Artifact;
-use cambrain_eval::{run_trials, BrainDriver, Braitenberg, Driver, Fitness, ModuleInputs, StartPoses, Task};
+use cambrain_eval::{run_trials, BrainDriver, Braitenberg, Driver, Fitness, Metrics, ModuleInputs, StartPoses, Task};
 use cambrain_khepera::render::{write_png, Scene};
 use cambrain_khepera::worldfile;
 use clap::{Subcommand, ValueEnum};
@@ -120,18 +120,14 @@ pub fn run(cmd: Command) -> Result<()> {
         noise: true,
     };
     let e = run_trials(driver.as_mut(), &task, seed, png.is_some())?;
-    let collisions: u32 = e.trials.iter().map(|t| t.collisions).sum();
-    let collision_rate = collisions as f64 / (trials as f64 * steps as f64);
-    let mean_speed = e.trials.iter().map(|t| t.mean_speed).sum::<f64>() / trials as f64;
-    let reached: Vec<u32> = e.trials.iter().filter_map(|t| t.reached_lamp).collect();
-    let reach_rate = reached.len() as f64 / trials as f64;
-    let mean_steps_to_reach = (!reached.is_empty()).then(|| reached.iter().sum::<u32>() as f64 / reached.len() as f64);
-    // Collisions on the way to a lamp, per step on the way: a light-follower
-    // that arrives and then pushes against the lamp (an obstacle) collides
-    // at every step after, which the overall rate mixes in.
-    let on_the_way: u32 = e.trials.iter().map(|t| t.collisions_on_the_way).sum();
-    let way_steps: u32 = e.trials.iter().map(|t| t.reached_lamp.unwrap_or(steps)).sum();
-    let collision_rate_before_reach = on_the_way as f64 / way_steps.max(1) as f64;
+    let Metrics {
+        collision_rate,
+        collision_rate_before_reach,
+        mean_speed,
+        reach_rate,
+        mean_steps_to_reach,
+        ..
+    } = Metrics::of(&e, steps);
     if let Some(out) = &png {
         let first = e.trials.first().map(|t| t.poses.clone()).unwrap_or_default();
         write_png(
@@ -167,7 +163,7 @@ pub fn run(cmd: Command) -> Result<()> {
             world.display()
         );
         println!("collision rate      {:.2} % of steps", 100.0 * collision_rate);
-        if !reached.is_empty() {
+        if mean_steps_to_reach.is_some() {
             println!(
                 "  before a lamp     {:.2} % of the steps before reaching one",
                 100.0 * collision_rate_before_reach

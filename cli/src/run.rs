@@ -119,7 +119,7 @@ pub struct Worker {
     lie_by: Option<f64>,
 }
 
-fn cores() -> usize {
+pub fn cores() -> usize {
     std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
 }
 
@@ -130,7 +130,7 @@ fn runtime() -> Result<tokio::runtime::Runtime> {
         .context("starting the async runtime")
 }
 
-fn quick(mut e: Experiment) -> Experiment {
+pub fn quick(mut e: Experiment) -> Experiment {
     e.spec.ga.population = 12;
     e.spec.ga.elitism = e.spec.ga.elitism.min(2);
     for (m, ms) in e.spec.modules.iter_mut().enumerate() {
@@ -138,10 +138,12 @@ fn quick(mut e: Experiment) -> Experiment {
             ss.max_generations = ss.max_generations.min(2);
             ss.steps = ss.steps.min(120);
             ss.trials = 1;
+            ss.validation_trials = Some(2);
             let st = &mut e.modules[m].stages[s];
             st.max_generations = ss.max_generations;
             st.task.steps = ss.steps;
             st.task.trials = 1;
+            st.validation_trials = 2;
         }
     }
     e

@@ -208,6 +208,31 @@ impl Setup {
 }
 
 impl Loaded {
+    /// The paper's network in `world` with these modules (both `None`: the
+    /// Braitenberg baselines), capped at `steps`.
+    pub fn with(world: World, modules: Option<(Artifact, Artifact)>, steps: u32) -> Result<Self> {
+        let spec = NetworkSpec::from_toml(PAPER_NETWORK).context("in the built-in network")?;
+        let (avoid, follow) = match modules {
+            Some((a, f)) => (Some(a), Some(f)),
+            None => (None, None),
+        };
+        Ok(Self {
+            world,
+            spec,
+            avoid,
+            follow,
+            cfg: SurvivalConfig {
+                max_steps: steps,
+                ..SurvivalConfig::default()
+            },
+        })
+    }
+
+    /// One run with the loaded network.
+    pub fn run_default(&self, kind: PolicyKind, seed: u64) -> Result<cambrain_survival::Trace> {
+        self.run(kind, &self.spec, seed)
+    }
+
     fn modules(&self) -> Result<Modules> {
         let brain = |a: &Artifact| -> Result<BrainDriver> {
             let chromo = a.chromosome().map_err(anyhow::Error::msg)?;

@@ -102,7 +102,11 @@ pub fn run(cmd: Command) -> Result<()> {
                 write_png(&world, &scene, 1, p).with_context(|| format!("rendering {}", p.display()))?;
             }
             let lamps = world.lamps().iter().filter(|l| l.on).count();
-            println!("{}: {kind} arena, seed {seed}, {} objects, {lamps} lamp(s) on", out.display(), world.objects.len());
+            println!(
+                "{}: {kind} arena, seed {seed}, {} objects, {lamps} lamp(s) on",
+                out.display(),
+                world.objects.len()
+            );
             Ok(())
         }
     }

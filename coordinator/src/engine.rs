@@ -322,7 +322,14 @@ impl Engine {
                     task.worlds = family_arenas(self.exp.spec.seed, m, st, f, Some(g / f.every));
                 }
             }
-            Phase::Validate { .. } => task.trials = stage.validation_trials,
+            Phase::Validate { .. } => {
+                task.trials = stage.validation_trials;
+                // From the run's seed as it is now (a command line may have
+                // changed the file's).
+                if let Arenas::Generated(f) = &stage.arenas {
+                    task.worlds = family_arenas(self.exp.spec.seed, m, st, f, None);
+                }
+            }
         }
         task
     }

@@ -266,7 +266,11 @@ impl Experiment {
                 };
                 let mut loaded = Vec::new();
                 for (k, w) in worlds.iter().enumerate() {
-                    let field = if ss.world.is_some() { at(".world") } else { at(&format!(".worlds[{k}]")) };
+                    let field = if ss.world.is_some() {
+                        at(".world")
+                    } else {
+                        at(&format!(".worlds[{k}]"))
+                    };
                     loaded.push(Arc::new(find_world(w, dir).map_err(|why| bad(field, why))?));
                 }
                 if let Arenas::Generated(f) = &arenas {
@@ -453,11 +457,17 @@ mod tests {
             .iter()
             .map(|m| m.stages.iter().map(|s| s.name.as_str()).collect())
             .collect();
+        assert_eq!(names[0], ["straight", "turns", "rooms, corridors and mazes"]);
         assert_eq!(
-            names[0],
-            ["straight", "right turn", "left and right turns", "goal arena"]
+            names[1],
+            ["lamp ahead", "lamp anywhere, open room", "lamp anywhere, obstacles"]
         );
-        assert_eq!(names[1], ["lamp ahead", "lamp at any bearing", "lamp behind obstacles"]);
+        // The last stage of each module trains on a generated family, and
+        // every stage's target is checked on validation trials.
+        for m in &e.modules {
+            assert!(matches!(m.stages.last().unwrap().arenas, Arenas::Generated(_)));
+            assert!(m.stages.iter().all(|s| s.validation_trials >= 20));
+        }
         assert_eq!(e.modules[0].name, "avoid_obstacle");
         // The shipped file departs from spec section 5 in exactly the five
         // settings its comments give the evidence for.
@@ -465,6 +475,7 @@ mod tests {
             e.spec.ga,
             GaParams {
                 seed_density: 0.02,
+                islands: 4,
                 ..GaParams::default()
             }
         );
@@ -510,6 +521,28 @@ mod tests {
             &DEFAULT_EXPERIMENT[..stage],
             &DEFAULT_EXPERIMENT[stage..]
         )
+    }
+
+    #[test]
+    fn a_generated_familys_validation_arenas_are_fixed_and_of_its_kinds() {
+        let f = Family {
+            kinds: vec![ArenaKind::Room, ArenaKind::Maze],
+            count: 3,
+            every: 2,
+        };
+        let v = family_arenas(7, 0, 2, &f, None);
+        let names: Vec<&str> = v.iter().map(|w| w.name.as_str()).collect();
+        assert!(names[0].starts_with("room-") && names[1].starts_with("maze-") && names[2].starts_with("room-"));
+        let again = family_arenas(7, 0, 2, &f, None);
+        assert_eq!(names, again.iter().map(|w| w.name.as_str()).collect::<Vec<_>>());
+        let train = family_arenas(7, 0, 2, &f, Some(0));
+        assert!(train.iter().all(|t| !names.contains(&t.name.as_str())));
+        // Every seed training or validation draws has the top bit set: no
+        // test arena (small seeds) is among them.
+        for w in v.iter().chain(&train) {
+            let seed: u64 = w.name.rsplit('-').next().unwrap().parse().unwrap();
+            assert!(seed >= generate::TRAINING_SEED_BIT, "{}", w.name);
+        }
     }
 
     #[test]
@@ -572,11 +605,22 @@ mod tests {
         assert!(e.contains("x.toml: ga.population: 1"), "{e}");
         let e = err(&good.replace("mutation = 0.005", "mutation = 1.5"));
         assert!(e.contains("ga.mutation"), "{e}");
-        let e = err(&good.replace("\"corridor-right.world\"", "\"nowhere.world\""));
+        let e = err(&good.replace("\"corridor-straight.world\"", "\"nowhere.world\""));
         assert!(
-            e.contains("module[0].stage[1].world") && e.contains("nowhere.world"),
+            e.contains("module[0].stage[0].world") && e.contains("nowhere.world"),
             "{e}"
         );
+        let e = err(&good.replace("\"corridor-right.world\"", "\"nowhere.world\""));
+        assert!(
+            e.contains("module[0].stage[1].worlds[0]") && e.contains("nowhere.world"),
+            "{e}"
+        );
+        let e = err(&good.replace("worlds = [", "world = \"lamp-ahead.world\"\nworlds = ["));
+        assert!(e.contains("module[0].stage[1]") && e.contains("exactly one of"), "{e}");
+        let e = err(&good.replace("count = 6, every = 5", "count = 0, every = 5"));
+        assert!(e.contains("generate") && e.contains("at least 1"), "{e}");
+        let e = err(&good.replace("kinds = [\"room\"", "kinds = [\"cave\""));
+        assert!(e.contains("cave"), "{e}");
         let e = err(&good.replace(
             "steps = 300\ntrials = 2\ntarget = 0.6",
             "steps = 0\ntrials = 2\ntarget = 0.6",
@@ -585,8 +629,8 @@ mod tests {
         let e = err(&good.replace("name = \"follow_light\"", "name = \"avoid_obstacle\""));
         assert!(e.contains("appears twice"), "{e}");
         let e = err(&good.replace(
-            "trials = 2\ntarget = 0.6\nmax_generations = 40\n\n[[module.stage]]\nname = \"right turn\"",
-            "trials = 2\ntarget = 0.6\nmax_generations = 40\ncolour = 3\n\n[[module.stage]]\nname = \"right turn\"",
+            "trials = 2\ntarget = 0.6\nmax_generations = 30\n",
+            "trials = 2\ntarget = 0.6\nmax_generations = 30\ncolour = 3\n",
         ));
         assert!(e.contains("colour"), "{e}");
         let e = err(&good.replace("threshold = 2", "threshold = 5000"));

@@ -233,7 +233,10 @@ pub fn next_generation(
         for (k, from) in ranges.iter().enumerate() {
             let to = &ranges[(k + 1) % ranges.len()];
             let rank = ranking(&fitness[from.clone()]);
-            let n = params.migrants.min(to.len().saturating_sub(params.elitism)).min(from.len());
+            let n = params
+                .migrants
+                .min(to.len().saturating_sub(params.elitism))
+                .min(from.len());
             for (j, &best) in rank.iter().take(n).enumerate() {
                 next[to.end - 1 - j] = pop[from.start + best].clone();
             }

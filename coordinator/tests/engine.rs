@@ -207,7 +207,10 @@ fn every_genome_of_a_generation_meets_the_same_arenas_and_poses() {
     for g in 0..4 {
         let jobs = e.pending();
         assert_eq!(jobs.len(), 8);
-        assert!(jobs.iter().all(|j| j.seed == jobs[0].seed), "one evaluation seed for the generation");
+        assert!(
+            jobs.iter().all(|j| j.seed == jobs[0].seed),
+            "one evaluation seed for the generation"
+        );
         // Fair to the bit: a genome scored as genome 0 or as genome 7 scores the same.
         let (a, b) = (&jobs[0], &jobs[7]);
         let fa = evaluate(e.brain(), &a.chromosome, e.task(), a.seed).unwrap().fitness;
@@ -247,8 +250,15 @@ fn a_target_counts_only_after_validation_confirms_it() {
     let jobs = e.pending();
     assert_eq!(jobs.len(), 3, "validate_top");
     assert!(jobs.iter().all(|j| j.generation == VALIDATION_ROUND));
-    assert_eq!(jobs[0].chromosome, Engine::new(generated(3, "validation_trials = 7"), "r").pending()[5].chromosome);
-    assert_eq!(e.task().trials, 20, "the straight stage's default: twice its trials, at least 20");
+    assert_eq!(
+        jobs[0].chromosome,
+        Engine::new(generated(3, "validation_trials = 7"), "r").pending()[5].chromosome
+    );
+    assert_eq!(
+        e.task().trials,
+        20,
+        "the straight stage's default: twice its trials, at least 20"
+    );
     // There it falls short: the stage goes on, generation 1.
     let adv = feed(&mut e, |_| 0.5);
     assert!(matches!(adv, Advance::Generation(ref r) if r.validation == Some(0.5) && r.generation == 0));
@@ -266,7 +276,10 @@ fn a_target_counts_only_after_validation_confirms_it() {
     feed(&mut e, |j| if j.index == 1 { 0.99 } else { 0.0 });
     assert_eq!(e.task().trials, 7);
     let validation = names(&e);
-    assert!(validation.iter().all(|v| !training.contains(v)), "{validation:?} {training:?}");
+    assert!(
+        validation.iter().all(|v| !training.contains(v)),
+        "{validation:?} {training:?}"
+    );
     feed(&mut e, |_| 0.0);
     feed(&mut e, |j| if j.index == 1 { 0.99 } else { 0.0 });
     assert_eq!(names(&e), validation);
@@ -327,6 +340,10 @@ fn islands_and_generated_arenas_give_the_same_summary_for_1_and_3_evaluators_and
         });
         let cp: Checkpoint = serde_json::from_str(&saved.unwrap()).unwrap();
         let mut resumed = Engine::restore(generated(8, ""), cp).unwrap();
-        assert_eq!(summary_of(run_local(&mut resumed, 1, |_, _| {}).unwrap()), one, "after {stop_after}");
+        assert_eq!(
+            summary_of(run_local(&mut resumed, 1, |_, _| {}).unwrap()),
+            one,
+            "after {stop_after}"
+        );
     }
 }

@@ -51,6 +51,8 @@ pub enum ArenaKind {
     /// A lamp anywhere (corners and walls included) in a room with a few
     /// obstacles.
     Lamp,
+    /// A lamp anywhere (corners and walls included) in an empty room.
+    OpenLamp,
     /// A survival arena: obstacles, and a lamp near a corner with its 150 mm
     /// recharge area kept clear.
     Survival,
@@ -58,11 +60,12 @@ pub enum ArenaKind {
 
 impl ArenaKind {
     /// Every kind, in order.
-    pub const ALL: [ArenaKind; 5] = [
+    pub const ALL: [ArenaKind; 6] = [
         ArenaKind::Room,
         ArenaKind::Corridor,
         ArenaKind::Maze,
         ArenaKind::Lamp,
+        ArenaKind::OpenLamp,
         ArenaKind::Survival,
     ];
 
@@ -73,6 +76,7 @@ impl ArenaKind {
             ArenaKind::Corridor => "corridor",
             ArenaKind::Maze => "maze",
             ArenaKind::Lamp => "lamp",
+            ArenaKind::OpenLamp => "open_lamp",
             ArenaKind::Survival => "survival",
         }
     }
@@ -101,13 +105,14 @@ pub fn generate(kind: ArenaKind, seed: u64) -> World {
     let name = format!("{kind}-{seed}");
     for _ in 0..MAX_DRAWS {
         let world = match kind {
-            ArenaKind::Room => World::from_objects(name.clone(), room(&mut r, 8..15)),
+            ArenaKind::Room => World::from_objects(name.clone(), room(&mut r, 12..20)),
             ArenaKind::Corridor => {
                 let (objects, inside) = corridor(&mut r);
                 sealed(&name, objects, inside)
             }
             ArenaKind::Maze => World::from_objects(name.clone(), maze(&mut r)),
-            ArenaKind::Lamp => World::from_objects(name.clone(), with_lamp(&mut r, lamp_anywhere, 3..9)),
+            ArenaKind::Lamp => World::from_objects(name.clone(), with_lamp(&mut r, lamp_anywhere, 4..10)),
+            ArenaKind::OpenLamp => World::from_objects(name.clone(), with_lamp(&mut r, lamp_anywhere, 0..1)),
             ArenaKind::Survival => World::from_objects(name.clone(), with_lamp(&mut r, lamp_near_corner, 8..13)),
         };
         if acceptable(&world, if kind == ArenaKind::Corridor { 0.05 } else { 0.2 }) {
@@ -116,7 +121,7 @@ pub fn generate(kind: ArenaKind, seed: u64) -> World {
     }
     // Fall back to something always acceptable, so a seed never fails.
     let mut w = match kind {
-        ArenaKind::Lamp | ArenaKind::Survival => arenas::lamp_centre(),
+        ArenaKind::Lamp | ArenaKind::OpenLamp | ArenaKind::Survival => arenas::lamp_centre(),
         _ => World::walled(""),
     };
     w.name = format!("{name}-fallback");
@@ -147,12 +152,12 @@ fn obj(kind: ObjectKind, x: f64, y: f64, alpha_deg: i32) -> Object {
     }
 }
 
-/// An obstacle group: a brick, a short wall of 2-4 bricks, or a cork.
+/// An obstacle group: a brick, a short wall of 2-5 bricks, or a cork.
 fn clutter(r: &mut Pcg64Mcg, x: f64, y: f64, out: &mut Vec<Object>) {
     match r.random_range(0..10) {
         0..=3 => out.push(obj(ObjectKind::Brick, x, y, 15 * r.random_range(0..12))),
         4..=6 => {
-            let n = r.random_range(2..=4);
+            let n = r.random_range(2..=5);
             let vertical = r.random_bool(0.5);
             for k in 0..n {
                 let off = (k as f64 - (n - 1) as f64 / 2.0) * 50.0;
@@ -164,7 +169,7 @@ fn clutter(r: &mut Pcg64Mcg, x: f64, y: f64, out: &mut Vec<Object>) {
     }
 }
 
-/// KSim's walls plus `n` obstacle groups whose centres are at least 150 mm
+/// KSim's walls plus `n` obstacle groups whose centres are at least 130 mm
 /// apart and keep off `keep_clear` (centre, radius) discs.
 fn room_objects(r: &mut Pcg64Mcg, n: std::ops::Range<u32>, keep_clear: &[(f64, f64, f64)]) -> Vec<Object> {
     let mut out = wall_bricks();
@@ -174,8 +179,10 @@ fn room_objects(r: &mut Pcg64Mcg, n: std::ops::Range<u32>, keep_clear: &[(f64, f
     while (centres.len() as u32) < want && tries < 1000 {
         tries += 1;
         let (x, y) = (r.random_range(130.0..870.0), r.random_range(130.0..870.0));
-        let far = centres.iter().all(|&(a, b)| (a - x).hypot(b - y) >= 150.0);
-        let clear = keep_clear.iter().all(|&(a, b, rad)| (a - x).hypot(b - y) >= rad + 110.0);
+        let far = centres.iter().all(|&(a, b)| (a - x).hypot(b - y) >= 130.0);
+        let clear = keep_clear
+            .iter()
+            .all(|&(a, b, rad)| (a - x).hypot(b - y) >= rad + 110.0);
         if far && clear {
             centres.push((x, y));
             clutter(r, x, y, &mut out);
@@ -379,7 +386,10 @@ fn with_lamp(r: &mut Pcg64Mcg, spot: impl Fn(&mut Pcg64Mcg) -> (f64, f64), n: st
 fn acceptable(w: &World, min_share: f64) -> bool {
     let side = BITMAP_SIDE as i32;
     let fits = |x: i32, y: i32| w.clearance(x, y) >= ROBOT_CLEARANCE_CELLS;
-    let total = (0..side).flat_map(|y| (0..side).map(move |x| (x, y))).filter(|&(x, y)| fits(x, y)).count();
+    let total = (0..side)
+        .flat_map(|y| (0..side).map(move |x| (x, y)))
+        .filter(|&(x, y)| fits(x, y))
+        .count();
     if (total as f64) < min_share * (side * side) as f64 {
         return false;
     }
@@ -429,9 +439,15 @@ mod tests {
                 let w = generate(kind, seed);
                 assert!(!w.name.ends_with("-fallback"), "{kind} {seed}: fell back");
                 let a = worldfile::write(&w);
-                assert!(a == worldfile::write(&generate(kind, seed)), "{kind} {seed}: not the same file");
+                assert!(
+                    a == worldfile::write(&generate(kind, seed)),
+                    "{kind} {seed}: not the same file"
+                );
                 let back = worldfile::parse(&a, "x.world").expect("a generated file loads");
-                assert!(worldfile::write(&back) == a, "{kind} {seed}: the file does not round-trip");
+                assert!(
+                    worldfile::write(&back) == a,
+                    "{kind} {seed}: the file does not round-trip"
+                );
             }
             assert!(
                 worldfile::write(&generate(kind, 1)) != worldfile::write(&generate(kind, 2)),
@@ -444,7 +460,7 @@ mod tests {
     fn lamps_lie_in_free_space_anywhere_and_start_poses_can_be_drawn() {
         let mut corners = 0;
         for seed in 0..40 {
-            for kind in [ArenaKind::Lamp, ArenaKind::Survival] {
+            for kind in [ArenaKind::Lamp, ArenaKind::OpenLamp, ArenaKind::Survival] {
                 let w = generate(kind, seed);
                 assert!(!w.name.ends_with("-fallback"), "{kind} {seed} fell back");
                 let lamps: Vec<_> = w.lamps().iter().filter(|l| l.on).collect();
@@ -454,7 +470,10 @@ mod tests {
                 // No obstacle of the room within 150 mm of the lamp.
                 for o in &w.objects[1..] {
                     if o.x > 30 && o.x < 970 && o.y > 30 && o.y < 970 {
-                        assert!((o.x as f64 - l.x).hypot(o.y as f64 - l.y) >= 150.0, "{kind} {seed}: {o:?}");
+                        assert!(
+                            (o.x as f64 - l.x).hypot(o.y as f64 - l.y) >= 150.0,
+                            "{kind} {seed}: {o:?}"
+                        );
                     }
                 }
                 assert!(acceptable(&w, 0.2));
@@ -464,7 +483,7 @@ mod tests {
             }
         }
         // Survival lamps are all near corners; a third of the others too.
-        assert!(corners >= 40, "{corners} lamps near corners");
+        assert!(corners >= 50, "{corners} lamps near corners");
         let starts = crate::StartPoses::Random {
             region: [60.0, 60.0, 940.0, 940.0],
             away_from_lamp_mm: 200.0,
@@ -495,7 +514,10 @@ mod tests {
             let w = survival_with_corner(c, 9);
             let l = w.lamps()[0];
             let (left, top) = (l.x < 500.0, l.y < 500.0);
-            assert_eq!((left, top), [(true, true), (false, true), (false, false), (true, false)][c as usize]);
+            assert_eq!(
+                (left, top),
+                [(true, true), (false, true), (false, false), (true, false)][c as usize]
+            );
             assert!(acceptable(&w, 0.2));
         }
     }

@@ -39,8 +39,9 @@ pub use driver::{BrainDriver, Braitenberg, Driver};
 ///
 /// 2: the `reach_light` fitness (the fitness of every task /1 could run is
 /// unchanged).
-/// 3: a task holds several worlds (trial `t` runs in world `t % n`), and
-/// random start poses may keep away from the lamps.
+/// 3: a task holds several worlds (trial `t` runs in world `t % n`), random
+/// start poses may keep away from the lamps, and `reach_light` raises its
+/// collision-free share to the power [`REACH_COLLISION_POWER`].
 pub const EVALUATOR_VERSION: &str = "cambrain-eval/3";
 
 /// What went wrong in an evaluation.
@@ -110,7 +111,8 @@ pub enum Fitness {
     /// trial that comes within [`REACH_MM`] of a lamp at step t of T scores
     /// 1 - t / 2T; one that never does scores half the fraction of the start
     /// distance it closed at best. Either is multiplied by the fraction of
-    /// steps before arriving (or of all steps) without a collision. What the
+    /// steps before arriving (or of all steps) without a collision, to the
+    /// power [`REACH_COLLISION_POWER`]. What the
     /// robot does once it has arrived is not scored: the lamp is an obstacle,
     /// and staying at it is the next behaviour's business (in the survival
     /// run, Recharging Battery's).
@@ -151,7 +153,8 @@ impl Fitness {
                     }
                     None => (0.0, t),
                 };
-                score * (1.0 - lamp.collisions_before as f64 / window).clamp(0.0, 1.0)
+                let free = (1.0 - lamp.collisions_before as f64 / window).clamp(0.0, 1.0);
+                score * libm::pow(free, REACH_COLLISION_POWER)
             }
         }
     }
@@ -264,7 +267,14 @@ pub struct Task {
 
 impl Task {
     /// A task in one world.
-    pub fn in_world(world: World, starts: StartPoses, inputs: ModuleInputs, fitness: Fitness, steps: u32, trials: u32) -> Self {
+    pub fn in_world(
+        world: World,
+        starts: StartPoses,
+        inputs: ModuleInputs,
+        fitness: Fitness,
+        steps: u32,
+        trials: u32,
+    ) -> Self {
         Self {
             worlds: vec![Arc::new(world)],
             starts,
@@ -332,6 +342,46 @@ pub struct Evaluation {
     pub fitness: f64,
     /// Each trial.
     pub trials: Vec<TrialReport>,
+}
+
+/// What a module did over the trials of an evaluation, as `module test` and
+/// `study` report it.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Steps that ended in a collision, per step.
+    pub collision_rate: f64,
+    /// Collisions before first reaching a lamp, per step before it (a
+    /// light-follower that arrives then pushes against the lamp, an
+    /// obstacle, which the overall rate mixes in).
+    pub collision_rate_before_reach: f64,
+    /// Mean of (L + R) / 2 as a fraction of full speed (signed).
+    pub mean_speed: f64,
+    /// Trials that came within [`REACH_MM`] of a lit lamp.
+    pub reach_rate: f64,
+    /// Mean steps to get there, over the trials that did.
+    pub mean_steps_to_reach: Option<f64>,
+    /// The evaluation's fitness.
+    pub fitness: f64,
+}
+
+impl Metrics {
+    /// The metrics of `e`, whose trials ran `steps` steps each.
+    pub fn of(e: &Evaluation, steps: u32) -> Self {
+        let n = e.trials.len().max(1) as f64;
+        let collisions: u32 = e.trials.iter().map(|t| t.collisions).sum();
+        let reached: Vec<u32> = e.trials.iter().filter_map(|t| t.reached_lamp).collect();
+        let on_the_way: u32 = e.trials.iter().map(|t| t.collisions_on_the_way).sum();
+        let way_steps: u32 = e.trials.iter().map(|t| t.reached_lamp.unwrap_or(steps)).sum();
+        Self {
+            collision_rate: collisions as f64 / (n * steps as f64),
+            collision_rate_before_reach: on_the_way as f64 / way_steps.max(1) as f64,
+            mean_speed: e.trials.iter().map(|t| t.mean_speed).sum::<f64>() / n,
+            reach_rate: reached.len() as f64 / n,
+            mean_steps_to_reach: (!reached.is_empty())
+                .then(|| reached.iter().sum::<u32>() as f64 / reached.len() as f64),
+            fitness: e.fitness,
+        }
+    }
 }
 
 /// Purposes of the random streams of a trial.
@@ -475,6 +525,13 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
     out.fitness = out.trials.iter().map(|r| r.fitness).sum::<f64>() / task.trials as f64;
     Ok(out)
 }
+
+/// [`Fitness::ReachLight`] multiplies a trial's score by the share of
+/// collision-free steps on the way raised to this power. With the share
+/// itself (power 1), champions reached lamps while colliding in 10-35 % of
+/// their steps (EXPERIMENTS.md section 5); at power 4, 5 % collisions cost
+/// a fifth of the score.
+pub const REACH_COLLISION_POWER: f64 = 4.0;
 
 /// A robot within this distance of a lamp (centre to centre, mm) has reached it.
 pub const REACH_MM: f64 = 100.0;

@@ -233,7 +233,8 @@ fn reaching_a_lamp_scores_the_approach_and_the_arrival() {
     // Standing still or backing away closes nothing.
     assert_eq!(run(&ahead, &[(300, (0, 0))]).fitness, 0.0);
     assert_eq!(run(&ahead, &[(300, (-10, -10))]).fitness, 0.0);
-    // Collisions before arriving cost their share of the steps: push into
+    // Collisions before arriving cost their share of the steps, to the
+    // fourth power (REACH_COLLISION_POWER): push into
     // the bottom wall for 45 steps, turn round, drive to the lamp and stop.
     let bumpy = run(
         &task(500.0, 930.0, -90.0),
@@ -245,7 +246,7 @@ fn reaching_a_lamp_scores_the_approach_and_the_arrival() {
     );
     assert!(c > 20, "{bumpy:?}");
     assert_eq!(bumpy.trials[0].collisions_on_the_way, c);
-    let want = (1.0 - at as f64 / 600.0) * (1.0 - c as f64 / at as f64);
+    let want = (1.0 - at as f64 / 600.0) * (1.0 - c as f64 / at as f64).powi(4);
     assert!((bumpy.fitness - want).abs() < 1e-12, "{} against {want}", bumpy.fitness);
     // The per-step fitness is unchanged: it scores the same approach.
     let fl = Task {

@@ -95,6 +95,9 @@ const IR_V: [u16; 15] = [1023, 800, 600, 400, 60, 900, 750, 650, 160, 40, 1023, 
 /// No IR sample point lies further than this (cells, Chebyshev) from the
 /// robot's centre cell: 13 cells to the sensor, 30 along the ray, 2 for rounding.
 const IR_REACH_CELLS: u8 = 46;
+/// No sample point of a sensor's rays lies further than this (cells,
+/// Chebyshev) from the sensor's own cell: at most |x| + |y| of the table.
+const IR_SAMPLE_REACH_CELLS: u8 = 29;
 /// Light sensors see lamps closer than this (mm).
 pub const LIGHT_RANGE_MM: f64 = 250.0;
 /// Light reading in the dark.
@@ -209,7 +212,9 @@ impl Robot {
             // cos and sin of alpha by angle addition (alpha is within 2 pi of
             // p.alpha + m.angle, so the values are the same up to rounding).
             let (cosa, sina) = (ca * m.cos - sa * m.sin, sa * m.cos + ca * m.sin);
-            let raw = if far { 0 } else { ir_raw(world, xc, yc, cosa, sina) };
+            // A sensor whose every sample point lies in free space reads 0.
+            let clear = far || world.clearance(xc / 2, yc / 2) > IR_SAMPLE_REACH_CELLS;
+            let raw = if clear { 0 } else { ir_raw(world, xc, yc, cosa, sina) };
             out.ir[i] = ir_noise(raw, rng, noise);
             out.light[i] = light_value(world, xc, yc, alpha, rng, noise);
         }
@@ -331,6 +336,33 @@ fn light_value<R: Rng>(world: &World, xc: i32, yc: i32, alpha: f64, rng: &mut R,
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_sample_reach_bounds_every_ray_point() {
+        let reach = (0..15).map(|k| IR_SX[k].abs() + IR_SY[k].abs()).max().unwrap();
+        assert_eq!(reach, IR_SAMPLE_REACH_CELLS as i32);
+    }
+
+    #[test]
+    fn a_sensor_in_free_space_reads_what_the_full_rays_read() {
+        // Next to a wall and far from it, at every heading: the shortcut and
+        // the full ray walk agree.
+        let world = World::walled("w");
+        for (x, y) in [(60.0, 500.0), (100.0, 500.0), (150.0, 140.0), (500.0, 500.0)] {
+            for deg in (0..360).step_by(7) {
+                let p = Pose::from_degrees(x, y, deg as f64);
+                let (sa, ca) = (sin(p.alpha), cos(p.alpha));
+                for m in MOUNTS.iter() {
+                    let xc = (p.x - m.y * sa + m.x * ca) as i32;
+                    let yc = (p.y - m.y * ca - m.x * sa) as i32;
+                    let (cosa, sina) = (ca * m.cos - sa * m.sin, sa * m.cos + ca * m.sin);
+                    if world.clearance(xc / 2, yc / 2) > IR_SAMPLE_REACH_CELLS {
+                        assert_eq!(ir_raw(&world, xc, yc, cosa, sina), 0, "at {x},{y} {deg}");
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn norm_rad_keeps_angles_in_range() {

@@ -10,20 +10,28 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 use sha2::{Digest, Sha256};
 
-fn worlds_dir() -> PathBuf {
+/// The KSim 2.0 world files (not part of this repository: see the README):
+/// `$CAMBRAIN_KSIM_WORLDS`, or `../shared/ksim/worlds` beside it. Without
+/// them a test says SKIPPED and passes, unless `CAMBRAIN_REQUIRE_KSIM=1`
+/// (as in CI), which makes it fail.
+fn worlds_dir(test: &str) -> Option<PathBuf> {
     let dir = std::env::var_os("CAMBRAIN_KSIM_WORLDS")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/ksim/worlds"));
-    assert!(
-        dir.is_dir(),
-        "KSim worlds not found at {}: set CAMBRAIN_KSIM_WORLDS to the folder of .world files",
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    let why = format!(
+        "KSim worlds not found at {}: set CAMBRAIN_KSIM_WORLDS to the folder of KSim 2.0 .world files",
         dir.display()
     );
-    dir
+    assert!(std::env::var("CAMBRAIN_REQUIRE_KSIM").as_deref() != Ok("1"), "{why}");
+    eprintln!("SKIPPED {test}: {why}");
+    None
 }
 
-fn shipped() -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(worlds_dir())
+fn shipped(dir: &std::path::Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "world"))
@@ -34,7 +42,10 @@ fn shipped() -> Vec<PathBuf> {
 
 #[test]
 fn every_shipped_world_loads_and_round_trips() {
-    let files = shipped();
+    let Some(dir) = worlds_dir("every_shipped_world_loads_and_round_trips") else {
+        return;
+    };
+    let files = shipped(&dir);
     assert_eq!(files.len(), 19, "expected the 19 KSim worlds");
     for f in files {
         let w = worldfile::load(&f).unwrap_or_else(|e| panic!("{e}"));
@@ -54,7 +65,10 @@ fn every_shipped_world_loads_and_round_trips() {
 
 #[test]
 fn shipped_worlds_have_what_their_files_say() {
-    let lamp = worldfile::load(&worlds_dir().join("lamp.world")).unwrap();
+    let Some(dir) = worlds_dir("shipped_worlds_have_what_their_files_say") else {
+        return;
+    };
+    let lamp = worldfile::load(&dir.join("lamp.world")).unwrap();
     assert_eq!(lamp.lamps().len(), 1);
     assert_eq!(
         (lamp.lamps()[0].x, lamp.lamps()[0].y, lamp.lamps()[0].on),
@@ -65,7 +79,7 @@ fn shipped_worlds_have_what_their_files_say() {
     // The file's bitmap has the wall bricks: x 0..20 mm is solid on the left.
     assert!(lamp.bitmap.get(5, 250) && lamp.bitmap.get(10, 250) && !lamp.bitmap.get(11, 250));
     // Objects on the bitmap's own line (some files do this) are read too.
-    let lamps = worldfile::load(&worlds_dir().join("lamps.world")).unwrap();
+    let lamps = worldfile::load(&dir.join("lamps.world")).unwrap();
     assert_eq!(
         lamps.objects[0],
         Object {
@@ -79,11 +93,14 @@ fn shipped_worlds_have_what_their_files_say() {
 
 #[test]
 fn our_rasteriser_agrees_with_ksim_bitmaps() {
+    let Some(dir) = worlds_dir("our_rasteriser_agrees_with_ksim_bitmaps") else {
+        return;
+    };
     // KSim scans its drawing; we draw the same objects ourselves. They agree on
     // all but a thin rim (lamps and brick edges are drawn a little differently).
     // test3.world is the exception: its stored bitmap is solid, every cell an
     // obstacle, whatever its objects say.
-    for f in shipped() {
+    for f in shipped(&dir) {
         let w = worldfile::load(&f).unwrap();
         if f.ends_with("test3.world") {
             assert_eq!(w.bitmap.count(), 500 * 500);
@@ -114,7 +131,10 @@ fn assert_syntax(text: &str, line: usize, needle: &str) {
 
 #[test]
 fn corrupt_world_files_get_errors_that_say_where() {
-    let good = std::fs::read_to_string(worlds_dir().join("lamp.world")).unwrap();
+    let Some(dir) = worlds_dir("corrupt_world_files_get_errors_that_say_where") else {
+        return;
+    };
+    let good = std::fs::read_to_string(dir.join("lamp.world")).unwrap();
     // Truncated in the middle of the bitmap.
     assert_syntax(&good[..5000], 8, "truncated");
     // Truncated among the objects.
@@ -283,7 +303,10 @@ fn collisions_restore_the_pose_and_slide_off_side_contacts() {
 
 #[test]
 fn readings_without_noise_are_a_pure_function_of_world_and_pose() {
-    let w = worldfile::load(&worlds_dir().join("chaos.world")).unwrap();
+    let Some(dir) = worlds_dir("readings_without_noise_are_a_pure_function_of_world_and_pose") else {
+        return;
+    };
+    let w = worldfile::load(&dir.join("chaos.world")).unwrap();
     let p = Pose::from_degrees(300.0, 300.0, 33.0);
     let a = Robot::new(p).sense(&w, &mut Pcg64Mcg::seed_from_u64(1), false);
     let b = Robot::new(p).sense(&w, &mut Pcg64Mcg::seed_from_u64(2), false);
@@ -293,7 +316,10 @@ fn readings_without_noise_are_a_pure_function_of_world_and_pose() {
 /// Golden run: a Braitenberg controller for 2000 noisy steps in lamp.world.
 #[test]
 fn golden_trajectory() {
-    let w = worldfile::load(&worlds_dir().join("lamp.world")).unwrap();
+    let Some(dir) = worlds_dir("golden_trajectory") else {
+        return;
+    };
+    let w = worldfile::load(&dir.join("lamp.world")).unwrap();
     let mut rng = Pcg64Mcg::seed_from_u64(42);
     let mut r = Robot::new(Pose::from_degrees(200.0, 800.0, 45.0));
     let mut h = Sha256::new();

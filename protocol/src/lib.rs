@@ -190,7 +190,14 @@ mod tests {
 
     #[test]
     fn validation_rounds_fall_between_their_generation_and_the_next() {
-        let order = [(0, 0), (0, VALIDATION_ROUND), (0, 1), (0, 1 | VALIDATION_ROUND), (0, 2), (1, 0)];
+        let order = [
+            (0, 0),
+            (0, VALIDATION_ROUND),
+            (0, 1),
+            (0, 1 | VALIDATION_ROUND),
+            (0, 2),
+            (1, 0),
+        ];
         for w in order.windows(2) {
             assert!(round_order(w[0].0, w[0].1) < round_order(w[1].0, w[1].1), "{w:?}");
         }

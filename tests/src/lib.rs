@@ -37,18 +37,24 @@ pub fn cambrain_bin() -> PathBuf {
     bin
 }
 
-/// The KSim world files: `$CAMBRAIN_KSIM_WORLDS`, or `../shared/ksim/worlds`
-/// beside the workspace.
-pub fn ksim_worlds() -> PathBuf {
+/// The KSim 2.0 world files (not part of this repository: see the README):
+/// `$CAMBRAIN_KSIM_WORLDS`, or `../shared/ksim/worlds` beside the workspace.
+/// Without them the calling test (`test`) says SKIPPED and returns, unless
+/// `CAMBRAIN_REQUIRE_KSIM=1` (as in CI), which makes it fail.
+pub fn ksim_worlds(test: &str) -> Option<PathBuf> {
     let dir = std::env::var_os("CAMBRAIN_KSIM_WORLDS")
         .map(PathBuf::from)
         .unwrap_or_else(|| workspace().join("../shared/ksim/worlds"));
-    assert!(
-        dir.is_dir(),
-        "KSim worlds not found at {}: set CAMBRAIN_KSIM_WORLDS",
+    if dir.is_dir() {
+        return Some(dir);
+    }
+    let why = format!(
+        "KSim worlds not found at {}: set CAMBRAIN_KSIM_WORLDS to the folder of KSim 2.0 .world files",
         dir.display()
     );
-    dir
+    assert!(std::env::var("CAMBRAIN_REQUIRE_KSIM").as_deref() != Ok("1"), "{why}");
+    eprintln!("SKIPPED {test}: {why}");
+    None
 }
 
 /// A fresh scratch folder for one test.

@@ -56,6 +56,9 @@ fn wall_world(dir: &Path, x0: i32) -> String {
 
 #[test]
 fn world_show_prints_ksim_readings_as_json() {
+    let Some(ksim) = ksim_worlds("world_show_prints_ksim_readings_as_json") else {
+        return;
+    };
     let dir = scratch("show");
     // Worked out by hand from KSim's IR rule (see the khepera tests): a wall
     // from cell 280 gives sensor 2 the centre value 160 and 60 from each side ray.
@@ -71,7 +74,7 @@ fn world_show_prints_ksim_readings_as_json() {
     assert_eq!(ints(&v, "ir"), vec![0, 0, 280, 280, 0, 0, 0, 0]);
     assert_eq!(ints(&v, "light"), vec![500; 8]);
     // In a shipped world, with noise: 8 integers each, in range.
-    let lamp = ksim_worlds().join("lamp.world");
+    let lamp = ksim.join("lamp.world");
     let v = ok_json(&["world", "show", lamp.to_str().unwrap(), "--pose", "430,500,0", "--json"]);
     let (ir, light) = (ints(&v, "ir"), ints(&v, "light"));
     assert_eq!((ir.len(), light.len()), (8, 8));
@@ -87,9 +90,12 @@ fn world_show_prints_ksim_readings_as_json() {
 
 #[test]
 fn world_show_renders_png_and_svg() {
+    let Some(ksim) = ksim_worlds("world_show_renders_png_and_svg") else {
+        return;
+    };
     let dir = scratch("render");
     let (png, svg) = (dir.join("w.png"), dir.join("w.svg"));
-    let lamp = ksim_worlds().join("lamp.world");
+    let lamp = ksim.join("lamp.world");
     let out = run(&[
         "world",
         "show",
@@ -116,16 +122,19 @@ fn world_show_renders_png_and_svg() {
 
 #[test]
 fn world_show_reports_bad_files_and_flags() {
+    let Some(ksim) = ksim_worlds("world_show_reports_bad_files_and_flags") else {
+        return;
+    };
     let dir = scratch("bad");
     fails_with(&["world", "show", "/nonexistent/none.world"], "/nonexistent/none.world");
-    let good = std::fs::read_to_string(ksim_worlds().join("lamp.world")).unwrap();
+    let good = std::fs::read_to_string(ksim.join("lamp.world")).unwrap();
     let cut = dir.join("cut.world");
     std::fs::write(&cut, &good[..3000]).unwrap();
     fails_with(
         &["world", "show", cut.to_str().unwrap()],
         "cut.world:8: expected bitmap word",
     );
-    let lamp = ksim_worlds().join("lamp.world");
+    let lamp = ksim.join("lamp.world");
     fails_with(
         &["world", "show", lamp.to_str().unwrap(), "--pose", "1,2"],
         "expected X,Y,DEG",
@@ -219,7 +228,10 @@ fn bench_reports_every_key() {
 
 #[test]
 fn module_test_reports_the_metrics_of_a_baseline_and_of_an_artifact() {
-    let lamp = ksim_worlds().join("lamp.world");
+    let Some(ksim) = ksim_worlds("module_test_reports_the_metrics_of_a_baseline_and_of_an_artifact") else {
+        return;
+    };
+    let lamp = ksim.join("lamp.world");
     let lamp = lamp.to_str().unwrap();
     let args = [
         "module",
@@ -390,7 +402,8 @@ fn survive_writes_every_file_from_artifacts_and_names_what_is_wrong() {
         ],
         "'walker'",
     );
-    let lampless = ksim_worlds().join("chaos.world");
+    let lampless = dir.join("lampless.world");
+    worldfile::save(&cambrain_eval::arenas::obstacle_arena(), &lampless).unwrap();
     fails_with(
         &[
             "survive",
@@ -466,4 +479,118 @@ fn a_bad_zenoh_configuration_file_is_named_in_the_error() {
         "bad.json5",
     );
     fails_with(&["worker"], "--connect");
+}
+
+#[test]
+fn world_generate_writes_the_same_loadable_file_for_the_same_seed() {
+    let dir = scratch("generate");
+    let path = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    for kind in ["room", "corridor", "maze", "lamp", "survival"] {
+        let (a, b) = (path(&format!("{kind}-a.world")), path(&format!("{kind}-b.world")));
+        for out in [&a, &b] {
+            let o = run(&["world", "generate", "--kind", kind, "--seed", "5", "--out", out]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        }
+        assert!(
+            std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
+            "{kind}: not the same file"
+        );
+        let w = worldfile::load(Path::new(&a)).expect("the file loads");
+        assert_eq!(
+            w.lamps().len(),
+            usize::from(kind == "lamp" || kind == "survival"),
+            "{kind}"
+        );
+        // `world show` reads it like any KSim file.
+        ok_json(&["world", "show", &a, "--json"]);
+    }
+    let png = path("maze.png");
+    let o = run(&[
+        "world",
+        "generate",
+        "--kind",
+        "maze",
+        "--seed",
+        "6",
+        "--out",
+        &path("m.world"),
+        "--png",
+        &png,
+    ]);
+    assert!(o.status.success());
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    fails_with(
+        &[
+            "world",
+            "generate",
+            "--kind",
+            "cave",
+            "--seed",
+            "1",
+            "--out",
+            &path("x.world"),
+        ],
+        "room, corridor",
+    );
+}
+
+#[test]
+fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
+    let dir = scratch("study");
+    let out = dir.join("study");
+    let o = run(&[
+        "study",
+        "--preset",
+        "quick",
+        "--seeds",
+        "3,4",
+        "--arenas",
+        "1",
+        "--trials",
+        "2",
+        "--steps",
+        "60",
+        "--survival-seeds",
+        "1",
+        "--survival-steps",
+        "300",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("study.md")).unwrap();
+    for needle in ["| 3 |", "| 4 |", "| Braitenberg |", "## Survival"] {
+        assert!(md.contains(needle), "{needle:?} not in {md}");
+    }
+    let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 4, "a header, two seeds and the baseline: {csv}");
+    assert!(lines[1].starts_with("3,") && lines[3].starts_with("braitenberg,"));
+    assert!(lines.iter().all(|l| l.split(',').count() == 17), "{csv}");
+    // The study's run of a seed is `cambrain run --seed S`'s, to the byte.
+    let run_out = dir.join("run");
+    let r = run(&[
+        "run",
+        "--preset",
+        "quick",
+        "--seed",
+        "3",
+        "--no-survive",
+        "--workers",
+        "1",
+        "--out",
+        run_out.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(
+        std::fs::read(out.join("seed-3/summary.json")).unwrap(),
+        std::fs::read(run_out.join("summary.json")).unwrap()
+    );
+    // Each champion records how validation chose it.
+    for e in std::fs::read_dir(out.join("seed-3/artifacts")).unwrap() {
+        let a = cambrain_eval::artifact::Artifact::load(&e.unwrap().path()).unwrap();
+        let v = a.validation.expect("validation figures");
+        assert_eq!(v.trials, 2);
+        assert!(!v.candidates.is_empty());
+    }
 }

@@ -9,7 +9,9 @@ use std::time::{Duration, Instant};
 use cambrain_tests::{cambrain_bin, scratch};
 
 /// A small experiment that runs for a few seconds: enough generations to
-/// kill something in the middle.
+/// kill something in the middle. Every mechanism of the engine is on: two
+/// islands, a stage of generated arenas redrawn every 2 generations, and
+/// validation rounds that choose each module's champion.
 fn experiment(dir: &Path, generations: u32) -> PathBuf {
     let text = format!(
         r#"
@@ -19,6 +21,9 @@ seed = 11
 dims = [12, 12, 1]
 [ga]
 population = 10
+islands = 2
+migration_interval = 2
+validate_top = 3
 [[module]]
 name = "avoid_obstacle"
 inputs = "ir"
@@ -31,6 +36,15 @@ steps = 150
 trials = 1
 target = 2.0
 max_generations = {generations}
+[[module.stage]]
+name = "family"
+generate = {{ kinds = ["room", "maze"], count = 2, every = 2 }}
+start = {{ kind = "random", region = [60, 60, 940, 940] }}
+steps = 60
+trials = 2
+target = 2.0
+max_generations = 3
+validation_trials = 2
 [[module]]
 name = "follow_light"
 inputs = "light"
@@ -43,6 +57,7 @@ steps = 150
 trials = 1
 target = 2.0
 max_generations = {generations}
+validation_trials = 2
 "#
     );
     let p = dir.join("e2e.toml");
@@ -157,7 +172,9 @@ fn one_and_three_workers_give_the_same_summary() {
     ]);
     assert!(wait_exit(&mut c, Duration::from_secs(240)));
     assert_eq!(summary(&out), one);
-    assert_eq!(one["evaluations"], 10 * 3 * 2);
+    // Avoiding Obstacle: 3 generations of each stage; Following Light: 3;
+    // then each module's validation round of its 3 candidates.
+    assert_eq!(one["evaluations"], 10 * (3 + 3 + 3) + 2 * 3);
     assert!(one["modules"]["avoid_obstacle"]["champion_hash"].is_string());
     assert_eq!(std::fs::read_dir(out.join("artifacts")).unwrap().count(), 2);
     // `artifacts get` prints the champion whose hash the summary names.

@@ -190,9 +190,15 @@ fn prepare(args: &RunArgs) -> Result<(Engine, ServiceOptions)> {
 }
 
 fn progress_line(p: &Progress) -> String {
+    // A validation round re-scores the best candidates of the generation on
+    // the line before: say what they scored there.
+    let what = match p.validation {
+        Some(v) => format!("validated {v:.4} (target check or champion choice)"),
+        None => format!("best {:.4}  mean {:.4}", p.best, p.mean),
+    };
     format!(
-        "{:<16} stage {} {:<22} gen {:>3}  best {:.4}  mean {:.4}  evals {:>7} ({:.0}/s)  workers {}",
-        p.module, p.stage, p.stage_name, p.generation, p.best, p.mean, p.evaluations, p.evaluations_per_s, p.workers
+        "{:<16} stage {} {:<22} gen {:>3}  {what}  evals {:>7} ({:.0}/s)  workers {}",
+        p.module, p.stage, p.stage_name, p.generation, p.evaluations, p.evaluations_per_s, p.workers
     )
 }
 

@@ -19,9 +19,11 @@
 //!
 //! # The one design decision
 //! Every random draw of the GA comes from a stream named by
-//! `(run seed, stage, generation, purpose)`, and every evaluation seed from
-//! `(run seed, stage, generation, genome index)`. So the run's history is a
-//! function of the config and the seed alone, whatever evaluates it.
+//! `(run seed, stage, generation, purpose)`, every generated arena from
+//! `(run seed, stage, generation / every, index)`, and the evaluation seed
+//! of a generation, shared by all its genomes so that they meet the same
+//! start poses, from `(run seed, stage, generation)`. So the run's history
+//! is a function of the config and the seed alone, whatever evaluates it.
 
 pub mod dispatch;
 pub mod engine;

@@ -83,6 +83,9 @@ pub enum Outcome {
     CheckFailed(CheckFailure),
     /// From a worker excluded by a failed spot check: dropped.
     Excluded,
+    /// The batch or check was never sent to this worker: dropped, and it
+    /// changes nothing.
+    NotSent,
 }
 
 /// Two workers gave different fitness for one genome.
@@ -141,6 +144,9 @@ pub struct Dispatch {
     pub rejected: u64,
     /// Which worker's result was accepted for each done batch.
     accepted_from: BTreeMap<u64, String>,
+    /// Every worker each batch or check of this generation was sent to: a
+    /// result counts only from one of them.
+    sent_to: BTreeMap<u64, BTreeSet<String>>,
     checks: BTreeMap<u64, Check>,
     check_queue: VecDeque<u64>,
     excluded: BTreeSet<String>,
@@ -176,6 +182,7 @@ impl Dispatch {
         self.done.clear();
         self.fitness.clear();
         self.accepted_from.clear();
+        self.sent_to.clear();
         self.checks.clear();
         self.check_queue.clear();
         for w in self.workers.values_mut() {
@@ -271,6 +278,7 @@ impl Dispatch {
                 if let Some(b) = pick {
                     let w = self.workers.get_mut(id).expect("listed above");
                     w.holding.insert(b, now + self.params.lease_ms);
+                    self.sent_to.entry(b).or_default().insert(id.clone());
                     *flight.entry(b).or_default() += 1;
                     let genomes = match self.checks.get(&b) {
                         Some(c) => vec![c.genome],
@@ -326,12 +334,28 @@ impl Dispatch {
 
     /// Takes the result of `batch` from `worker`: `(genome index, fitness)`.
     pub fn complete(&mut self, worker: &str, batch: u64, fitness: &[(u32, f64)]) -> Outcome {
-        if let Some(w) = self.workers.get_mut(worker) {
-            w.holding.remove(&batch);
-        }
         if self.excluded.contains(worker) {
             self.rejected += 1;
             return Outcome::Excluded;
+        }
+        let current = self.batches.contains_key(&batch) || self.checks.contains_key(&batch);
+        if current && !self.sent_to.get(&batch).is_some_and(|w| w.contains(worker)) {
+            // Not sent to this worker: whoever it is, it cannot complete it.
+            self.rejected += 1;
+            return Outcome::NotSent;
+        }
+        if let Some(w) = self.workers.get_mut(worker) {
+            w.holding.remove(&batch);
+        }
+        if let Some(&(i, f)) = fitness.iter().find(|(_, f)| !f.is_finite()) {
+            self.rejected += 1;
+            let why = format!("batch {batch}: genome {i} has fitness {f}, not a finite number");
+            // Only a batch or check of this generation goes out again (a
+            // stale or unknown id is just dropped).
+            if current && !self.done.contains(&batch) {
+                self.requeue_front(batch);
+            }
+            return Outcome::Mismatch(why);
         }
         if let Some(c) = self.checks.get_mut(&batch) {
             let ok = fitness.len() == 1 && fitness[0].0 == c.genome;
@@ -553,6 +577,46 @@ mod tests {
         let a0 = &first[0];
         d.complete(&a0.worker, a0.batch, &fit(&a0.genomes));
         assert_eq!(d.assign(1).len(), 1, "one credit came back");
+    }
+
+    #[test]
+    fn only_a_worker_a_batch_was_sent_to_can_complete_it_and_only_with_finite_values() {
+        let mut d = Dispatch::new(DispatchParams {
+            batch_size: 2,
+            ..Default::default()
+        });
+        d.start_generation(0, 0, 4);
+        d.worker_ready("a", 1);
+        d.worker_ready("b", 1);
+        let sent = d.assign(0);
+        let (to_a, to_b) = (&sent[0], &sent[1]);
+        assert_eq!((to_a.worker.as_str(), to_b.worker.as_str()), ("a", "b"));
+        // b answers a's batch, and a stranger answers b's: both refused,
+        // nothing recorded, a and b still hold their batches.
+        assert_eq!(d.complete("b", to_a.batch, &fit(&to_a.genomes)), Outcome::NotSent);
+        assert_eq!(d.complete("mallory", to_b.batch, &fit(&to_b.genomes)), Outcome::NotSent);
+        assert_eq!(d.rejected, 2);
+        assert!(!d.finished());
+        // Non-finite fitness from the right worker: refused, and the batch
+        // is sent again.
+        let nan: Vec<(u32, f64)> = to_a.genomes.iter().map(|&i| (i, f64::NAN)).collect();
+        assert!(matches!(d.complete("a", to_a.batch, &nan), Outcome::Mismatch(w) if w.contains("finite")));
+        let inf: Vec<(u32, f64)> = to_b.genomes.iter().map(|&i| (i, f64::INFINITY)).collect();
+        assert!(matches!(d.complete("b", to_b.batch, &inf), Outcome::Mismatch(_)));
+        assert_eq!(d.rejected, 4);
+        // NaN for a batch of no generation, or of an earlier one, is dropped
+        // and sends nothing out.
+        assert!(matches!(
+            d.complete("a", 1 << 40, &[(0, f64::NAN)]),
+            Outcome::Mismatch(_)
+        ));
+        run_all(&mut d, 1);
+        assert!(d.finished());
+        assert_eq!(d.fitness().unwrap(), vec![0.0, 0.1, 0.2, 0.3]);
+        d.start_generation(0, 1, 2);
+        assert!(matches!(d.complete("a", to_a.batch, &nan), Outcome::Mismatch(_)));
+        let out = d.assign(2);
+        assert!(!out.is_empty() && out.iter().all(|a| a.batch != to_a.batch), "{out:?}");
     }
 
     #[test]

@@ -388,12 +388,13 @@ impl Engine {
 
     /// Takes the fitness of genome `index` of `(module, stage, generation)`
     /// (`generation` as in [`Engine::round`]). A result for another round,
-    /// or a second result for a genome, is refused (`false`) and changes
-    /// nothing.
+    /// a second result for a genome, or a value that is not finite is
+    /// refused (`false`) and changes nothing.
     pub fn record(&mut self, module: usize, stage: usize, generation: u32, index: usize, fitness: f64) -> bool {
         let round = self.round();
         let s = &mut self.state;
-        if s.done || (module, stage, generation) != (s.module, s.stage, round) {
+        // NaN would rank best and +inf end a stage; neither is a fitness.
+        if s.done || !fitness.is_finite() || (module, stage, generation) != (s.module, s.stage, round) {
             return false;
         }
         match s.fitness.get_mut(index) {

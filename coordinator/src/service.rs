@@ -260,7 +260,15 @@ pub async fn serve(
             }
             s = fitness.recv_async() => {
                 let Ok(s) = s else { break };
+                // Who sent it is what its key says (`.../fitness/<worker>`),
+                // and the payload must say the same.
+                let sender = s.key_expr().as_str().rsplit('/').next().unwrap_or_default().to_string();
                 match decode(&s.payload().to_bytes()) {
+                    Ok(Message::Results(r)) if r.run == run && r.worker != sender => {
+                        warn!(key = %s.key_expr(), claimed = %r.worker, reason = "impersonation",
+                            "a result whose payload names another worker than its key; dropped");
+                        st.rejected += 1;
+                    }
                     Ok(Message::Results(r)) if r.run == run => {
                         match st.dispatch.complete(&r.worker, r.batch, &r.fitness) {
                             Outcome::Accepted => {
@@ -276,6 +284,8 @@ pub async fn serve(
                             Outcome::CheckPassed => debug!(worker = %r.worker, batch = r.batch, "spot check agreed"),
                             Outcome::CheckFailed(f) => settle_check(&mut st, f),
                             Outcome::Excluded => debug!(worker = %r.worker, "result from an excluded worker; dropped"),
+                            Outcome::NotSent => warn!(worker = %r.worker, batch = r.batch, reason = "not sent to it",
+                                "a result for a batch this worker was never sent; dropped"),
                             other => warn!(worker = %r.worker, batch = r.batch, outcome = ?other, "result dropped"),
                         }
                     }

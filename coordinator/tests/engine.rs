@@ -138,6 +138,13 @@ fn stale_results_and_foreign_checkpoints_are_refused() {
         !e.record(j.module, j.stage, j.generation, 999, 0.1),
         "an unknown genome"
     );
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        assert!(!e.record(j.module, j.stage, j.generation, j.index, bad), "{bad}");
+    }
+    assert!(
+        e.record(j.module, j.stage, j.generation, j.index, 0.1),
+        "the slot is still open"
+    );
     let mut other = quick(5);
     other.spec.name = "other".into();
     assert!(Engine::restore(other, e.checkpoint().clone())

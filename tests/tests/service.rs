@@ -360,6 +360,42 @@ async fn inject(ep: &str, messages: &[(String, Vec<u8>)]) {
     s.close().await.unwrap();
 }
 
+/// Subscribes to every batch of run `e2e-11` and answers each with forged
+/// results (see the caller).
+async fn answer_every_batch(ep: String) {
+    use cambrain_protocol::{decode, encode, Message, Results};
+    let mut c = zenoh::Config::default();
+    c.insert_json5("mode", "\"client\"").unwrap();
+    c.insert_json5("connect/endpoints", &format!("[\"{ep}\"]")).unwrap();
+    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
+    let s = zenoh::open(c).await.unwrap();
+    let sub = s.declare_subscriber("cambrain/e2e-11/batch/*").await.unwrap();
+    while let Ok(sample) = sub.recv_async().await {
+        let Ok(Message::Batch(b)) = decode(&sample.payload().to_bytes()) else {
+            continue;
+        };
+        let to = sample.key_expr().as_str().rsplit('/').next().unwrap().to_string();
+        let forged = |worker: &str, value: f64| {
+            encode(&Message::Results(Results {
+                run: b.run.clone(),
+                batch: b.batch,
+                stage: b.stage,
+                generation: b.generation,
+                worker: worker.to_string(),
+                fitness: b.genomes.iter().map(|g| (g.index, value)).collect(),
+            }))
+        };
+        for (key, bytes) in [
+            ("cambrain/e2e-11/fitness/evil".to_string(), forged("evil", 1.0)),
+            ("cambrain/e2e-11/fitness/evil".to_string(), forged(&to, 1.0)),
+            (format!("cambrain/e2e-11/fitness/{to}"), forged(&to, f64::NAN)),
+            (format!("cambrain/e2e-11/fitness/{to}"), forged(&to, f64::INFINITY)),
+        ] {
+            let _ = s.put(key, bytes).await;
+        }
+    }
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_messages_are_counted_and_change_nothing() {
     use cambrain_protocol::{encode, Message, Results};
@@ -409,7 +445,13 @@ async fn bad_messages_are_counted_and_change_nothing() {
         ("cambrain/e2e-11/batch/b0".to_string(), vec![0xde, 0xad]),
     ];
     inject(&ep, &bad).await;
+    // From now on an attacker answers every batch it sees, at once: under
+    // its own id (the batch was not sent to it), under its own key naming
+    // the addressee in the payload, and with NaN and infinite fitness under
+    // the addressee's key.
+    let attacker = tokio::spawn(answer_every_batch(ep.clone()));
     let ok = tokio::task::block_in_place(|| wait_exit(&mut coord, Duration::from_secs(240)));
+    attacker.abort();
     assert!(ok, "the coordinator failed");
     stop_all(&mut workers);
     assert_eq!(summary(&out), want, "bad messages changed the run");

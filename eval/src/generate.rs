@@ -111,9 +111,12 @@ pub fn generate(kind: ArenaKind, seed: u64) -> World {
                 sealed(&name, objects, inside)
             }
             ArenaKind::Maze => World::from_objects(name.clone(), maze(&mut r)),
-            ArenaKind::Lamp => World::from_objects(name.clone(), with_lamp(&mut r, lamp_anywhere, 4..10)),
-            ArenaKind::OpenLamp => World::from_objects(name.clone(), with_lamp(&mut r, lamp_anywhere, 0..1)),
-            ArenaKind::Survival => World::from_objects(name.clone(), with_lamp(&mut r, lamp_near_corner, 8..13)),
+            ArenaKind::Lamp => World::from_objects(name.clone(), with_lamp(&mut r, lamp_anywhere, 4..10, &[])),
+            ArenaKind::OpenLamp => World::from_objects(name.clone(), with_lamp(&mut r, lamp_anywhere, 0..1, &[])),
+            ArenaKind::Survival => World::from_objects(
+                name.clone(),
+                with_lamp(&mut r, lamp_near_corner, 8..13, &SURVIVAL_STARTS),
+            ),
         };
         if acceptable(&world, if kind == ArenaKind::Corridor { 0.05 } else { 0.2 }) {
             return world;
@@ -134,7 +137,7 @@ pub fn survival_with_corner(corner: u8, seed: u64) -> World {
     let mut r = Pcg64Mcg::seed_from_u64(crate::splitmix(seed ^ 0x5u64.wrapping_mul(0x9e37_79b9) ^ corner as u64));
     let name = format!("survival-{seed}-corner{corner}");
     for _ in 0..MAX_DRAWS {
-        let objects = with_lamp(&mut r, |r| corner_spot(r, corner % 4), 8..13);
+        let objects = with_lamp(&mut r, |r| corner_spot(r, corner % 4), 8..13, &SURVIVAL_STARTS);
         let world = World::from_objects(name.clone(), objects);
         if acceptable(&world, 0.2) {
             return world;
@@ -371,12 +374,28 @@ fn corner_spot(r: &mut Pcg64Mcg, c: u8) -> (f64, f64) {
     }
 }
 
+/// Where the survival experiment may start the robot (the corner farthest
+/// from the lamp, 120 mm from both walls), kept clear in survival arenas.
+const SURVIVAL_STARTS: [(f64, f64, f64); 4] = [
+    (120.0, 120.0, 60.0),
+    (880.0, 120.0, 60.0),
+    (120.0, 880.0, 60.0),
+    (880.0, 880.0, 60.0),
+];
+
 /// A lamp (listed first, as KSim does) and a room around it whose
-/// obstacles keep 150 mm off it.
-fn with_lamp(r: &mut Pcg64Mcg, spot: impl Fn(&mut Pcg64Mcg) -> (f64, f64), n: std::ops::Range<u32>) -> Vec<Object> {
+/// obstacles keep 150 mm off it and off the `clear` discs.
+fn with_lamp(
+    r: &mut Pcg64Mcg,
+    spot: impl Fn(&mut Pcg64Mcg) -> (f64, f64),
+    n: std::ops::Range<u32>,
+    clear: &[(f64, f64, f64)],
+) -> Vec<Object> {
     let (x, y) = spot(r);
     let mut out = vec![obj(ObjectKind::LampOn, x, y, 0)];
-    out.extend(room_objects(r, n, &[(x, y, 150.0)]));
+    let mut keep = vec![(x, y, 150.0)];
+    keep.extend_from_slice(clear);
+    out.extend(room_objects(r, n, &keep));
     out
 }
 

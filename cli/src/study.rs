@@ -402,14 +402,12 @@ fn markdown(args: &Args, rows: &[Row], base: &Row, secs: f64) -> String {
     let _ = writeln!(s, "# cambrain study\n");
     let _ = writeln!(
         s,
-        "Run seeds {}; test arenas: {} of each of room, corridor, maze and {} lamp arenas (generated from seeds 0..{}, never drawn in training), {} trials of {} steps each from random start poses (Following Light at least {AWAY_FROM_LAMP_MM} mm from the lamp); survival: {} arenas x {} seeds, cap {} steps. {:.0} s in all.\n",
+        "Run seeds {}; test arenas (never drawn in training or validation): rooms, corridors and mazes from seeds 0..{} each, lamp arenas from seeds 0..{}; {} trials of {} steps in each from random start poses (Following Light at least {AWAY_FROM_LAMP_MM} mm from the lamp); survival: 3 arenas x {} seeds, cap {} steps. This invocation took {:.0} s (seeds already evolved in --out are measured, not evolved again).\n",
         args.seeds,
         args.arenas,
         3 * args.arenas,
-        3 * args.arenas,
         args.trials,
         args.steps,
-        3,
         args.survival_seeds,
         args.survival_steps,
         secs

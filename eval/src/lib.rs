@@ -266,26 +266,6 @@ pub struct Task {
 }
 
 impl Task {
-    /// A task in one world.
-    pub fn in_world(
-        world: World,
-        starts: StartPoses,
-        inputs: ModuleInputs,
-        fitness: Fitness,
-        steps: u32,
-        trials: u32,
-    ) -> Self {
-        Self {
-            worlds: vec![Arc::new(world)],
-            starts,
-            inputs,
-            fitness,
-            steps,
-            trials,
-            noise: true,
-        }
-    }
-
     /// The world trial `t` runs in.
     pub fn world_of(&self, t: u32) -> &World {
         &self.worlds[t as usize % self.worlds.len()]

@@ -53,7 +53,10 @@ pub fn ksim_worlds(test: &str) -> Option<PathBuf> {
         dir.display()
     );
     assert!(std::env::var("CAMBRAIN_REQUIRE_KSIM").as_deref() != Ok("1"), "{why}");
-    eprintln!("SKIPPED {test}: {why}");
+    // Straight to the process's stderr, past the test harness's capture, so
+    // the skip shows in a normal `cargo test`.
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr(), "SKIPPED {test}: {why}");
     None
 }
 

@@ -69,10 +69,11 @@ fn main() {
         }
     }
     let champ = &population[ga::ranking(&fitness)[0]];
-    let world = args
-        .get(4)
-        .cloned()
-        .unwrap_or_else(|| "../shared/ksim/worlds/chaos.world".into());
+    let world = args.get(4).cloned().unwrap_or_else(|| {
+        // The KSim 2.0 world files (README: where they come from).
+        let dir = std::env::var("CAMBRAIN_KSIM_WORLDS").unwrap_or_else(|_| "../shared/ksim/worlds".into());
+        format!("{dir}/chaos.world")
+    });
     let w = Arc::new(worldfile::load(std::path::Path::new(&world)).expect("world loads"));
     let test = Task {
         worlds: vec![w],

@@ -124,7 +124,9 @@ fn main() {
     }
     let champ = &pop[ga::ranking(&fitness)[0]];
     for world in ["chaos", "maze", "lamps"] {
-        let path = format!("../shared/ksim/worlds/{world}.world");
+        // The KSim 2.0 world files (README: where they come from).
+        let dir = std::env::var("CAMBRAIN_KSIM_WORLDS").unwrap_or_else(|_| "../shared/ksim/worlds".into());
+        let path = format!("{dir}/{world}.world");
         let w = worldfile::load(std::path::Path::new(&path)).expect("world loads");
         let t = Task {
             worlds: vec![Arc::new(w)],

@@ -140,6 +140,13 @@ pub struct Summary {
 pub struct Checkpoint {
     /// The experiment's name (checked on restore).
     pub experiment: String,
+    /// The run seed (checked on restore; absent in older checkpoints).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// SHA-256 of the experiment's settings as run, preset applied (checked
+    /// on restore; absent in older checkpoints).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settings: Option<String>,
     /// The run id.
     pub run: String,
     /// Current module, stage, generation.
@@ -178,6 +185,11 @@ pub struct Engine {
     task: Task,
 }
 
+/// SHA-256 of the experiment's settings (its spec as JSON), hex.
+fn settings_hash(exp: &Experiment) -> String {
+    hex(&Sha256::digest(serde_json::to_vec(&exp.spec).expect("specs serialise")))
+}
+
 fn hex(bytes: &[u8]) -> String {
     cambrain_protocol::hex_bytes(bytes)
 }
@@ -197,6 +209,8 @@ impl Engine {
         let mut e = Self {
             state: Checkpoint {
                 experiment: exp.spec.name.clone(),
+                seed: Some(exp.spec.seed),
+                settings: Some(settings_hash(&exp)),
                 run: run.to_string(),
                 module: 0,
                 stage: 0,
@@ -218,12 +232,27 @@ impl Engine {
         e
     }
 
-    /// Continues a run from `cp`.
+    /// Continues a run from `cp`, refusing one written by another
+    /// experiment, seed or set of settings.
     pub fn restore(exp: Experiment, cp: Checkpoint) -> Result<Self, String> {
         if cp.experiment != exp.spec.name {
             return Err(format!(
                 "the checkpoint is of experiment {:?}, not {:?}",
                 cp.experiment, exp.spec.name
+            ));
+        }
+        if let Some(seed) = cp.seed.filter(|&s| s != exp.spec.seed) {
+            return Err(format!(
+                "the checkpoint is of run seed {seed}, not {}: resume with --seed {seed}",
+                exp.spec.seed
+            ));
+        }
+        let now = settings_hash(&exp);
+        if let Some(was) = cp.settings.as_ref().filter(|h| **h != now) {
+            return Err(format!(
+                "the checkpoint was written with other settings (hash {}, now {}): resume with the same experiment file and --preset",
+                &was[..was.len().min(12)],
+                &now[..12]
             ));
         }
         let module = exp

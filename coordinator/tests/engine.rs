@@ -354,3 +354,24 @@ fn islands_and_generated_arenas_give_the_same_summary_for_1_and_3_evaluators_and
         );
     }
 }
+
+#[test]
+fn a_checkpoint_is_refused_under_another_seed_or_other_settings() {
+    let e = Engine::new(quick(5), "r");
+    let cp = e.checkpoint().clone();
+    let err = Engine::restore(quick(6), cp.clone()).unwrap_err();
+    assert!(
+        err.contains("seed 5") && err.contains("not 6") && err.contains("--seed 5"),
+        "{err}"
+    );
+    let mut other = quick(5);
+    other.spec.ga.population = 9;
+    let err = Engine::restore(other, cp.clone()).unwrap_err();
+    assert!(err.contains("other settings"), "{err}");
+    assert!(Engine::restore(quick(5), cp.clone()).is_ok());
+    // A checkpoint from before these fields existed still restores.
+    let mut old = cp;
+    old.seed = None;
+    old.settings = None;
+    assert!(Engine::restore(quick(6), old).is_ok());
+}

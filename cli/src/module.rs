@@ -22,8 +22,10 @@ pub enum ControllerKind {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum ModuleKind {
     /// Avoiding Obstacle.
+    #[value(alias = "avoid_obstacle")]
     AvoidObstacle,
     /// Following Light.
+    #[value(alias = "follow_light")]
     FollowLight,
 }
 

@@ -119,6 +119,12 @@ pub struct Worker {
     lie_by: Option<f64>,
 }
 
+/// A module name as files and keys spell it: `avoid-obstacle` and
+/// `avoid_obstacle` are the same module.
+fn module_name(s: &str) -> Result<String, String> {
+    Ok(s.replace('-', "_"))
+}
+
 pub fn cores() -> usize {
     std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
 }
@@ -592,7 +598,8 @@ pub enum Artifacts {
     /// Print a module's artifact (JSON): from a running coordinator with
     /// --connect, else the newest matching file under --out.
     Get {
-        /// The module, e.g. avoid_obstacle.
+        /// The module, e.g. avoid_obstacle (or avoid-obstacle).
+        #[arg(value_parser = module_name)]
         module: String,
         /// Only this run.
         #[arg(long)]

@@ -594,3 +594,36 @@ fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
         assert!(!v.candidates.is_empty());
     }
 }
+
+#[test]
+fn module_names_are_accepted_with_dashes_or_underscores() {
+    let world = cambrain_tests::workspace().join("worlds/lamp-centre.world");
+    let world = world.to_str().unwrap();
+    let mut seen = Vec::new();
+    for name in ["follow-light", "follow_light"] {
+        let v = ok_json(&[
+            "module",
+            "test",
+            "--controller",
+            "braitenberg",
+            "--module",
+            name,
+            "--world",
+            world,
+            "--trials",
+            "2",
+            "--steps",
+            "40",
+            "--json",
+        ]);
+        seen.push(v["fitness"].as_f64().unwrap());
+    }
+    assert_eq!(seen[0].to_bits(), seen[1].to_bits());
+    let dir = scratch("names");
+    for name in ["avoid-obstacle", "avoid_obstacle"] {
+        fails_with(
+            &["artifacts", "get", name, "--out", dir.to_str().unwrap()],
+            "no artifact of module \"avoid_obstacle\"",
+        );
+    }
+}

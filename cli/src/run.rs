@@ -290,6 +290,24 @@ async fn serve_on(
 }
 
 fn print_summary(out: &Path, summary: &cambrain_coordinator::engine::Summary) -> Result<()> {
+    // How each champion was chosen, from its artifact.
+    for (name, m) in &summary.modules {
+        let path = out
+            .join("artifacts")
+            .join(format!("{name}-{}.json", &m.champion_hash[..16]));
+        if let Ok(a) = cambrain_eval::artifact::Artifact::load(&path) {
+            if let Some(v) = &a.validation {
+                eprintln!(
+                    "{name}: champion chosen on validation, fitness {:.4} over {} trials in {} arenas (training {:.4}; {} candidates)",
+                    v.candidates[0].1,
+                    v.trials,
+                    v.worlds.len().min(v.trials as usize),
+                    v.candidates[0].0,
+                    v.candidates.len()
+                );
+            }
+        }
+    }
     println!("{}", out.join("summary.json").display());
     println!("{}", serde_json::to_string_pretty(summary)?);
     Ok(())

@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 
 mod bench;
 mod brain;
+mod experiment;
 mod module;
 mod run;
 mod study;
@@ -70,6 +71,9 @@ enum Command {
     Bench(bench::Args),
     /// Run the experiment for many run seeds and test every champion on unseen arenas.
     Study(study::Args),
+    /// Experiment files: check one without running it.
+    #[command(subcommand)]
+    Experiment(experiment::Command),
 }
 
 fn main() -> ExitCode {
@@ -93,6 +97,7 @@ fn main() -> ExitCode {
         Command::SurvivalStudy(a) => survive::study(a),
         Command::Bench(a) => bench::run(a),
         Command::Study(a) => study::run(a),
+        Command::Experiment(c) => experiment::run(c),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -612,6 +612,10 @@ pub enum Artifacts {
         /// Where runs write their output.
         #[arg(long, default_value = "out")]
         out: PathBuf,
+        /// One JSON object per artifact, a line each: module, run, seed,
+        /// file, stages, and the validation figures.
+        #[arg(long)]
+        json: bool,
     },
     /// Print a module's artifact (JSON): from a running coordinator with
     /// --connect, else the newest matching file under --out.
@@ -651,12 +655,25 @@ fn artifact_files(out: &Path) -> Vec<(PathBuf, cambrain_eval::artifact::Artifact
 
 pub fn artifacts(cmd: Artifacts) -> Result<()> {
     match cmd {
-        Artifacts::List { out } => {
+        Artifacts::List { out, json } => {
             let found = artifact_files(&out);
             if found.is_empty() {
                 eprintln!("no artifacts under {}/*/artifacts/", out.display());
             }
             for (path, a) in found {
+                if json {
+                    let v = serde_json::json!({
+                        "module": a.module,
+                        "run": a.run,
+                        "seed": a.seed,
+                        "file": path.display().to_string(),
+                        "hash": a.hash(),
+                        "stages": a.stages,
+                        "validation": a.validation,
+                    });
+                    println!("{v}");
+                    continue;
+                }
                 let stages: Vec<String> = a.stages.iter().map(|s| format!("{} {:.3}", s.stage, s.best)).collect();
                 println!(
                     "{:<16} run {:<20} {}  [{}]",

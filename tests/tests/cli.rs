@@ -627,3 +627,27 @@ fn module_names_are_accepted_with_dashes_or_underscores() {
         );
     }
 }
+
+#[test]
+fn experiment_check_prints_the_schedule_or_names_what_is_wrong() {
+    let shipped = cambrain_tests::workspace().join("experiments/paper.toml");
+    let out = run(&["experiment", "check", shipped.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for needle in [
+        "module avoid_obstacle",
+        "rooms, corridors and mazes",
+        "generated (lamp)",
+        "the file is valid",
+    ] {
+        assert!(text.contains(needle), "{needle:?} not in {text}");
+    }
+    let dir = scratch("check");
+    let bad = dir.join("bad.toml");
+    let good = std::fs::read_to_string(&shipped).unwrap();
+    std::fs::write(&bad, good.replace("count = 8, every = 5", "count = 0, every = 5")).unwrap();
+    fails_with(
+        &["experiment", "check", bad.to_str().unwrap()],
+        "module[1].stage[2].generate",
+    );
+}

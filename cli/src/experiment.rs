@@ -1,0 +1,66 @@
+//! `cambrain experiment check FILE`: reads an experiment the way a run
+//! would (world files, generated families, brain overrides) and says what it
+//! will do, or what is wrong and where, without running anything.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use cambrain_coordinator::experiment::{Arenas, Experiment};
+use clap::Subcommand;
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Check an experiment file and print its schedule.
+    ///
+    /// Example: cambrain experiment check experiments/paper.toml
+    Check {
+        /// The experiment file (TOML).
+        file: PathBuf,
+    },
+}
+
+pub fn run(cmd: Command) -> Result<()> {
+    let Command::Check { file } = cmd;
+    let e = Experiment::load(&file)?;
+    let g = &e.spec.ga;
+    println!(
+        "{}: experiment {:?}, seed {}; population {} in {} island(s), {} candidates validated",
+        file.display(),
+        e.spec.name,
+        e.spec.seed,
+        g.population,
+        g.islands.max(1),
+        g.validate_top.max(1)
+    );
+    let mut most = 0u64;
+    for m in &e.modules {
+        println!("module {} ({:?} space)", m.name, m.brain.dims);
+        for (k, s) in m.stages.iter().enumerate() {
+            let arenas = match &s.arenas {
+                Arenas::Files => s
+                    .task
+                    .worlds
+                    .iter()
+                    .map(|w| w.name.clone())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                Arenas::Generated(f) => {
+                    let kinds: Vec<&str> = f.kinds.iter().map(|k| k.name()).collect();
+                    format!(
+                        "{} generated ({}), new every {} generations",
+                        f.count,
+                        kinds.join(", "),
+                        f.every
+                    )
+                }
+            };
+            println!(
+                "  stage {k} {:?}: {} trials x {} steps in {arenas}; target {} (validated over {} trials), at most {} generations",
+                s.name, s.task.trials, s.task.steps, s.target, s.validation_trials, s.max_generations
+            );
+            most += s.max_generations as u64 * g.population as u64;
+        }
+    }
+    println!("at most {most} training evaluations (plus validation rounds); the file is valid");
+    Ok(())
+}

@@ -76,6 +76,9 @@ pub struct WorkerStats {
 
 type Cache = Arc<Mutex<HashMap<Hash, Arc<(BrainConfig, Task)>>>>;
 
+/// Tasks a worker keeps built at once.
+const MAX_CACHED_TASKS: usize = 8;
+
 /// Serves `opts.run` on `session` until `shutdown` resolves.
 pub async fn run(
     session: Session,
@@ -188,7 +191,14 @@ async fn fetch_task(
         if let Ok(sample) = reply.result() {
             let spec = TaskSpec::from_bytes(&sample.payload().to_bytes(), &hash)?;
             let built = Arc::new(spec.build()?);
-            cache.lock().expect("cache").insert(hash, built.clone());
+            let mut c = cache.lock().expect("cache");
+            // Generated arenas make a new task every few generations: keep
+            // the last few, not every task of the run (a dropped one is
+            // fetched again if a batch still names it).
+            if c.len() >= MAX_CACHED_TASKS {
+                c.clear();
+            }
+            c.insert(hash, built.clone());
             return Ok(built);
         }
     }

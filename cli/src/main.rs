@@ -12,6 +12,7 @@ mod bench;
 mod brain;
 mod experiment;
 mod module;
+mod report;
 mod run;
 mod study;
 mod survive;
@@ -71,6 +72,8 @@ enum Command {
     Bench(bench::Args),
     /// Run the experiment for many run seeds and test every champion on unseen arenas.
     Study(study::Args),
+    /// A run's report: report.html, fitness.png/svg, generations.csv, and the per-stage table.
+    Report(report::Args),
     /// Experiment files: check one without running it.
     #[command(subcommand)]
     Experiment(experiment::Command),
@@ -97,6 +100,7 @@ fn main() -> ExitCode {
         Command::SurvivalStudy(a) => survive::study(a),
         Command::Bench(a) => bench::run(a),
         Command::Study(a) => study::run(a),
+        Command::Report(a) => report::run(a),
         Command::Experiment(c) => experiment::run(c),
     };
     match result {

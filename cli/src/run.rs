@@ -213,7 +213,12 @@ fn progress_line(p: &Progress) -> String {
 pub struct ProgressView {
     bar: Option<indicatif::ProgressBar>,
     last: Option<Progress>,
+    /// The current stage's best training fitness, a value per generation.
+    stage_best: Vec<f64>,
 }
+
+/// Generations the bar's sparkline shows.
+const SPARK: usize = 30;
 
 impl ProgressView {
     pub fn new() -> Self {
@@ -221,19 +226,39 @@ impl ProgressView {
             let b = indicatif::ProgressBar::new(0);
             b.set_style(
                 indicatif::ProgressStyle::with_template(
-                    "{elapsed_precise} [{bar:30.cyan/blue}] {pos}/{len} generations  {msg}",
+                    "{elapsed_precise} [{bar:20.cyan/blue}] {pos}/{len} gens  {wide_msg}",
                 )
                 .expect("a valid template")
                 .progress_chars("=> "),
             );
             b
         });
-        ProgressView { bar, last: None }
+        ProgressView {
+            bar,
+            last: None,
+            stage_best: Vec::new(),
+        }
     }
 
     pub fn update(&mut self, p: &Progress) {
+        let same_stage = self
+            .last
+            .as_ref()
+            .is_some_and(|l| (l.module.as_str(), l.stage) == (p.module.as_str(), p.stage));
+        if !same_stage {
+            self.stage_best.clear();
+        }
+        if p.validation.is_none() {
+            self.stage_best.push(p.best);
+        }
         let Some(bar) = &self.bar else {
-            eprintln!("{}", progress_line(p));
+            self.last = Some(p.clone());
+            // Lines for logs: the stage's best so far as a sparkline at the end.
+            eprintln!(
+                "{}  {}",
+                progress_line(p),
+                cambrain_report::sparkline(&self.stage_best, SPARK)
+            );
             return;
         };
         // The last generation of each stage stays behind as a line.
@@ -245,9 +270,18 @@ impl ProgressView {
         self.last = Some(p.clone());
         bar.set_length(p.schedule_length.max(p.schedule_position) as u64);
         bar.set_position(p.schedule_position as u64);
+        // The sparkline early, so a narrow terminal cuts the stage name
+        // instead.
         bar.set_message(format!(
-            "{} stage {} ({}) gen {}  best {:.4}  {:.0} evals/s  {} workers",
-            p.module, p.stage, p.stage_name, p.generation, p.best, p.evaluations_per_s, p.workers
+            "{} stage {} gen {}  best {:.4} {}  {:.0} evals/s  {} workers  ({})",
+            p.module,
+            p.stage,
+            p.generation,
+            p.best,
+            cambrain_report::sparkline(&self.stage_best, SPARK),
+            p.evaluations_per_s,
+            p.workers,
+            p.stage_name
         ));
     }
 
@@ -443,6 +477,8 @@ pub fn run(args: Run) -> Result<()> {
         )?;
         crate::survive::print_summary_to(&mut std::io::stderr(), &s, &dir);
     }
+    // Last, so it links to the survival run's replay and figures.
+    crate::report::write_into(&out)?;
     Ok(())
 }
 
@@ -460,7 +496,9 @@ pub fn coordinator(args: Coordinator) -> Result<()> {
     let summary = runtime()?.block_on(coordinate_with(cfg, engine, opts, |p: &Progress| view.update(p)));
     view.finish();
     let summary = summary?;
-    print_summary(&out, &summary)
+    print_summary(&out, &summary)?;
+    crate::report::write_into(&out)?;
+    Ok(())
 }
 
 pub fn worker(args: Worker) -> Result<()> {

@@ -303,7 +303,11 @@ fn evolve(args: &Args, seed: u64, dir: &Path) -> Result<(Artifact, Artifact)> {
         let r = match adv {
             Advance::Generation(r) | Advance::Module(r, _) | Advance::Finished(r, _, _) => r,
         };
-        let _ = writeln!(log, "{}", serde_json::to_string(r).expect("reports serialise"));
+        let line = cambrain_protocol::report::Progress {
+            elapsed_s: Some(started.elapsed().as_secs_f64()),
+            ..cambrain_coordinator::service::progress_of(&e.checkpoint().run, e.experiment(), r)
+        };
+        let _ = writeln!(log, "{}", line.to_json());
         if let Advance::Module(_, a) | Advance::Finished(_, a, _) = adv {
             found.push((**a).clone());
         }
@@ -332,6 +336,7 @@ fn evolve(args: &Args, seed: u64, dir: &Path) -> Result<(Artifact, Artifact)> {
         started.elapsed().as_secs_f64(),
         s.evaluations
     );
+    crate::report::write_into(dir)?;
     crate::survive::find_modules(&artifacts)
 }
 

@@ -88,6 +88,15 @@ pub struct GenerationReport {
     pub best: f64,
     /// Mean fitness.
     pub mean: f64,
+    /// Worst fitness (absent in files from before it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst: Option<f64>,
+    /// Standard deviation of the fitness over the population.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub std: Option<f64>,
+    /// The stage's target fitness.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<f64>,
     /// Evaluations so far in the run.
     pub evaluations: u64,
     /// After a validation round: the best validation fitness of its
@@ -531,13 +540,18 @@ impl Engine {
 
     fn report(&self, fitness: &[f64], validation: Option<f64>) -> GenerationReport {
         let (m, st) = (self.state.module, self.state.stage);
+        let n = fitness.len() as f64;
+        let mean = fitness.iter().sum::<f64>() / n;
         GenerationReport {
             module: self.exp.modules[m].name.clone(),
             stage: st,
             stage_name: self.exp.modules[m].stages[st].name.clone(),
             generation: self.state.generation,
             best: fitness.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            mean: fitness.iter().sum::<f64>() / fitness.len() as f64,
+            mean,
+            worst: Some(fitness.iter().copied().fold(f64::INFINITY, f64::min)),
+            std: Some((fitness.iter().map(|f| (f - mean) * (f - mean)).sum::<f64>() / n).sqrt()),
+            target: Some(self.exp.modules[m].stages[st].target),
             evaluations: self.state.evaluations,
             validation,
         }

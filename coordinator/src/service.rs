@@ -108,6 +108,9 @@ struct State {
     latest: Progress,
     rejected: u64,
     clock: Instant,
+    /// Seconds the run had taken before this process took it over (from
+    /// the last line of `progress.jsonl`, on resume).
+    elapsed_before: f64,
 }
 
 impl State {
@@ -220,6 +223,7 @@ pub async fn serve(
         },
         rejected: 0,
         clock: Instant::now(),
+        elapsed_before: elapsed_so_far(&opts.out),
     };
     load_artifacts(&opts.out, &mut st.artifacts);
     st.begin_generation();
@@ -369,6 +373,19 @@ fn settle_check(st: &mut State, f: CheckFailure) {
     }
 }
 
+/// The elapsed time on the last line of `<out>/progress.jsonl` (0 without
+/// one): a resumed run's clock goes on from there.
+fn elapsed_so_far(out: &Path) -> f64 {
+    let Ok(text) = std::fs::read_to_string(out.join("progress.jsonl")) else {
+        return 0.0;
+    };
+    text.lines()
+        .rev()
+        .find_map(|l| serde_json::from_str::<Progress>(l).ok())
+        .and_then(|p| p.elapsed_s)
+        .unwrap_or(0.0)
+}
+
 fn load_artifacts(out: &Path, into: &mut BTreeMap<String, String>) {
     let Ok(dir) = std::fs::read_dir(out.join("artifacts")) else {
         return;
@@ -418,28 +435,12 @@ async fn finish_generation(
         "generation closed"
     );
     st.latest = Progress {
-        run: opts.run.clone(),
-        module: report.module.clone(),
-        stage: report.stage as u32,
-        stage_name: report.stage_name.clone(),
-        generation: report.generation,
-        best: report.best,
-        mean: report.mean,
-        evaluations: report.evaluations,
         evaluations_per_s: n / secs,
         workers: st.alive.iter().filter(|w| !st.dispatch.excluded().contains(*w)).count() as u32,
         spot_check_failures: st.dispatch.checks_failed as u32,
-        schedule_position: schedule_position(st.engine.experiment(), &report),
-        schedule_length: st
-            .engine
-            .experiment()
-            .modules
-            .iter()
-            .flat_map(|m| &m.stages)
-            .map(|s| s.max_generations)
-            .sum(),
         rejected_messages: st.rejected + st.dispatch.rejected,
-        validation: report.validation,
+        elapsed_s: Some(st.elapsed_before + st.clock.elapsed().as_secs_f64()),
+        ..progress_of(&opts.run, st.engine.experiment(), &report)
     };
     let line = st.latest.to_json();
     let _ = session
@@ -464,6 +465,37 @@ async fn finish_generation(
     }
     st.begin_generation();
     Ok(None)
+}
+
+/// The progress line of a generation's report: what the report and the
+/// experiment say (the rates, worker counts and time are left at zero).
+pub fn progress_of(
+    run: &str,
+    exp: &crate::experiment::Experiment,
+    report: &crate::engine::GenerationReport,
+) -> Progress {
+    Progress {
+        run: run.to_string(),
+        module: report.module.clone(),
+        stage: report.stage as u32,
+        stage_name: report.stage_name.clone(),
+        generation: report.generation,
+        best: report.best,
+        mean: report.mean,
+        worst: report.worst,
+        std: report.std,
+        target: report.target,
+        evaluations: report.evaluations,
+        schedule_position: schedule_position(exp, report),
+        schedule_length: exp
+            .modules
+            .iter()
+            .flat_map(|m| &m.stages)
+            .map(|s| s.max_generations)
+            .sum(),
+        validation: report.validation,
+        ..Progress::default()
+    }
 }
 
 /// Generation caps of the stages before `r`'s, plus `r`'s generation + 1.

@@ -3,8 +3,11 @@
 use serde::{Deserialize, Serialize};
 
 /// One generation's progress, put on `cambrain/<run>/progress` and kept as
-/// the latest status snapshot.
+/// the latest status snapshot. Missing fields read as their defaults, so
+/// older `progress.jsonl` files (and the bare generation reports that
+/// `cambrain study` wrote before 2026-12-15) still load.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct Progress {
     /// The run.
     pub run: String,
@@ -20,6 +23,19 @@ pub struct Progress {
     pub best: f64,
     /// Mean fitness of the generation.
     pub mean: f64,
+    /// Worst fitness of the generation (absent in older files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst: Option<f64>,
+    /// Standard deviation of the generation's fitness (absent in older files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub std: Option<f64>,
+    /// The stage's target fitness (absent in older files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<f64>,
+    /// Seconds since the run started, over every process that worked on it
+    /// (absent in older files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub elapsed_s: Option<f64>,
     /// Evaluations so far in the run.
     pub evaluations: u64,
     /// Evaluations per second over the last generation.

@@ -651,3 +651,165 @@ fn experiment_check_prints_the_schedule_or_names_what_is_wrong() {
         "module[1].stage[2].generate",
     );
 }
+
+/// Per stage of each module, from `progress.jsonl` alone: generations run,
+/// the last training line's best and mean, the last validation figure.
+fn stages_of(progress: &str) -> Vec<(String, u64, u64, f64, f64, Option<f64>)> {
+    let mut rows: Vec<(String, u64, u64, f64, f64, Option<f64>)> = Vec::new();
+    let mut seen = std::collections::BTreeSet::new();
+    for l in progress.lines() {
+        let v: Value = serde_json::from_str(l).unwrap();
+        let (m, s, g) = (
+            v["module"].as_str().unwrap().to_string(),
+            v["stage"].as_u64().unwrap(),
+            v["generation"].as_u64().unwrap(),
+        );
+        if rows.last().map_or(true, |r| (r.0.as_str(), r.1) != (m.as_str(), s)) {
+            rows.push((m.clone(), s, 0, 0.0, 0.0, None));
+        }
+        let r = rows.last_mut().unwrap();
+        match v["validation"].as_f64() {
+            Some(x) => r.5 = Some(x),
+            None => {
+                if seen.insert((m, s, g)) {
+                    r.2 += 1;
+                }
+                r.3 = v["best"].as_f64().unwrap();
+                r.4 = v["mean"].as_f64().unwrap();
+            }
+        }
+    }
+    rows
+}
+
+#[test]
+fn a_run_writes_its_report_and_the_page_draws_the_runs_own_numbers() {
+    let dir = scratch("report");
+    let out = dir.join("out");
+    let o = run(&[
+        "run",
+        "--preset",
+        "quick",
+        "--workers",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let progress = std::fs::read_to_string(out.join("progress.jsonl")).unwrap();
+    let lines: Vec<Value> = progress.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    // Progress lines carry worst, spread and time.
+    let mut t = 0.0;
+    for v in &lines {
+        let (best, mean, worst) = (
+            v["best"].as_f64().unwrap(),
+            v["mean"].as_f64().unwrap(),
+            v["worst"].as_f64().unwrap(),
+        );
+        assert!(worst <= mean && mean <= best, "{v}");
+        assert!(v["std"].as_f64().unwrap() >= 0.0, "{v}");
+        assert!(v["target"].as_f64().is_some(), "{v}");
+        let e = v["elapsed_s"].as_f64().unwrap();
+        assert!(e >= t, "time goes forward: {v}");
+        t = e;
+    }
+    // The files.
+    let csv = std::fs::read_to_string(out.join("generations.csv")).unwrap();
+    assert_eq!(csv.lines().count(), lines.len() + 1, "a row per progress line");
+    assert!(csv.starts_with("module,stage,stage_name,generation,round,best,mean,worst,std,"));
+    let png = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(out.join("fitness.png")).unwrap(),
+    ));
+    assert!(png.read_info().unwrap().info().width >= 600);
+    let svg = std::fs::read_to_string(out.join("fitness.svg")).unwrap();
+    assert!(svg.contains("avoid_obstacle: fitness per generation") && svg.contains("follow_light"));
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        page.contains("survival/replay.html"),
+        "the report links to the survival replay"
+    );
+    // `cambrain report` rebuilds them and prints the same per-stage numbers
+    // as progress.jsonl.
+    std::fs::remove_file(out.join("report.html")).unwrap();
+    let want = stages_of(&progress);
+    assert_eq!(want.len(), 6, "three stages per module");
+    let r = run(&["report", out.to_str().unwrap(), "--json"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(out.join("report.html").is_file(), "report.html rebuilt");
+    let got: Vec<Value> = String::from_utf8_lossy(&r.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(got.len(), want.len());
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!(g["module"], w.0.as_str());
+        assert_eq!(g["stage"].as_u64(), Some(w.1));
+        assert_eq!(g["generations"].as_u64(), Some(w.2), "{g}");
+        assert_eq!(g["best"].as_f64(), Some(w.3), "{g}");
+        assert_eq!(g["mean"].as_f64(), Some(w.4), "{g}");
+        assert_eq!(g["validation"].as_f64(), w.5, "{g}");
+    }
+    let text = run(&["report", out.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&text.stdout).into_owned();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert_eq!(rows.len(), want.len(), "{text}");
+    for (row, w) in rows.iter().zip(&want) {
+        let cells: Vec<&str> = row.split_whitespace().collect();
+        assert_eq!(cells[0], w.0, "{row}");
+        assert_eq!(cells[1], w.1.to_string(), "{row}");
+        assert!(row.contains(&format!(" {}  ", w.2)), "generations {} in {row}", w.2);
+        assert!(row.contains(&format!("{:.4}", w.3)), "best {} in {row}", w.3);
+        if let Some(v) = w.5 {
+            assert!(row.contains(&format!("{v:.4}")), "validation {v} in {row}");
+        }
+    }
+    // The page in a real browser: curves drawn from the run's numbers.
+    let Some(dom) = dump_dom(&format!("file://{}", out.join("report.html").display())) else {
+        return;
+    };
+    let modules: Vec<String> = want.iter().map(|w| w.0.clone()).fold(Vec::new(), |mut v, m| {
+        if !v.contains(&m) {
+            v.push(m);
+        }
+        v
+    });
+    assert_eq!(attr(&dom, "status", "data-modules"), modules.join(","));
+    let points: Vec<u64> = modules
+        .iter()
+        .map(|m| want.iter().filter(|w| &w.0 == m).map(|w| w.2).sum())
+        .collect();
+    let joined = |v: &[u64]| v.iter().map(u64::to_string).collect::<Vec<_>>().join(",");
+    assert_eq!(attr(&dom, "status", "data-points"), joined(&points));
+    assert_eq!(
+        attr(&dom, "status", "data-hit"),
+        joined(&points),
+        "every best point lies on the drawn best line"
+    );
+    let best: Vec<f64> = attr(&dom, "status", "data-best")
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    for (m, b) in modules.iter().zip(&best) {
+        let max = lines
+            .iter()
+            .filter(|v| v["module"] == m.as_str() && v["validation"].is_null())
+            .map(|v| v["best"].as_f64().unwrap())
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(*b, max, "{m}");
+    }
+    let drawn: u64 = attr(&dom, "status", "data-drawn").parse().unwrap();
+    assert!(drawn > 20_000, "the fitness canvases are drawn ({drawn} pixels)");
+    // Each champion's network as grown from its artifact.
+    let mut neurons = Vec::new();
+    for m in &modules {
+        let f = std::fs::read_dir(out.join("artifacts"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .find(|p| p.file_name().unwrap().to_string_lossy().starts_with(m.as_str()))
+            .unwrap();
+        let a = cambrain_eval::artifact::Artifact::load(&f).unwrap();
+        let g = cambrain_brain::io::grow_for(&a.brain, &a.chromosome().unwrap(), a.inputs.count()).unwrap();
+        neurons.push(g.counts()[1] as u64);
+    }
+    assert_eq!(attr(&dom, "status", "data-neurons"), joined(&neurons));
+}

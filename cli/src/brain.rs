@@ -11,6 +11,9 @@ use serde_json::json;
 pub enum Command {
     /// Grow a chromosome given as CodiCA bytes (one byte per cell, index
     /// x + X*(y + Y*z)) with no input or output cells, and print every cell.
+    #[command(
+        after_help = "Examples:\n  cambrain brain grow --dims 12,12,1 --codi-bytes chromosome.bin\n  cambrain brain grow --dims 8,8,4 --codi-bytes chromosome.bin --json"
+    )]
     Grow {
         /// Space size X,Y,Z in cells (Z = 1 for 2-D).
         #[arg(long, value_parser = parse_dims)]

@@ -11,8 +11,7 @@ use clap::Subcommand;
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Check an experiment file and print its schedule.
-    ///
-    /// Example: cambrain experiment check experiments/paper.toml
+    #[command(after_help = "Examples:\n  cambrain experiment check experiments/paper.toml")]
     Check {
         /// The experiment file (TOML).
         file: PathBuf,

@@ -33,6 +33,9 @@ pub enum ModuleKind {
 pub enum Command {
     /// Run a module alone in a world from random start poses and report its
     /// collision rate, mean speed, and how often and how fast it reaches a lamp.
+    #[command(
+        after_help = "Examples:\n  cambrain module test out/paper-2001/artifacts/avoid_obstacle-7aa54ff413dc9cd6.json --world maze.world --trials 20\n  cambrain module test --controller braitenberg --module follow-light --world worlds/lamp-centre.world --json"
+    )]
     Test {
         /// The module's artifact (a JSON file under a run's artifacts/ folder).
         artifact: Option<PathBuf>,

@@ -7,7 +7,6 @@ use clap::Args as ClapArgs;
 
 /// `cambrain report`.
 #[derive(ClapArgs, Debug)]
-#[command(after_help = "Examples:\n  cambrain report out/paper-2001\n  cambrain report out/paper-2001 --json")]
 pub struct Args {
     /// A run's output folder (holding progress.jsonl); works while the run
     /// is still going.

@@ -67,7 +67,7 @@ pub struct Run {
     #[arg(long)]
     workers: Option<usize>,
     /// Where the embedded router listens (default: a free loopback TCP port).
-    #[arg(long)]
+    #[arg(long, value_parser = endpoint)]
     listen: Option<String>,
     /// Skip the survival experiment at the end (by default the evolved
     /// modules run it in the survival arena, into <out>/survival/).
@@ -82,11 +82,11 @@ pub struct Coordinator {
     run: RunArgs,
     /// Where to listen, zenoh endpoint syntax (e.g. tcp/0.0.0.0:7447 to accept
     /// workers from other machines).
-    #[arg(short, long, default_value = "tcp/127.0.0.1:7447")]
+    #[arg(short, long, default_value = "tcp/127.0.0.1:7447", value_parser = endpoint)]
     listen: Vec<String>,
     /// Also connect to these routers (zenoh endpoints), e.g. a zenohd that
     /// links sites.
-    #[arg(short = 'e', long)]
+    #[arg(short = 'e', long, value_parser = endpoint)]
     connect: Vec<String>,
     /// A zenoh configuration file (JSON5) to start from; --listen and
     /// --connect are applied on top. Without one, multicast scouting is off.
@@ -98,7 +98,7 @@ pub struct Coordinator {
 #[derive(ClapArgs, Debug)]
 pub struct Worker {
     /// The coordinator's (or a router's) endpoint, e.g. tcp/10.0.0.5:7447.
-    #[arg(short = 'e', long)]
+    #[arg(short = 'e', long, value_parser = endpoint)]
     connect: Vec<String>,
     /// A zenoh configuration file (JSON5) to start from; --connect is
     /// applied on top. Without one, multicast scouting is off.
@@ -119,6 +119,95 @@ pub struct Worker {
     lie_by: Option<f64>,
 }
 
+/// A zenoh endpoint as the flags take it: `PROTOCOL/ADDRESS`, e.g.
+/// `tcp/10.0.0.5:7447` (zenoh checks the rest when it opens the link).
+fn endpoint(s: &str) -> Result<String, String> {
+    match s.split_once('/') {
+        Some((proto, addr))
+            if !proto.is_empty()
+                && !addr.is_empty()
+                && proto.chars().all(|c| c.is_ascii_alphanumeric() || c == '-') =>
+        {
+            Ok(s.to_string())
+        }
+        _ => Err(format!(
+            "{s:?} is not a zenoh endpoint: write PROTOCOL/ADDRESS, e.g. tcp/10.0.0.5:7447 or tcp/0.0.0.0:7447"
+        )),
+    }
+}
+
+/// A zenoh error as people read it: without the source file locations
+/// zenoh appends (` at /path/to/file.rs:61.`).
+pub fn zenoh_message(e: &dyn std::fmt::Display) -> String {
+    let mut s = e.to_string();
+    while let Some(at) = s.find(" at /") {
+        let rest = &s[at..];
+        let Some(rs) = rest.find(".rs:") else { break };
+        let digits = rest[rs + 4..].chars().take_while(char::is_ascii_digit).count();
+        let mut end = at + rs + 4 + digits;
+        if s[end..].starts_with('.') {
+            end += 1;
+        }
+        s.replace_range(at..end, "");
+    }
+    s
+}
+
+/// Why a router session could not open on `listen`, and what to try.
+fn listen_error(listen: &[String], e: &dyn std::fmt::Display) -> anyhow::Error {
+    let msg = zenoh_message(e);
+    let hint = if msg.contains("in use") {
+        "another process listens there (a coordinator still running?): stop it, or choose another port with --listen"
+    } else if msg.contains("assign requested address") || msg.contains("Cannot assign") {
+        "that address is not one of this machine's: use tcp/0.0.0.0:PORT for every interface, or one of `ip -br addr`"
+    } else {
+        "check the endpoint (tcp/HOST:PORT) and, with --config, the file's listen section"
+    };
+    anyhow::anyhow!("cannot listen on {}: {msg}\n  try: {hint}", listen.join(", "))
+}
+
+/// Opens a client session to `connect`, saying every 5 s while nothing
+/// answers, and giving up after `limit` (if one is given) with what to try.
+async fn open_client(
+    cfg: zenoh::Config,
+    connect: &[String],
+    role: &str,
+    limit: Option<std::time::Duration>,
+) -> Result<zenoh::Session> {
+    let started = std::time::Instant::now();
+    // Its own task: opening can hold its thread while it retries.
+    let mut open = tokio::spawn(async move { zenoh::open(cfg).await });
+    let mut tick = tokio::time::interval(std::time::Duration::from_secs(5));
+    tick.tick().await;
+    let at = if connect.is_empty() {
+        "the endpoints of the --config file".to_string()
+    } else {
+        connect.join(", ")
+    };
+    loop {
+        tokio::select! {
+            s = &mut open => {
+                let s = s.context("the session's task failed")?;
+                return s.map_err(|e| anyhow::anyhow!(
+                    "{role}: connecting to {at}: {}\n  try: check the endpoint (tcp/HOST:PORT), and that the coordinator or router runs there",
+                    zenoh_message(&e)
+                ));
+            }
+            _ = tick.tick() => {
+                let waited = started.elapsed();
+                if limit.is_some_and(|l| waited >= l) {
+                    open.abort();
+                    bail!(
+                        "{role}: nothing answered at {at} within {:.0} s\n  try: is a coordinator (or router) running there? check the host and port, and that a firewall lets TCP through to it",
+                        waited.as_secs_f64()
+                    );
+                }
+                eprintln!("{role}: waiting for {at} ({:.0} s so far; nothing answers yet: is the coordinator running?)", waited.as_secs_f64());
+            }
+        }
+    }
+}
+
 /// A module name as files and keys spell it: `avoid-obstacle` and
 /// `avoid_obstacle` are the same module.
 fn module_name(s: &str) -> Result<String, String> {
@@ -127,6 +216,16 @@ fn module_name(s: &str) -> Result<String, String> {
 
 pub fn cores() -> usize {
     std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+}
+
+/// Runs `f` on a fresh runtime, then leaves at most a second for its
+/// tasks to stop: a zenoh session still trying to connect can hold a
+/// thread, and waiting for it would keep an error from being printed.
+fn block_on<T>(f: impl std::future::Future<Output = Result<T>>) -> Result<T> {
+    let rt = runtime()?;
+    let out = rt.block_on(f);
+    rt.shutdown_timeout(std::time::Duration::from_secs(1));
+    out
 }
 
 fn runtime() -> Result<tokio::runtime::Runtime> {
@@ -306,9 +405,12 @@ async fn coordinate_with(
     opts: ServiceOptions,
     on_progress: impl FnMut(&Progress),
 ) -> Result<cambrain_coordinator::engine::Summary> {
-    let session = zenoh::open(cfg)
-        .await
-        .map_err(|e| anyhow::anyhow!("opening the router session: {e}"))?;
+    let listen: Vec<String> = cfg
+        .get_json("listen/endpoints")
+        .ok()
+        .and_then(|j| serde_json::from_str(&j).ok())
+        .unwrap_or_default();
+    let session = zenoh::open(cfg).await.map_err(|e| listen_error(&listen, &e))?;
     serve_on(session, engine, opts, on_progress).await
 }
 
@@ -363,7 +465,7 @@ pub fn in_process(
         // The router first, so the workers connect at their first attempt.
         let router = zenoh::open(service::router_config(std::slice::from_ref(&listen))?)
             .await
-            .map_err(|e| anyhow::anyhow!("opening the router session on {listen}: {e}"))?;
+            .map_err(|e| listen_error(std::slice::from_ref(&listen), &e))?;
         let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
         let mut workers = Vec::new();
         for k in 0..n {
@@ -429,7 +531,7 @@ pub fn coordinator_only(
     opts: ServiceOptions,
     on_progress: impl FnMut(&Progress),
 ) -> Result<cambrain_coordinator::engine::Summary> {
-    runtime()?.block_on(coordinate_with(
+    block_on(coordinate_with(
         service::router_config(&[listen])?,
         engine,
         opts,
@@ -493,7 +595,7 @@ pub fn coordinator(args: Coordinator) -> Result<()> {
     let out = opts.out.clone();
     let cfg = service::router_config_from(args.config.as_deref(), &args.listen, &args.connect)?;
     let mut view = ProgressView::new();
-    let summary = runtime()?.block_on(coordinate_with(cfg, engine, opts, |p: &Progress| view.update(p)));
+    let summary = block_on(coordinate_with(cfg, engine, opts, |p: &Progress| view.update(p)));
     view.finish();
     let summary = summary?;
     print_summary(&out, &summary)?;
@@ -507,13 +609,9 @@ pub fn worker(args: Worker) -> Result<()> {
     }
     let threads = args.threads.unwrap_or_else(cores).max(1);
     let id = args.id.unwrap_or_else(|| format!("worker-{}", std::process::id()));
-    runtime()?.block_on(async move {
-        let session = zenoh::open(cambrain_worker::client_config_from(
-            args.config.as_deref(),
-            &args.connect,
-        )?)
-        .await
-        .map_err(|e| anyhow::anyhow!("connecting to {:?}: {e}", args.connect))?;
+    block_on(async move {
+        let cfg = cambrain_worker::client_config_from(args.config.as_deref(), &args.connect)?;
+        let session = open_client(cfg, &args.connect, &format!("worker {id}"), None).await?;
         let run = match args.run {
             Some(r) => r,
             None => find_run(&session).await?,
@@ -542,14 +640,16 @@ pub fn worker(args: Worker) -> Result<()> {
     })
 }
 
-/// Waits for a coordinator's liveliness token and returns its run id.
+/// Waits for a coordinator's liveliness token and returns its run id,
+/// saying every 5 s that it is still waiting.
 async fn find_run(session: &zenoh::Session) -> Result<String> {
-    loop {
+    let started = std::time::Instant::now();
+    for attempt in 1u64.. {
         let replies = session
             .liveliness()
             .get("cambrain/*/coordinator")
             .await
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+            .map_err(|e| anyhow::anyhow!("{}", zenoh_message(&e)))?;
         while let Ok(reply) = replies.recv_async().await {
             if let Ok(sample) = reply.result() {
                 if let Some(run) = sample.key_expr().as_str().split('/').nth(1) {
@@ -557,15 +657,22 @@ async fn find_run(session: &zenoh::Session) -> Result<String> {
                 }
             }
         }
+        if attempt % 10 == 0 {
+            eprintln!(
+                "connected, waiting for a coordinator to start a run ({:.0} s so far)",
+                started.elapsed().as_secs_f64()
+            );
+        }
         tokio::time::sleep(std::time::Duration::from_millis(500)).await;
     }
+    unreachable!("the loop only ends by returning")
 }
 
 /// `cambrain status` and `cambrain watch`: a running coordinator's progress.
 #[derive(ClapArgs, Debug)]
 pub struct Observe {
     /// The coordinator's (or a router's) endpoint [default: tcp/127.0.0.1:7447].
-    #[arg(short = 'e', long)]
+    #[arg(short = 'e', long, value_parser = endpoint)]
     connect: Vec<String>,
     /// A zenoh configuration file (JSON5) to start from.
     #[arg(short, long)]
@@ -581,21 +688,25 @@ async fn observer(args: &Observe) -> Result<(zenoh::Session, String)> {
     } else {
         args.connect.clone()
     };
-    let session = zenoh::open(cambrain_worker::client_config_from(args.config.as_deref(), &connect)?)
-        .await
-        .map_err(|e| anyhow::anyhow!("connecting to {connect:?}: {e}"))?;
+    let cfg = cambrain_worker::client_config_from(args.config.as_deref(), &connect)?;
+    let session = open_client(cfg, &connect, "observer", Some(std::time::Duration::from_secs(10))).await?;
     let run = match &args.run {
         Some(r) => r.clone(),
         None => tokio::time::timeout(std::time::Duration::from_secs(10), find_run(&session))
             .await
-            .map_err(|_| anyhow::anyhow!("no coordinator found at {connect:?} within 10 s"))??,
+            .map_err(|_| {
+                anyhow::anyhow!(
+                    "connected to {}, but no coordinator has a run there within 10 s\n  try: start one (cambrain coordinator), or name the run with --run ID",
+                    connect.join(", ")
+                )
+            })??,
     };
     Ok((session, run))
 }
 
 /// Prints the latest progress snapshot of a running coordinator as JSON.
 pub fn status(args: Observe) -> Result<()> {
-    runtime()?.block_on(async move {
+    block_on(async move {
         let (session, run) = observer(&args).await?;
         let replies = session
             .get(cambrain_protocol::keys::status(&run))
@@ -616,7 +727,7 @@ pub fn status(args: Observe) -> Result<()> {
 /// Follows a running coordinator's progress, a line per generation, until
 /// interrupted.
 pub fn watch(args: Observe) -> Result<()> {
-    runtime()?.block_on(async move {
+    block_on(async move {
         let (session, run) = observer(&args).await?;
         let sub = session
             .declare_subscriber(cambrain_protocol::keys::progress(&run))
@@ -646,6 +757,7 @@ pub fn watch(args: Observe) -> Result<()> {
 #[derive(clap::Subcommand, Debug)]
 pub enum Artifacts {
     /// List the artifacts under the output folders (`out/*/artifacts/`).
+    #[command(after_help = "Examples:\n  cambrain artifacts list\n  cambrain artifacts list --out out --json")]
     List {
         /// Where runs write their output.
         #[arg(long, default_value = "out")]
@@ -657,6 +769,9 @@ pub enum Artifacts {
     },
     /// Print a module's artifact (JSON): from a running coordinator with
     /// --connect, else the newest matching file under --out.
+    #[command(
+        after_help = "Examples:\n  cambrain artifacts get avoid-obstacle\n  cambrain artifacts get follow_light --run paper-2001\n  cambrain artifacts get follow_light --connect tcp/10.0.0.5:7447"
+    )]
     Get {
         /// The module, e.g. avoid_obstacle (or avoid-obstacle).
         #[arg(value_parser = module_name)]
@@ -668,7 +783,7 @@ pub enum Artifacts {
         #[arg(long, default_value = "out")]
         out: PathBuf,
         /// Ask the coordinator at this endpoint instead of reading files.
-        #[arg(short = 'e', long)]
+        #[arg(short = 'e', long, value_parser = endpoint)]
         connect: Vec<String>,
     },
 }
@@ -725,7 +840,7 @@ pub fn artifacts(cmd: Artifacts) -> Result<()> {
         }
         Artifacts::Get {
             module, run, connect, ..
-        } if !connect.is_empty() => runtime()?.block_on(async move {
+        } if !connect.is_empty() => block_on(async move {
             let (session, run) = observer(&Observe {
                 connect,
                 run,

@@ -14,6 +14,9 @@ use rand_pcg::Pcg64Mcg;
 pub enum Command {
     /// Load a KSim .world file, print the 8 IR and 8 light readings at a pose,
     /// and optionally render it.
+    #[command(
+        after_help = "Examples:\n  cambrain world show worlds/lamp-centre.world\n  cambrain world show worlds/lamp-centre.world --pose 500,500,90 --png lamp.png --json"
+    )]
     Show {
         /// The .world file.
         file: PathBuf,
@@ -47,6 +50,9 @@ pub enum Command {
     /// The same kind and seed always give the same file. Training and
     /// validation draw seeds with the top bit set; use small seeds (below
     /// 2^63) for test arenas, and no run will ever have trained on them.
+    #[command(
+        after_help = "Examples:\n  cambrain world generate --kind maze --seed 3 --out maze.world --png maze.png\n  cambrain world generate --kind lamp --seed 12 --out lamp12.world"
+    )]
     Generate {
         /// What kind of arena: room (cluttered), corridor (with turns),
         /// maze, lamp (a lamp anywhere, corners and walls included),

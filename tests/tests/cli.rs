@@ -813,3 +813,69 @@ fn a_run_writes_its_report_and_the_page_draws_the_runs_own_numbers() {
     }
     assert_eq!(attr(&dom, "status", "data-neurons"), joined(&neurons));
 }
+
+#[test]
+fn zenoh_errors_name_the_endpoint_and_what_to_try() {
+    let dir = scratch("zenoh-errors");
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let busy = format!("tcp/127.0.0.1:{}", taken.local_addr().unwrap().port());
+    let out = dir.join("o");
+    let args = [
+        "coordinator",
+        "--listen",
+        &busy,
+        "--preset",
+        "quick",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    fails_with(&args, &format!("cannot listen on {busy}"));
+    let err = String::from_utf8_lossy(&run(&args).stderr).into_owned();
+    assert!(err.contains("try: another process listens there"), "{err}");
+    assert!(!err.contains(".rs:"), "no source locations in what users read: {err}");
+    // Nothing listens here: the observer gives up and says so.
+    let closed = {
+        let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        format!("tcp/127.0.0.1:{}", l.local_addr().unwrap().port())
+    };
+    fails_with(
+        &["status", "--connect", &closed],
+        &format!("nothing answered at {closed}"),
+    );
+    fails_with(
+        &["worker", "--connect", "10.0.0.5:7447"],
+        "not a zenoh endpoint: write PROTOCOL/ADDRESS",
+    );
+    drop(taken);
+}
+
+#[test]
+fn a_reader_that_stops_early_gets_no_panic() {
+    // `cambrain brain grow ... | head -c 10`: the pipe closes early.
+    let dir = scratch("broken-pipe");
+    let bytes: Vec<u8> = (0..64 * 64 * 32u32)
+        .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
+        .collect();
+    let file = dir.join("c.bin");
+    std::fs::write(&file, bytes).unwrap();
+    let mut child = Command::new(cambrain_bin())
+        .args([
+            "brain",
+            "grow",
+            "--dims",
+            "64,64,32",
+            "--codi-bytes",
+            file.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 10];
+    std::io::Read::read_exact(child.stdout.as_mut().unwrap(), &mut first).unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(out.status.code(), Some(141), "the exit status of a broken pipe");
+}

@@ -272,6 +272,13 @@ fn prepare(args: &RunArgs) -> Result<(Engine, ServiceOptions)> {
     let cp = service::checkpoint_path(&out);
     let engine = if args.resume {
         let cp = service::read_checkpoint(&out)?;
+        if cp.run != run {
+            bail!(
+                "{} holds a checkpoint of run {}, and these flags make run {run}: resume with the --seed and --preset it was started with",
+                out.display(),
+                cp.run
+            );
+        }
         Engine::restore(exp, cp)
             .map_err(anyhow::Error::msg)
             .context("resuming")?

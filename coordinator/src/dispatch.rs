@@ -140,8 +140,13 @@ pub struct Dispatch {
     next_id: u64,
     /// The first batch id of the current generation.
     first_id: u64,
-    /// Results dropped as duplicates, unknown or malformed, over the run.
-    pub rejected: u64,
+    /// Results refused over the run, by reason (`not_sent`, `non_finite`,
+    /// `wrong_genomes`, `unknown_batch`, `excluded_worker`): input that was
+    /// wrong, not the late copies a healthy run makes.
+    pub rejected: BTreeMap<&'static str, u64>,
+    /// Late copies of batches already done, from workers they were sent to
+    /// (a batch goes to a second worker when the first is slow): normal.
+    pub duplicates: u64,
     /// Which worker's result was accepted for each done batch.
     accepted_from: BTreeMap<u64, String>,
     /// Every worker each batch or check of this generation was sent to: a
@@ -165,6 +170,27 @@ impl Dispatch {
             params,
             ..Self::default()
         }
+    }
+
+    /// As [`Dispatch::new`], its batch ids starting at `first`: a resumed
+    /// coordinator starts above every id an earlier process used, so a
+    /// straggler of that process cannot pass for one of its batches.
+    pub fn starting_at(params: DispatchParams, first: u64) -> Self {
+        Self {
+            params,
+            next_id: first,
+            first_id: first,
+            ..Self::default()
+        }
+    }
+
+    /// Results refused over the run, all reasons together.
+    pub fn rejected_total(&self) -> u64 {
+        self.rejected.values().sum()
+    }
+
+    fn reject(&mut self, reason: &'static str) {
+        *self.rejected.entry(reason).or_default() += 1;
     }
 
     /// Starts `(stage, generation)` with genomes `0..count`. Batch ids keep
@@ -335,20 +361,20 @@ impl Dispatch {
     /// Takes the result of `batch` from `worker`: `(genome index, fitness)`.
     pub fn complete(&mut self, worker: &str, batch: u64, fitness: &[(u32, f64)]) -> Outcome {
         if self.excluded.contains(worker) {
-            self.rejected += 1;
+            self.reject("excluded_worker");
             return Outcome::Excluded;
         }
         let current = self.batches.contains_key(&batch) || self.checks.contains_key(&batch);
         if current && !self.sent_to.get(&batch).is_some_and(|w| w.contains(worker)) {
             // Not sent to this worker: whoever it is, it cannot complete it.
-            self.rejected += 1;
+            self.reject("not_sent");
             return Outcome::NotSent;
         }
         if let Some(w) = self.workers.get_mut(worker) {
             w.holding.remove(&batch);
         }
         if let Some(&(i, f)) = fitness.iter().find(|(_, f)| !f.is_finite()) {
-            self.rejected += 1;
+            self.reject("non_finite");
             let why = format!("batch {batch}: genome {i} has fitness {f}, not a finite number");
             // Only a batch or check of this generation goes out again (a
             // stale or unknown id is just dropped).
@@ -360,13 +386,13 @@ impl Dispatch {
         if let Some(c) = self.checks.get_mut(&batch) {
             let ok = fitness.len() == 1 && fitness[0].0 == c.genome;
             if !ok {
-                self.rejected += 1;
+                *self.rejected.entry("wrong_genomes").or_default() += 1;
                 let why = format!("check {batch} is of genome {}, the result names {fitness:?}", c.genome);
                 self.requeue_front(batch);
                 return Outcome::Mismatch(why);
             }
             if c.failed_by.is_some() {
-                self.rejected += 1;
+                self.duplicates += 1;
                 return Outcome::Duplicate;
             }
             let v = fitness[0].1;
@@ -393,16 +419,16 @@ impl Dispatch {
             if batch < self.first_id {
                 return Outcome::Stale;
             }
-            self.rejected += 1;
+            self.reject("unknown_batch");
             return Outcome::Unknown;
         };
         if self.done.contains(&batch) {
-            self.rejected += 1;
+            self.duplicates += 1;
             return Outcome::Duplicate;
         }
         let indices: Vec<u32> = fitness.iter().map(|f| f.0).collect();
         if &indices != genomes {
-            self.rejected += 1;
+            *self.rejected.entry("wrong_genomes").or_default() += 1;
             let why = format!("batch {batch} holds genomes {genomes:?}, the result names {indices:?}");
             self.requeue_front(batch);
             return Outcome::Mismatch(why);
@@ -595,7 +621,7 @@ mod tests {
         // nothing recorded, a and b still hold their batches.
         assert_eq!(d.complete("b", to_a.batch, &fit(&to_a.genomes)), Outcome::NotSent);
         assert_eq!(d.complete("mallory", to_b.batch, &fit(&to_b.genomes)), Outcome::NotSent);
-        assert_eq!(d.rejected, 2);
+        assert_eq!(d.rejected_total(), 2);
         assert!(!d.finished());
         // Non-finite fitness from the right worker: refused, and the batch
         // is sent again.
@@ -603,7 +629,7 @@ mod tests {
         assert!(matches!(d.complete("a", to_a.batch, &nan), Outcome::Mismatch(w) if w.contains("finite")));
         let inf: Vec<(u32, f64)> = to_b.genomes.iter().map(|&i| (i, f64::INFINITY)).collect();
         assert!(matches!(d.complete("b", to_b.batch, &inf), Outcome::Mismatch(_)));
-        assert_eq!(d.rejected, 4);
+        assert_eq!(d.rejected_total(), 4);
         // NaN for a batch of no generation, or of an earlier one, is dropped
         // and sends nothing out.
         assert!(matches!(
@@ -709,7 +735,41 @@ mod tests {
         assert_eq!(d.complete("a", on_b.batch, &fit(&on_b.genomes)), Outcome::Accepted);
         assert_eq!(d.complete("b", on_b.batch, &fit(&on_b.genomes)), Outcome::Duplicate);
         assert!(d.finished());
-        assert_eq!(d.rejected, 1);
+        assert_eq!(
+            (d.rejected_total(), d.duplicates),
+            (0, 1),
+            "a late copy is not an error"
+        );
+    }
+
+    #[test]
+    fn a_resumed_dispatcher_never_reuses_an_earlier_processes_batch_ids() {
+        let params = DispatchParams {
+            batch_size: 2,
+            ..Default::default()
+        };
+        let mut before = Dispatch::starting_at(params, 5 << 32);
+        before.worker_ready("a", 2);
+        before.start_generation(0, 3, 4);
+        let old = before.assign(0);
+        // The process dies; its successor restarts generation 3 with ids from
+        // a later second.
+        let mut after = Dispatch::starting_at(params, 6 << 32);
+        after.worker_ready("a", 2);
+        after.start_generation(0, 3, 4);
+        let new = after.assign(0);
+        assert!(new.iter().all(|n| old.iter().all(|o| o.batch < n.batch)));
+        // The straggler, with made-up fitness, is dropped as stale.
+        let lie: Vec<(u32, f64)> = old[0].genomes.iter().map(|&g| (g, 1.0)).collect();
+        assert_eq!(after.complete("a", old[0].batch, &lie), Outcome::Stale);
+        assert_eq!(after.rejected_total(), 0);
+        for n in &new {
+            assert_eq!(after.complete("a", n.batch, &fit(&n.genomes)), Outcome::Accepted);
+        }
+        assert!(
+            after.fitness().unwrap().iter().all(|&f| f != 1.0),
+            "no straggler value recorded"
+        );
     }
 
     #[test]
@@ -731,7 +791,8 @@ mod tests {
             d.complete("a", now[0].batch, &[(77, 1.0)]),
             Outcome::Mismatch(_)
         ));
-        assert_eq!(d.rejected, 2);
+        assert_eq!(d.rejected_total(), 2);
+        assert_eq!((d.rejected["unknown_batch"], d.rejected["wrong_genomes"]), (1, 1));
         // The mismatched batch is sent again and the generation still finishes.
         run_all(&mut d, 1);
         assert!(!d.finished(), "the second batch is still out");

@@ -204,7 +204,7 @@ fn hex(bytes: &[u8]) -> String {
 }
 
 fn unhex(s: &str) -> Option<Vec<u8>> {
-    (s.len() % 2 == 0).then_some(())?;
+    (s.len() % 2 == 0 && s.is_ascii()).then_some(())?;
     (0..s.len())
         .step_by(2)
         .map(|i| u8::from_str_radix(&s[i..i + 2], 16).ok())
@@ -260,7 +260,7 @@ impl Engine {
         if let Some(was) = cp.settings.as_ref().filter(|h| **h != now) {
             return Err(format!(
                 "the checkpoint was written with other settings (hash {}, now {}): resume with the same experiment file and --preset",
-                &was[..was.len().min(12)],
+                was.chars().take(12).collect::<String>(),
                 &now[..12]
             ));
         }
@@ -281,6 +281,37 @@ impl Engine {
             .stages
             .get(cp.stage)
             .ok_or("the checkpoint names a stage the module lacks")?;
+        if !cp.done {
+            if population.len() != exp.spec.ga.population {
+                return Err(format!(
+                    "the checkpoint holds {} genomes, the experiment's population is {}",
+                    population.len(),
+                    exp.spec.ga.population
+                ));
+            }
+            if cp.generation >= stage.max_generations {
+                return Err(format!(
+                    "the checkpoint is at generation {} of stage {:?}, which stops after {}",
+                    cp.generation, stage.name, stage.max_generations
+                ));
+            }
+            if cp.stage_results.len() != cp.stage {
+                return Err(format!(
+                    "the checkpoint has {} stage results at stage {}",
+                    cp.stage_results.len(),
+                    cp.stage
+                ));
+            }
+        }
+        if unhex(&cp.history).map_or(true, |h| h.len() != 32) {
+            return Err("the checkpoint's history hash is not 64 hex digits".into());
+        }
+        if let Some(bad) = cp.fitness.iter().flatten().find(|b| !f64::from_bits(**b).is_finite()) {
+            return Err(format!(
+                "the checkpoint holds a fitness that is not a finite number ({})",
+                f64::from_bits(*bad)
+            ));
+        }
         let want = match &cp.phase {
             Phase::Train => population.len(),
             Phase::Validate { candidates, training } => {
@@ -438,7 +469,7 @@ impl Engine {
         match s.fitness.get_mut(index) {
             Some(slot @ None) => {
                 *slot = Some(fitness.to_bits());
-                s.evaluations += 1;
+                s.evaluations = s.evaluations.saturating_add(1);
                 true
             }
             _ => false,
@@ -456,7 +487,7 @@ impl Engine {
         match s.fitness.get_mut(index) {
             Some(slot @ Some(_)) => {
                 *slot = None;
-                s.evaluations -= 1;
+                s.evaluations = s.evaluations.saturating_sub(1);
                 true
             }
             _ => false,

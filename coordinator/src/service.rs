@@ -16,7 +16,7 @@ use std::time::Duration;
 use cambrain_eval::spec::TaskSpec;
 use cambrain_eval::EVALUATOR_VERSION;
 use cambrain_protocol::report::Progress;
-use cambrain_protocol::{decode, encode, hex, keys, Batch, Genome, Message};
+use cambrain_protocol::{decode, encode, hex, keys, round_order, Batch, Genome, Message};
 use thiserror::Error;
 use tokio::time::Instant;
 use tracing::{debug, error, info, warn};
@@ -70,26 +70,86 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ServiceError> {
         file: path.display().to_string(),
         why: e.to_string(),
     };
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(err)?;
-    }
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(err)?;
     let tmp = path.with_extension("tmp");
-    let mut f = std::fs::File::create(&tmp).map_err(err)?;
-    f.write_all(bytes).map_err(err)?;
-    f.sync_all().map_err(err)?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(err)
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()
+    })();
+    if let Err(e) = written {
+        // A full disk, say: leave the file as it was, not a torn copy.
+        let _ = std::fs::remove_file(&tmp);
+        return Err(err(e));
+    }
+    std::fs::rename(&tmp, path).map_err(err)?;
+    // The rename is durable once the folder is.
+    sync_dir(dir).map_err(err)
 }
 
-/// Reads a checkpoint written by [`serve`].
-pub fn read_checkpoint(out: &Path) -> Result<Checkpoint, ServiceError> {
+/// fsync on a folder, so the names in it (a rename, a new file) survive a
+/// power cut.
+pub fn sync_dir(dir: &Path) -> std::io::Result<()> {
+    std::fs::File::open(dir)?.sync_all()
+}
+
+/// Writes the checkpoint, keeping the one before as `checkpoint.prev` to
+/// fall back on (see [`read_checkpoint`]).
+pub fn write_checkpoint(out: &Path, cp: &Checkpoint) -> Result<(), ServiceError> {
     let path = checkpoint_path(out);
-    let err = |why: String| ServiceError::File {
-        file: path.display().to_string(),
-        why,
+    let hint = |e: ServiceError| {
+        match e {
+        ServiceError::File { file, why } => ServiceError::File {
+            file,
+            why: format!("{why}; the run stops here, with the checkpoint before this generation intact: make room and continue with --resume"),
+        },
+        other => other,
+    }
     };
-    let text = std::fs::read_to_string(&path).map_err(|e| err(e.to_string()))?;
-    serde_json::from_str(&text).map_err(|e| err(format!("not a cambrain checkpoint: {e}")))
+    if path.exists() {
+        let prev = previous_checkpoint_path(out);
+        if let Err(e) = std::fs::copy(&path, &prev) {
+            let _ = std::fs::remove_file(&prev);
+            return Err(hint(ServiceError::File {
+                file: prev.display().to_string(),
+                why: e.to_string(),
+            }));
+        }
+    }
+    write_atomic(&path, &serde_json::to_vec_pretty(cp).expect("checkpoints serialise")).map_err(hint)
+}
+
+/// `<out>/checkpoint.prev`: the checkpoint before the latest.
+pub fn previous_checkpoint_path(out: &Path) -> PathBuf {
+    out.join("checkpoint.prev")
+}
+
+/// Reads a checkpoint written by [`serve`]; when `checkpoint.json` is
+/// missing or unreadable but `checkpoint.prev` reads, that one (a
+/// generation earlier), with a warning that says why.
+pub fn read_checkpoint(out: &Path) -> Result<Checkpoint, ServiceError> {
+    let read = |path: PathBuf| -> Result<Checkpoint, ServiceError> {
+        let err = |why: String| ServiceError::File {
+            file: path.display().to_string(),
+            why,
+        };
+        let text = std::fs::read_to_string(&path).map_err(|e| err(e.to_string()))?;
+        serde_json::from_str(&text).map_err(|e| err(format!("not a cambrain checkpoint: {e}")))
+    };
+    match read(checkpoint_path(out)) {
+        Ok(cp) => Ok(cp),
+        Err(first) => match read(previous_checkpoint_path(out)) {
+            Ok(cp) => {
+                warn!(error = %first, "the latest checkpoint cannot be used; resuming from checkpoint.prev, a generation earlier");
+                Ok(cp)
+            }
+            Err(_) => Err(first),
+        },
+    }
 }
 
 struct Generation {
@@ -106,7 +166,8 @@ struct State {
     artifacts: BTreeMap<String, String>,
     alive: BTreeSet<String>,
     latest: Progress,
-    rejected: u64,
+    /// Messages refused by the service itself (before dispatch), by reason.
+    rejected: BTreeMap<&'static str, u64>,
     clock: Instant,
     /// Seconds the run had taken before this process took it over (from
     /// the last line of `progress.jsonl`, on resume).
@@ -114,6 +175,25 @@ struct State {
 }
 
 impl State {
+    fn reject(&mut self, reason: &'static str) {
+        *self.rejected.entry(reason).or_default() += 1;
+    }
+
+    /// Whether `(stage, generation)` on a result is the round being run.
+    fn is_current_round(&self, stage: u32, generation: u32) -> bool {
+        let cp = self.engine.checkpoint();
+        (stage, generation) == (crate::experiment::stage_key(cp.module, cp.stage), self.engine.round())
+    }
+
+    /// Every refusal so far, by reason (the service's and dispatch's).
+    fn rejections(&self) -> BTreeMap<String, u64> {
+        let mut all: BTreeMap<String, u64> = BTreeMap::new();
+        for (k, v) in self.rejected.iter().chain(&self.dispatch.rejected) {
+            *all.entry(k.to_string()).or_default() += v;
+        }
+        all
+    }
+
     fn now(&self) -> u64 {
         self.clock.elapsed().as_millis() as u64
     }
@@ -174,8 +254,11 @@ pub async fn serve(
 ) -> Result<Summary, ServiceError> {
     let run = opts.run.clone();
     if let Some(summary) = engine.summary() {
-        // Resumed from the checkpoint of a finished run: nothing to do.
+        // Resumed from the checkpoint of a finished run: nothing to evolve;
+        // write the summary again (it may be the file that was lost).
         info!(run = %run, "the run is already finished");
+        let json = serde_json::to_vec_pretty(&summary).expect("summaries serialise");
+        write_atomic(&opts.out.join("summary.json"), &json)?;
         return Ok(summary);
     }
     let _token = session
@@ -208,7 +291,7 @@ pub async fn serve(
         .map_err(z)?;
     let mut st = State {
         engine,
-        dispatch: Dispatch::new(opts.dispatch),
+        dispatch: Dispatch::starting_at(opts.dispatch, first_batch_id()),
         generation: Generation {
             jobs: BTreeMap::new(),
             task_hash: [0; 32],
@@ -221,7 +304,7 @@ pub async fn serve(
             run: run.clone(),
             ..Progress::default()
         },
-        rejected: 0,
+        rejected: BTreeMap::new(),
         clock: Instant::now(),
         elapsed_before: elapsed_so_far(&opts.out),
     };
@@ -250,16 +333,17 @@ pub async fn serve(
                         if keys::check_id("worker", &r.worker).is_ok() {
                             st.dispatch.worker_ready(&r.worker, r.capacity as usize);
                         } else {
-                            st.rejected += 1;
+                            warn!(worker = ?r.worker, reason = "bad_worker_id", "a ready message with an unusable worker id; dropped");
+                            st.reject("bad_worker_id");
                         }
                     }
                     Ok(Message::Ready(r)) => {
                         error!(worker = %r.worker, theirs = %r.evaluator, ours = EVALUATOR_VERSION,
                             "refusing a worker with another evaluator version: run the same cambrain version everywhere");
-                        st.rejected += 1;
+                        st.reject("wrong_evaluator");
                     }
-                    Ok(_) => { warn!("not a ready message on a ready key; dropped"); st.rejected += 1; }
-                    Err(e) => { warn!(error = %e, "malformed ready message; dropped"); st.rejected += 1; }
+                    Ok(_) => { warn!(key = %s.key_expr(), reason = "wrong_kind", "not a ready message on a ready key; dropped"); st.reject("wrong_kind"); }
+                    Err(e) => { warn!(key = %s.key_expr(), error = %e, reason = "malformed", "malformed ready message; dropped"); st.reject("malformed"); }
                 }
             }
             s = fitness.recv_async() => {
@@ -271,7 +355,20 @@ pub async fn serve(
                     Ok(Message::Results(r)) if r.run == run && r.worker != sender => {
                         warn!(key = %s.key_expr(), claimed = %r.worker, reason = "impersonation",
                             "a result whose payload names another worker than its key; dropped");
-                        st.rejected += 1;
+                        st.reject("impersonation");
+                    }
+                    Ok(Message::Results(r)) if r.run == run && !st.is_current_round(r.stage, r.generation) => {
+                        // An earlier round's late copy is normal; a round
+                        // not yet started is made up.
+                        let cp = st.engine.checkpoint();
+                        let now = round_order(crate::experiment::stage_key(cp.module, cp.stage), st.engine.round());
+                        if round_order(r.stage, r.generation) < now {
+                            debug!(worker = %r.worker, batch = r.batch, "a result of an earlier round; dropped");
+                        } else {
+                            warn!(worker = %r.worker, batch = r.batch, stage = r.stage, generation = r.generation,
+                                reason = "future_round", "a result for a round not yet sent; dropped");
+                            st.reject("future_round");
+                        }
                     }
                     Ok(Message::Results(r)) if r.run == run => {
                         match st.dispatch.complete(&r.worker, r.batch, &r.fitness) {
@@ -293,8 +390,12 @@ pub async fn serve(
                             other => warn!(worker = %r.worker, batch = r.batch, outcome = ?other, "result dropped"),
                         }
                     }
-                    Ok(_) => { warn!("not a result for this run on a fitness key; dropped"); st.rejected += 1; }
-                    Err(e) => { warn!(error = %e, "malformed result; dropped"); st.rejected += 1; }
+                    Ok(Message::Results(r)) => {
+                        warn!(key = %s.key_expr(), theirs = %r.run, reason = "other_run", "a result of another run on this run's key; dropped");
+                        st.reject("other_run");
+                    }
+                    Ok(_) => { warn!(key = %s.key_expr(), reason = "wrong_kind", "not a result on a fitness key; dropped"); st.reject("wrong_kind"); }
+                    Err(e) => { warn!(key = %s.key_expr(), error = %e, reason = "malformed", "malformed result; dropped"); st.reject("malformed"); }
                 }
             }
             q = task_q.recv_async() => {
@@ -373,6 +474,18 @@ fn settle_check(st: &mut State, f: CheckFailure) {
     }
 }
 
+/// Where this process's batch ids start: the wall-clock second in the high
+/// 32 bits. A coordinator resumed after a restart starts above every id the
+/// one before it used (which made fewer than 2^32 batches a second), so a
+/// straggler answering an old batch cannot pass for one of the new
+/// process's; the ids do not enter any result.
+fn first_batch_id() -> u64 {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    secs << 32
+}
+
 /// The elapsed time on the last line of `<out>/progress.jsonl` (0 without
 /// one): a resumed run's clock goes on from there.
 fn elapsed_so_far(out: &Path) -> f64 {
@@ -426,8 +539,7 @@ async fn finish_generation(
             .await;
         st.artifacts.insert(a.module.clone(), json);
     }
-    let cp = serde_json::to_vec_pretty(st.engine.checkpoint()).expect("checkpoints serialise");
-    write_atomic(&checkpoint_path(&opts.out), &cp)?;
+    write_checkpoint(&opts.out, st.engine.checkpoint())?;
     debug!(
         breed_ms = bred.as_secs_f64() * 1e3,
         checkpoint_ms = (t0.elapsed() - bred).as_secs_f64() * 1e3,
@@ -438,7 +550,8 @@ async fn finish_generation(
         evaluations_per_s: n / secs,
         workers: st.alive.iter().filter(|w| !st.dispatch.excluded().contains(*w)).count() as u32,
         spot_check_failures: st.dispatch.checks_failed as u32,
-        rejected_messages: st.rejected + st.dispatch.rejected,
+        rejected_messages: st.rejections().values().sum(),
+        rejected_by_reason: st.rejections(),
         elapsed_s: Some(st.elapsed_before + st.clock.elapsed().as_secs_f64()),
         ..progress_of(&opts.run, st.engine.experiment(), &report)
     };
@@ -558,4 +671,42 @@ pub fn router_config_from(
         set(&mut c, "transport/link/tx/lease", "3000".into())?;
     }
     Ok(c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::Experiment;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("cambrain-service-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn a_broken_checkpoint_falls_back_to_the_one_before() {
+        let out = scratch("prev");
+        let mut e = Engine::new(Experiment::default_experiment(), "r");
+        write_checkpoint(&out, e.checkpoint()).unwrap();
+        let first = e.checkpoint().clone();
+        for j in e.pending() {
+            e.record(j.module, j.stage, j.generation, j.index, 0.25);
+        }
+        e.advance();
+        write_checkpoint(&out, e.checkpoint()).unwrap();
+        assert_eq!(&read_checkpoint(&out).unwrap(), e.checkpoint());
+        // Torn by a crash (or edited by hand): the one before is used.
+        std::fs::write(checkpoint_path(&out), "{\"experiment\": ").unwrap();
+        assert_eq!(read_checkpoint(&out).unwrap(), first);
+        // Both gone: the error names the latest.
+        std::fs::remove_file(previous_checkpoint_path(&out)).unwrap();
+        let err = read_checkpoint(&out).unwrap_err().to_string();
+        assert!(
+            err.contains("checkpoint.json") && err.contains("not a cambrain checkpoint"),
+            "{err}"
+        );
+        assert!(!out.join("checkpoint.tmp").exists(), "no temporary file left");
+        let _ = std::fs::remove_dir_all(&out);
+    }
 }

@@ -375,3 +375,97 @@ fn a_checkpoint_is_refused_under_another_seed_or_other_settings() {
     old.settings = None;
     assert!(Engine::restore(quick(6), old).is_ok());
 }
+
+/// Runs `e` for up to `rounds` rounds with a made-up fitness.
+fn drive(mut e: Engine, rounds: usize) {
+    for _ in 0..rounds {
+        if e.checkpoint().done {
+            return;
+        }
+        let jobs = e.pending();
+        for j in &jobs {
+            e.record(j.module, j.stage, j.generation, j.index, (j.index % 7) as f64 / 7.0);
+        }
+        if let Advance::Finished(..) = e.advance() {
+            return;
+        }
+    }
+}
+
+#[test]
+fn a_hand_edited_checkpoint_is_refused_or_runs_but_never_panics() {
+    let mut e = Engine::new(quick(5), "r");
+    drive(e.clone(), 0);
+    for _ in 0..2 {
+        let jobs = e.pending();
+        for j in &jobs {
+            e.record(j.module, j.stage, j.generation, j.index, 0.5);
+        }
+        e.advance();
+    }
+    let good = serde_json::to_value(e.checkpoint()).unwrap();
+    let genome = good["population"][0].as_str().unwrap().to_string();
+    let values: Vec<(&str, serde_json::Value)> = vec![
+        ("module", 1.into()),
+        ("module", 2.into()),
+        ("module", 99.into()),
+        ("module", u32::MAX.into()),
+        ("stage", 1.into()),
+        ("stage", 2.into()),
+        ("stage", 99.into()),
+        ("generation", 2.into()),
+        ("generation", 50.into()),
+        ("generation", u32::MAX.into()),
+        ("generation", (VALIDATION_ROUND | 1).into()),
+        ("population", serde_json::json!([])),
+        ("population", serde_json::json!([genome.clone()])),
+        ("population", serde_json::json!([&genome[..10]])),
+        ("population", serde_json::json!(["zz"])),
+        ("population", serde_json::json!(["é0"])),
+        ("fitness", serde_json::json!([])),
+        ("fitness", serde_json::json!([null])),
+        ("fitness", serde_json::json!(vec![Some(u64::MAX); 8])),
+        ("fitness", serde_json::json!(vec![Some(f64::NAN.to_bits()); 8])),
+        ("history", "".into()),
+        ("history", "zz".into()),
+        ("history", "é".repeat(32).into()),
+        ("settings", "é".repeat(20).into()),
+        ("evaluations", u64::MAX.into()),
+        (
+            "phase",
+            serde_json::json!({"kind": "validate", "candidates": [99], "training": []}),
+        ),
+        (
+            "phase",
+            serde_json::json!({"kind": "validate", "candidates": [], "training": [0, 0, 0, 0, 0, 0, 0, 0]}),
+        ),
+        ("stage_results", serde_json::json!([])),
+        ("done", true.into()),
+        (
+            "finished",
+            serde_json::json!({"avoid_obstacle": {"champion_hash": "x", "fitness": 0.5}}),
+        ),
+    ];
+    let (mut refused, mut ran) = (0, 0);
+    for (field, v) in values {
+        let mut cp = good.clone();
+        cp[field] = v.clone();
+        let Ok(cp) = serde_json::from_value::<Checkpoint>(cp) else {
+            refused += 1;
+            continue;
+        };
+        let outcome = std::panic::catch_unwind(|| match Engine::restore(quick(5), cp) {
+            Ok(e) => {
+                drive(e, 12);
+                true
+            }
+            Err(_) => false,
+        });
+        match outcome {
+            Ok(true) => ran += 1,
+            Ok(false) => refused += 1,
+            Err(_) => panic!("{field} = {v}: the engine panicked"),
+        }
+    }
+    assert!(refused > 10 && ran > 0, "{refused} refused, {ran} ran");
+}

@@ -163,9 +163,20 @@ impl Artifact {
             source,
         };
         std::fs::create_dir_all(dir).map_err(io)?;
+        // Temporary file, fsync, rename, fsync of the folder: the file is
+        // whole or absent, even after a power cut.
         let tmp = path.with_extension("json.tmp");
-        std::fs::write(&tmp, self.to_json()).map_err(io)?;
+        let written = (|| {
+            let mut f = std::fs::File::create(&tmp)?;
+            std::io::Write::write_all(&mut f, self.to_json().as_bytes())?;
+            f.sync_all()
+        })();
+        if let Err(e) = written {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(io(e));
+        }
         std::fs::rename(&tmp, &path).map_err(io)?;
+        std::fs::File::open(dir).and_then(|d| d.sync_all()).map_err(io)?;
         Ok(path)
     }
 

@@ -44,8 +44,15 @@ pub struct Progress {
     pub workers: u32,
     /// Spot checks that disagreed.
     pub spot_check_failures: u32,
-    /// Messages refused (malformed, wrong version, unknown or duplicate).
+    /// Messages refused over the run: malformed, of another kind, run or
+    /// evaluator version, impersonating another worker, for a batch not
+    /// sent to the sender, or with wrong genomes or non-finite fitness.
+    /// Late copies of finished batches, which healthy runs make, are not
+    /// counted.
     pub rejected_messages: u64,
+    /// [`Progress::rejected_messages`] by reason.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub rejected_by_reason: std::collections::BTreeMap<String, u64>,
     /// Where the run is on its schedule: the generation caps of every
     /// earlier stage plus this generation's number within its stage, plus
     /// one. Stages that reach their target early make it jump.

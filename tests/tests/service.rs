@@ -237,6 +237,11 @@ fn a_coordinator_and_three_worker_processes_finish_the_run_despite_a_killed_work
     );
     stop_all(&mut workers);
     assert_eq!(summary(&out), want);
+    // A healthy run, even with a worker killed, refuses nothing: late
+    // copies of finished batches are not errors.
+    let log = std::fs::read_to_string(out.join("progress.jsonl")).unwrap();
+    let last: serde_json::Value = serde_json::from_str(log.lines().last().unwrap()).unwrap();
+    assert_eq!(last["rejected_messages"], 0, "{last}");
 }
 
 #[test]
@@ -267,10 +272,16 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_summary() {
     let args: Vec<String> = coord_args(false);
     let mut coord = spawn(&args.iter().map(String::as_str).collect::<Vec<_>>());
     let mut workers = spawn_workers(&ep, 2, "r");
+    // Every batch the first coordinator sends, to be answered falsely, as a
+    // straggler would, after the restart.
+    let rt = tokio::runtime::Runtime::new().unwrap();
+    let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let recorder = rt.spawn(record_batches(ep.clone(), seen.clone()));
     wait_until("a few generations", Duration::from_secs(120), || {
         progress_lines(&out) >= 5
     });
     coord.kill().unwrap();
+    recorder.abort();
     let _ = coord.wait();
     assert!(!out.join("summary.json").exists());
     // Without --resume the existing checkpoint is refused, not overwritten.
@@ -279,19 +290,55 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_summary() {
     assert!(String::from_utf8_lossy(&refused.stderr).contains("--resume"));
     let args = coord_args(true);
     let mut coord = spawn(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    // Stragglers of the first process: its batch ids, its rounds, each under
+    // the key of the worker it went to, with made-up fitness.
+    let lines = progress_lines(&out);
+    wait_until("the resumed run going", Duration::from_secs(120), || {
+        progress_lines(&out) > lines
+    });
+    let stale: Vec<(String, Vec<u8>)> = seen
+        .lock()
+        .unwrap()
+        .iter()
+        .map(|(to, b): &(String, cambrain_protocol::Batch)| {
+            let r = cambrain_protocol::Results {
+                run: b.run.clone(),
+                batch: b.batch,
+                stage: b.stage,
+                generation: b.generation,
+                worker: to.clone(),
+                fitness: b.genomes.iter().map(|g| (g.index, 1.0)).collect(),
+            };
+            (
+                format!("cambrain/e2e-11/fitness/{to}"),
+                cambrain_protocol::encode(&cambrain_protocol::Message::Results(r)),
+            )
+        })
+        .collect();
+    assert!(!stale.is_empty(), "the first coordinator sent batches");
+    rt.block_on(inject(&ep, &stale));
     assert!(
         wait_exit(&mut coord, Duration::from_secs(240)),
         "the resumed coordinator failed"
     );
     stop_all(&mut workers);
     assert_eq!(summary(&out), want);
-    // Resuming a finished run just reports it.
+    // Resuming a finished run reports it, and writes summary.json again if
+    // it was lost.
+    std::fs::remove_file(out.join("summary.json")).unwrap();
     let mut again = spawn(&args.iter().map(String::as_str).collect::<Vec<_>>());
     assert!(
         wait_exit(&mut again, Duration::from_secs(60)),
         "resuming a finished run failed"
     );
     assert_eq!(summary(&out), want);
+    // Resuming under another seed is refused, naming both runs.
+    let mut other = args.clone();
+    other.extend(["--seed".to_string(), "12".to_string()]);
+    let refused = Command::new(cambrain_bin()).args(&other).output().unwrap();
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(!refused.status.success());
+    assert!(err.contains("run e2e-11") && err.contains("run e2e-12"), "{err}");
 }
 
 #[test]
@@ -358,6 +405,23 @@ async fn inject(ep: &str, messages: &[(String, Vec<u8>)]) {
     // Let the puts leave before the session closes.
     tokio::time::sleep(Duration::from_millis(300)).await;
     s.close().await.unwrap();
+}
+
+/// Keeps every batch of run `e2e-11` with the worker it was sent to.
+async fn record_batches(ep: String, into: std::sync::Arc<std::sync::Mutex<Vec<(String, cambrain_protocol::Batch)>>>) {
+    use cambrain_protocol::{decode, Message};
+    let mut c = zenoh::Config::default();
+    c.insert_json5("mode", "\"client\"").unwrap();
+    c.insert_json5("connect/endpoints", &format!("[\"{ep}\"]")).unwrap();
+    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
+    let s = zenoh::open(c).await.unwrap();
+    let sub = s.declare_subscriber("cambrain/e2e-11/batch/*").await.unwrap();
+    while let Ok(sample) = sub.recv_async().await {
+        if let Ok(Message::Batch(b)) = decode(&sample.payload().to_bytes()) {
+            let to = sample.key_expr().as_str().rsplit('/').next().unwrap().to_string();
+            into.lock().unwrap().push((to, b));
+        }
+    }
 }
 
 /// Subscribes to every batch of run `e2e-11` and answers each with forged
@@ -436,7 +500,25 @@ async fn bad_messages_are_counted_and_change_nothing() {
         worker: "evil".into(),
         fitness: vec![(0, 1.0)],
     }));
+    let future = encode(&Message::Results(Results {
+        run: "e2e-11".into(),
+        batch: 3,
+        stage: 0x7fff,
+        generation: 0,
+        worker: "evil".into(),
+        fitness: vec![(0, 1.0)],
+    }));
+    let other_run = encode(&Message::Results(Results {
+        run: "another".into(),
+        batch: 3,
+        stage: 0,
+        generation: 0,
+        worker: "evil".into(),
+        fitness: vec![(0, 1.0)],
+    }));
     let bad = vec![
+        ("cambrain/e2e-11/fitness/evil".to_string(), future),
+        ("cambrain/e2e-11/fitness/evil".to_string(), other_run),
         ("cambrain/e2e-11/fitness/evil".to_string(), vec![0xff, 0x00, 0x13]),
         ("cambrain/e2e-11/fitness/evil".to_string(), wrong_version.clone()),
         ("cambrain/e2e-11/fitness/evil".to_string(), unknown),
@@ -458,6 +540,19 @@ async fn bad_messages_are_counted_and_change_nothing() {
     let last = std::fs::read_to_string(out.join("progress.jsonl")).unwrap();
     let last: serde_json::Value = serde_json::from_str(last.lines().last().unwrap()).unwrap();
     assert!(last["rejected_messages"].as_u64().unwrap() >= 5, "{last}");
+    let by = &last["rejected_by_reason"];
+    for reason in [
+        "malformed",
+        "impersonation",
+        "not_sent",
+        "non_finite",
+        "future_round",
+        "other_run",
+    ] {
+        assert!(by[reason].as_u64().unwrap_or(0) >= 1, "no {reason} among {by}");
+    }
+    let sum: u64 = by.as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum();
+    assert_eq!(sum, last["rejected_messages"].as_u64().unwrap(), "{last}");
 }
 
 #[test]
@@ -530,4 +625,83 @@ fn a_worker_reporting_wrong_fitness_is_caught_by_spot_checks_and_excluded() {
     assert!(last["spot_check_failures"].as_u64().unwrap() >= 1, "{last}");
     // Nothing the liar said survived: the same summary as an honest run.
     assert_eq!(summary(&out), want);
+}
+
+/// A small tmpfs of our own, unmounted when dropped.
+struct Tmpfs(std::path::PathBuf);
+
+impl Tmpfs {
+    /// `None` (the test says SKIPPED) where mounting is not allowed.
+    fn mount(name: &str, size: &str) -> Option<Tmpfs> {
+        let dir = scratch(name).join("disk");
+        std::fs::create_dir_all(&dir).unwrap();
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(&dir)
+            .status()
+            .is_ok_and(|s| s.success());
+        if !ok {
+            assert!(
+                std::env::var_os("CAMBRAIN_REQUIRE_TMPFS").is_none(),
+                "cannot mount a tmpfs (needs root)"
+            );
+            eprintln!("SKIPPED a_full_disk_gives_a_clear_error_and_loses_nothing: cannot mount a tmpfs (needs root)");
+            return None;
+        }
+        Some(Tmpfs(dir))
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_disk_gives_a_clear_error_and_loses_nothing() {
+    let dir = scratch("full-disk");
+    let exp = experiment(&dir, 6);
+    let want = reference(&dir, &exp);
+    // Three 4 KiB pages: the first checkpoint and the progress file fit;
+    // the second generation's checkpoint (the old one, its .prev copy and
+    // the new one being written) does not.
+    let Some(disk) = Tmpfs::mount("full-disk-fs", "12k") else {
+        return;
+    };
+    let out = disk.0.join("run");
+    let run = |out: &Path, resume: bool| {
+        let mut c = Command::new(cambrain_bin());
+        c.args(["run", "--no-survive", "--workers", "1", "--experiment"])
+            .arg(&exp)
+            .arg("--out")
+            .arg(out);
+        if resume {
+            c.arg("--resume");
+        }
+        c.output().unwrap()
+    };
+    let o = run(&out, false);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "the run cannot fit: {err}");
+    assert!(
+        err.contains("No space left on device") && err.contains("continue with --resume"),
+        "{err}"
+    );
+    assert!(
+        err.contains(&out.display().to_string()),
+        "the error names the file: {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    // What was written is whole: moved to a roomier disk, the run resumes
+    // from it to the undisturbed run's summary.
+    let moved = dir.join("moved");
+    std::fs::create_dir_all(&moved).unwrap();
+    for f in ["checkpoint.json", "progress.jsonl"] {
+        std::fs::copy(out.join(f), moved.join(f)).unwrap();
+    }
+    drop(disk);
+    let o = run(&moved, true);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(summary(&moved), want);
 }

@@ -198,7 +198,18 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
     let engine = Engine::new(exp, &run);
     match workers {
         Workers::InProcess { n, null_eval } => {
-            crate::run::in_process(engine, opts, listen, n, null_eval, mark)?;
+            crate::run::in_process(
+                engine,
+                opts,
+                cambrain_worker::session::SessionConfig::endpoints(
+                    cambrain_worker::session::Role::Coordinator,
+                    std::slice::from_ref(&listen),
+                ),
+                listen,
+                n,
+                null_eval,
+                mark,
+            )?;
         }
         Workers::Processes { n } => {
             let exe = std::env::current_exe()?;

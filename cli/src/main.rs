@@ -54,7 +54,7 @@ enum Command {
     Coordinator(run::Coordinator),
     /// Evaluate batches for a coordinator on this or another machine.
     #[command(
-        after_help = "Examples:\n  cambrain worker --connect tcp/10.0.0.5:7447\n  cambrain worker --connect tcp/10.0.0.5:7447 --threads 2 --id lab-pc-3"
+        after_help = "Examples:\n  cambrain worker --connect tcp/10.0.0.5:7447\n  cambrain worker --connect tcp/10.0.0.5:7447 --threads 2 --id lab-pc-3\n  cambrain worker --config worker.json5 --cfg transport/link/tx/lease:5000 --follow"
     )]
     Worker(run::Worker),
     /// Print a running coordinator's latest progress (JSON).

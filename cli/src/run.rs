@@ -8,6 +8,7 @@ use cambrain_coordinator::engine::Engine;
 use cambrain_coordinator::experiment::Experiment;
 use cambrain_coordinator::service::{self, ServiceOptions};
 use cambrain_protocol::report::Progress;
+use cambrain_worker::session::{Role, SessionConfig};
 use cambrain_worker::WorkerOptions;
 use clap::{Args as ClapArgs, ValueEnum};
 
@@ -58,6 +59,41 @@ fn fraction(s: &str) -> Result<f64, String> {
     }
 }
 
+/// How a command's zenoh session is configured, beside its endpoints (see
+/// `cambrain_worker::session`).
+#[derive(ClapArgs, Debug, Clone, Default)]
+pub struct ZenohArgs {
+    /// A zenoh configuration file (JSON5) to start from; the endpoint flags
+    /// replace its endpoints only when given. Multicast scouting stays off
+    /// unless the file (or --cfg) turns it on.
+    #[arg(short, long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Session mode: router, peer or client (default: router for a
+    /// coordinator, client otherwise).
+    #[arg(short, long)]
+    mode: Option<String>,
+    /// A zenoh setting as KEY:VALUE, a key path and a JSON5 value (e.g.
+    /// transport/link/tx/lease:5000), applied last; repeat for more.
+    #[arg(long = "cfg", value_name = "KEY:VALUE")]
+    cfg: Vec<String>,
+    /// Multicast scouting off even where the configuration file turns it on.
+    #[arg(long)]
+    no_multicast_scouting: bool,
+}
+
+impl ZenohArgs {
+    fn session(&self, listen: &[String], connect: &[String]) -> SessionConfig {
+        SessionConfig {
+            file: self.config.clone(),
+            mode: self.mode.clone(),
+            listen: listen.to_vec(),
+            connect: connect.to_vec(),
+            cfg: self.cfg.clone(),
+            no_multicast_scouting: self.no_multicast_scouting,
+        }
+    }
+}
+
 /// `cambrain run`: coordinator and workers in one process, over zenoh.
 #[derive(ClapArgs, Debug)]
 pub struct Run {
@@ -66,9 +102,12 @@ pub struct Run {
     /// Worker sessions in this process (default: the number of cores).
     #[arg(long)]
     workers: Option<usize>,
-    /// Where the embedded router listens (default: a free loopback TCP port).
+    /// Where the embedded router listens (default: the configuration
+    /// file's first listen endpoint, else a free loopback TCP port).
     #[arg(long, value_parser = endpoint)]
     listen: Option<String>,
+    #[command(flatten)]
+    zenoh: ZenohArgs,
     /// Skip the survival experiment at the end (by default the evolved
     /// modules run it in the survival arena, into <out>/survival/).
     #[arg(long)]
@@ -81,17 +120,16 @@ pub struct Coordinator {
     #[command(flatten)]
     run: RunArgs,
     /// Where to listen, zenoh endpoint syntax (e.g. tcp/0.0.0.0:7447 to accept
-    /// workers from other machines).
-    #[arg(short, long, default_value = "tcp/127.0.0.1:7447", value_parser = endpoint)]
+    /// workers from other machines) [default: the configuration file's,
+    /// else tcp/127.0.0.1:7447].
+    #[arg(short, long, value_parser = endpoint)]
     listen: Vec<String>,
     /// Also connect to these routers (zenoh endpoints), e.g. a zenohd that
     /// links sites.
     #[arg(short = 'e', long, value_parser = endpoint)]
     connect: Vec<String>,
-    /// A zenoh configuration file (JSON5) to start from; --listen and
-    /// --connect are applied on top. Without one, multicast scouting is off.
-    #[arg(short, long)]
-    config: Option<PathBuf>,
+    #[command(flatten)]
+    zenoh: ZenohArgs,
 }
 
 /// `cambrain worker`: evaluate batches for a coordinator.
@@ -100,10 +138,12 @@ pub struct Worker {
     /// The coordinator's (or a router's) endpoint, e.g. tcp/10.0.0.5:7447.
     #[arg(short = 'e', long, value_parser = endpoint)]
     connect: Vec<String>,
-    /// A zenoh configuration file (JSON5) to start from; --connect is
-    /// applied on top. Without one, multicast scouting is off.
-    #[arg(short, long)]
-    config: Option<PathBuf>,
+    #[command(flatten)]
+    zenoh: ZenohArgs,
+    /// Serve one run after another: when a run ends, wait for the next
+    /// coordinator instead of stopping (a pool that outlives runs).
+    #[arg(long)]
+    follow: bool,
     /// The run to serve (default: the first coordinator found).
     #[arg(long)]
     run: Option<String>,
@@ -461,6 +501,7 @@ fn print_summary(out: &Path, summary: &cambrain_coordinator::engine::Summary) ->
 pub fn in_process(
     engine: Engine,
     opts: ServiceOptions,
+    router: SessionConfig,
     listen: String,
     n: usize,
     null_eval: bool,
@@ -470,7 +511,7 @@ pub fn in_process(
     let rt = runtime()?;
     let result = rt.block_on(async move {
         // The router first, so the workers connect at their first attempt.
-        let router = zenoh::open(service::router_config(std::slice::from_ref(&listen))?)
+        let router = zenoh::open(router.build(Role::Coordinator)?)
             .await
             .map_err(|e| listen_error(std::slice::from_ref(&listen), &e))?;
         let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
@@ -486,7 +527,7 @@ pub fn in_process(
                 null_eval,
             };
             workers.push(tokio::spawn(async move {
-                let cfg = cambrain_worker::client_config(&[endpoint])?;
+                let cfg = SessionConfig::endpoints(Role::Worker, &[endpoint]).build(Role::Worker)?;
                 // A short run can finish before every session has connected:
                 // stop waiting for the router then.
                 let mut gave_up = stop.clone();
@@ -539,7 +580,7 @@ pub fn coordinator_only(
     on_progress: impl FnMut(&Progress),
 ) -> Result<cambrain_coordinator::engine::Summary> {
     block_on(coordinate_with(
-        service::router_config(&[listen])?,
+        SessionConfig::endpoints(Role::Coordinator, &[listen]).build(Role::Coordinator)?,
         engine,
         opts,
         on_progress,
@@ -553,10 +594,23 @@ pub fn free_endpoint() -> Result<String> {
 
 pub fn run(args: Run) -> Result<()> {
     let (engine, opts) = prepare(&args.run)?;
-    let listen = match args.listen {
+    // The in-process workers connect where the router listens.
+    let from_file: Option<String> = match &args.zenoh.config {
+        Some(_) => args
+            .zenoh
+            .session(&[], &[])
+            .build(Role::Coordinator)?
+            .get_json("listen/endpoints")
+            .ok()
+            .and_then(|j| serde_json::from_str::<Vec<String>>(&j).ok())
+            .and_then(|v| v.into_iter().next()),
+        None => None,
+    };
+    let listen = match args.listen.or(from_file) {
         Some(l) => l,
         None => free_endpoint()?,
     };
+    let router = args.zenoh.session(std::slice::from_ref(&listen), &[]);
     let n = args.workers.unwrap_or_else(cores).max(1);
     let out = opts.out.clone();
     let seed = engine.experiment().spec.seed;
@@ -566,7 +620,7 @@ pub fn run(args: Run) -> Result<()> {
         out.display()
     );
     let mut view = ProgressView::new();
-    let summary = in_process(engine, opts, listen, n, false, |p: &Progress| view.update(p));
+    let summary = in_process(engine, opts, router, listen, n, false, |p: &Progress| view.update(p));
     view.finish();
     let summary = summary?;
     print_summary(&out, &summary)?;
@@ -593,14 +647,24 @@ pub fn run(args: Run) -> Result<()> {
 
 pub fn coordinator(args: Coordinator) -> Result<()> {
     let (engine, opts) = prepare(&args.run)?;
+    let listen = if args.listen.is_empty() && args.zenoh.config.is_none() {
+        vec!["tcp/127.0.0.1:7447".to_string()]
+    } else {
+        args.listen.clone()
+    };
+    let cfg = args.zenoh.session(&listen, &args.connect).build(Role::Coordinator)?;
+    let on: Vec<String> = cfg
+        .get_json("listen/endpoints")
+        .ok()
+        .and_then(|j| serde_json::from_str(&j).ok())
+        .unwrap_or_default();
     eprintln!(
-        "run {}: coordinator on {:?}, output {}",
+        "run {}: coordinator on {}, output {}",
         opts.run,
-        args.listen,
+        on.join(", "),
         opts.out.display()
     );
     let out = opts.out.clone();
-    let cfg = service::router_config_from(args.config.as_deref(), &args.listen, &args.connect)?;
     let mut view = ProgressView::new();
     let summary = block_on(coordinate_with(cfg, engine, opts, |p: &Progress| view.update(p)));
     view.finish();
@@ -611,38 +675,70 @@ pub fn coordinator(args: Coordinator) -> Result<()> {
 }
 
 pub fn worker(args: Worker) -> Result<()> {
-    if args.connect.is_empty() && args.config.is_none() {
+    if args.connect.is_empty() && args.zenoh.config.is_none() {
         bail!("give the coordinator's endpoint with --connect (e.g. --connect tcp/127.0.0.1:7447)");
     }
     let threads = args.threads.unwrap_or_else(cores).max(1);
     let id = args.id.unwrap_or_else(|| format!("worker-{}", std::process::id()));
     block_on(async move {
-        let cfg = cambrain_worker::client_config_from(args.config.as_deref(), &args.connect)?;
+        let cfg = args.zenoh.session(&[], &args.connect).build(Role::Worker)?;
         let session = open_client(cfg, &args.connect, &format!("worker {id}"), None).await?;
-        let run = match args.run {
-            Some(r) => r,
-            None => find_run(&session).await?,
-        };
-        eprintln!("worker {id}: serving run {run} with {threads} threads");
-        let stats = cambrain_worker::run(
-            session.clone(),
-            WorkerOptions {
-                id,
-                run,
-                threads,
-                lie_by: args.lie_by,
-                null_eval: false,
-            },
-            async {
-                let _ = tokio::signal::ctrl_c().await;
-            },
-        )
-        .await?;
+        let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        loop {
+            let run = match &args.run {
+                Some(r) => r.clone(),
+                None => find_run(&session).await?,
+            };
+            eprintln!("worker {id}: serving run {run} with {threads} threads");
+            // Ctrl-C stops the worker; with --follow, so does the end of the
+            // run's coordinator (its liveliness token goes), and the worker
+            // looks for the next run.
+            let gone = session
+                .liveliness()
+                .declare_subscriber(cambrain_protocol::keys::coordinator(&run))
+                .await
+                .map_err(|e| anyhow::anyhow!("{}", zenoh_message(&e)))?;
+            let follow = args.follow;
+            let flag = interrupted.clone();
+            let stop = async move {
+                let ended = async {
+                    while let Ok(s) = gone.recv_async().await {
+                        if s.kind() == zenoh::sample::SampleKind::Delete {
+                            return;
+                        }
+                    }
+                };
+                tokio::select! {
+                    _ = tokio::signal::ctrl_c() => flag.store(true, std::sync::atomic::Ordering::SeqCst),
+                    _ = ended, if follow => {}
+                }
+            };
+            let stats = cambrain_worker::run(
+                session.clone(),
+                WorkerOptions {
+                    id: id.clone(),
+                    run: run.clone(),
+                    threads,
+                    lie_by: args.lie_by,
+                    null_eval: false,
+                },
+                stop,
+            )
+            .await?;
+            eprintln!(
+                "worker {id}: run {run}: {} batches evaluated, {} messages refused",
+                stats.batches, stats.rejected
+            );
+            if interrupted.load(std::sync::atomic::Ordering::SeqCst) || !args.follow {
+                break;
+            }
+            eprintln!("worker {id}: the coordinator of run {run} is gone; waiting for the next run");
+            // A resumed run comes back under the same id: let the old token's
+            // removal settle before looking again.
+            tokio::time::sleep(std::time::Duration::from_millis(500)).await;
+        }
         let _ = session.close().await;
-        eprintln!(
-            "worker stopped: {} batches evaluated, {} messages refused",
-            stats.batches, stats.rejected
-        );
+        eprintln!("worker {id}: stopped");
         Ok(())
     })
 }
@@ -678,24 +774,24 @@ async fn find_run(session: &zenoh::Session) -> Result<String> {
 /// `cambrain status` and `cambrain watch`: a running coordinator's progress.
 #[derive(ClapArgs, Debug)]
 pub struct Observe {
-    /// The coordinator's (or a router's) endpoint [default: tcp/127.0.0.1:7447].
+    /// The coordinator's (or a router's) endpoint [default: the
+    /// configuration file's, else tcp/127.0.0.1:7447].
     #[arg(short = 'e', long, value_parser = endpoint)]
     connect: Vec<String>,
-    /// A zenoh configuration file (JSON5) to start from.
-    #[arg(short, long)]
-    config: Option<PathBuf>,
+    #[command(flatten)]
+    zenoh: ZenohArgs,
     /// The run (default: the first coordinator found).
     #[arg(long)]
     run: Option<String>,
 }
 
 async fn observer(args: &Observe) -> Result<(zenoh::Session, String)> {
-    let connect = if args.connect.is_empty() && args.config.is_none() {
+    let connect = if args.connect.is_empty() && args.zenoh.config.is_none() {
         vec!["tcp/127.0.0.1:7447".to_string()]
     } else {
         args.connect.clone()
     };
-    let cfg = cambrain_worker::client_config_from(args.config.as_deref(), &connect)?;
+    let cfg = args.zenoh.session(&[], &connect).build(Role::Observer)?;
     let session = open_client(cfg, &connect, "observer", Some(std::time::Duration::from_secs(10))).await?;
     let run = match &args.run {
         Some(r) => r.clone(),
@@ -792,6 +888,9 @@ pub enum Artifacts {
         /// Ask the coordinator at this endpoint instead of reading files.
         #[arg(short = 'e', long, value_parser = endpoint)]
         connect: Vec<String>,
+        /// With --config (or --connect): ask over zenoh.
+        #[command(flatten)]
+        zenoh: ZenohArgs,
     },
 }
 
@@ -846,14 +945,13 @@ pub fn artifacts(cmd: Artifacts) -> Result<()> {
             Ok(())
         }
         Artifacts::Get {
-            module, run, connect, ..
-        } if !connect.is_empty() => block_on(async move {
-            let (session, run) = observer(&Observe {
-                connect,
-                run,
-                config: None,
-            })
-            .await?;
+            module,
+            run,
+            connect,
+            zenoh,
+            ..
+        } if !connect.is_empty() || zenoh.config.is_some() => block_on(async move {
+            let (session, run) = observer(&Observe { connect, run, zenoh }).await?;
             let replies = session
                 .get(cambrain_protocol::keys::artifact(&run, &module))
                 .timeout(std::time::Duration::from_secs(10))

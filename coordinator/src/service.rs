@@ -401,21 +401,38 @@ pub async fn serve(
             q = task_q.recv_async() => {
                 let Ok(q) = q else { break };
                 let want = q.key_expr().as_str().rsplit('/').next().unwrap_or_default().to_string();
+                // Tasks go to workers that name one; a wildcard query (an
+                // observer's `cambrain/**`) gets no tasks and no error.
                 match st.tasks.iter().find(|(h, _)| hex(h) == want) {
                     Some((_, bytes)) => { let _ = q.reply(q.key_expr().clone(), bytes.clone()).encoding(Encoding::APPLICATION_JSON).await; }
+                    None if q.key_expr().as_str().contains('*') => {}
                     None => { let _ = q.reply_err(format!("no task {want}")).await; }
                 }
             }
             q = status_q.recv_async() => {
                 let Ok(q) = q else { break };
-                let _ = q.reply(q.key_expr().clone(), st.latest.to_json()).encoding(Encoding::APPLICATION_JSON).await;
+                // On its own key, whatever the query's (`cambrain/*/status`,
+                // `cambrain/**`), so the asker learns the run.
+                let _ = q.reply(keys::status(&run), st.latest.to_json()).encoding(Encoding::APPLICATION_JSON).await;
             }
             q = artifact_q.recv_async() => {
                 let Ok(q) = q else { break };
-                let module = q.key_expr().as_str().rsplit('/').next().unwrap_or_default().to_string();
-                match st.artifacts.get(&module) {
-                    Some(json) => { let _ = q.reply(q.key_expr().clone(), json.clone()).encoding(Encoding::APPLICATION_JSON).await; }
-                    None => { let _ = q.reply_err(format!("no finished module {module:?}")).await; }
+                // Every finished module the query's key covers, each on its
+                // own key; an error only when a module named outright is not
+                // finished.
+                let mut any = false;
+                for (module, json) in &st.artifacts {
+                    let key = keys::artifact(&run, module);
+                    let covered = zenoh::key_expr::KeyExpr::new(key.as_str()).is_ok_and(|k| q.key_expr().intersects(&k));
+                    if covered {
+                        any = true;
+                        let _ = q.reply(key, json.clone()).encoding(Encoding::APPLICATION_JSON).await;
+                    }
+                }
+                let asked = q.key_expr().as_str();
+                if !any && !asked.contains('*') {
+                    let module = asked.rsplit('/').next().unwrap_or_default();
+                    let _ = q.reply_err(format!("no finished module {module:?} in run {run}")).await;
                 }
             }
             _ = tick.tick() => {
@@ -623,54 +640,6 @@ fn schedule_position(exp: &crate::experiment::Experiment, r: &crate::engine::Gen
         }
     }
     pos
-}
-
-/// A zenoh router configuration for the coordinator: listen on `endpoints`,
-/// multicast scouting off, a 3 s lease.
-pub fn router_config(endpoints: &[String]) -> Result<zenoh::Config, ServiceError> {
-    router_config_from(None, endpoints, &[])
-}
-
-/// As [`router_config`], starting from a zenoh configuration file (JSON5)
-/// if one is given, and also connecting to `connect` (other routers). With a
-/// file, its multicast and lease settings are kept; without one, multicast
-/// scouting is off and the lease is 3 s.
-pub fn router_config_from(
-    file: Option<&Path>,
-    listen: &[String],
-    connect: &[String],
-) -> Result<zenoh::Config, ServiceError> {
-    let mut c = match file {
-        Some(f) => zenoh::Config::from_file(f).map_err(|e| ServiceError::File {
-            file: f.display().to_string(),
-            why: format!("not a zenoh configuration: {e}"),
-        })?,
-        None => zenoh::Config::default(),
-    };
-    let set = |c: &mut zenoh::Config, k: &str, v: String| {
-        c.insert_json5(k, &v)
-            .map_err(|e| ServiceError::Zenoh(format!("config {k}: {e}")))
-    };
-    set(&mut c, "mode", "\"router\"".into())?;
-    if !listen.is_empty() {
-        set(
-            &mut c,
-            "listen/endpoints",
-            serde_json::to_string(listen).expect("strings"),
-        )?;
-    }
-    if !connect.is_empty() {
-        set(
-            &mut c,
-            "connect/endpoints",
-            serde_json::to_string(connect).expect("strings"),
-        )?;
-    }
-    if file.is_none() {
-        set(&mut c, "scouting/multicast/enabled", "false".into())?;
-        set(&mut c, "transport/link/tx/lease", "3000".into())?;
-    }
-    Ok(c)
 }
 
 #[cfg(test)]

@@ -479,6 +479,15 @@ fn a_bad_zenoh_configuration_file_is_named_in_the_error() {
         "bad.json5",
     );
     fails_with(&["worker"], "--connect");
+    fails_with(
+        &["worker", "--connect", "tcp/127.0.0.1:1", "--cfg", "lease"],
+        "write KEY:VALUE",
+    );
+    fails_with(
+        &["status", "--connect", "tcp/127.0.0.1:1", "--cfg", "no/such/key:1"],
+        "--cfg: no/such/key",
+    );
+    fails_with(&["watch", "--mode", "boss"], "router, peer or client");
 }
 
 #[test]

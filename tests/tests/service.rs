@@ -705,3 +705,156 @@ fn a_full_disk_gives_a_clear_error_and_loses_nothing() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(summary(&moved), want);
 }
+
+#[test]
+fn a_follow_worker_serves_one_run_after_another() {
+    let dir = scratch("e2e-follow");
+    let exp = experiment(&dir, 2);
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let log = dir.join("worker.log");
+    let mut worker = Command::new(cambrain_bin())
+        .args(["worker", "--connect", &ep, "--threads", "1", "--id", "pool", "--follow"])
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .unwrap();
+    for (seed, run) in [("11", "e2e-11"), ("12", "e2e-12")] {
+        let out = dir.join(run);
+        let mut coord = spawn(&[
+            "coordinator",
+            "--listen",
+            &ep,
+            "--experiment",
+            exp.to_str().unwrap(),
+            "--seed",
+            seed,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(wait_exit(&mut coord, Duration::from_secs(240)), "run {run} failed");
+        assert!(out.join("summary.json").is_file(), "run {run} finished");
+    }
+    worker.kill().unwrap();
+    let _ = worker.wait();
+    let text = std::fs::read_to_string(&log).unwrap();
+    for needle in ["serving run e2e-11", "waiting for the next run", "serving run e2e-12"] {
+        assert!(text.contains(needle), "{needle:?} not in the worker's log: {text}");
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn wildcard_queries_return_every_status_and_artifact_under_its_own_key() {
+    let dir = scratch("e2e-wildcard");
+    // A quick first module, then a second that runs long enough to query.
+    let exp = experiment(&dir, 2);
+    let text = std::fs::read_to_string(&exp).unwrap();
+    let at = text.rfind("max_generations = 2").unwrap();
+    let long = format!(
+        "{}max_generations = 500{}",
+        &text[..at],
+        &text[at + "max_generations = 2".len()..]
+    );
+    std::fs::write(&exp, long).unwrap();
+    let (a, b) = (
+        format!("tcp/127.0.0.1:{}", free_port()),
+        format!("tcp/127.0.0.1:{}", free_port()),
+    );
+    let outs = [dir.join("a"), dir.join("b")];
+    // Two coordinators, the second linked to the first: one zenoh network.
+    let mut children = vec![
+        spawn(&[
+            "coordinator",
+            "--listen",
+            &a,
+            "--experiment",
+            exp.to_str().unwrap(),
+            "--out",
+            outs[0].to_str().unwrap(),
+        ]),
+        spawn(&[
+            "coordinator",
+            "--listen",
+            &b,
+            "--connect",
+            &a,
+            "--experiment",
+            exp.to_str().unwrap(),
+            "--seed",
+            "12",
+            "--out",
+            outs[1].to_str().unwrap(),
+        ]),
+        spawn(&[
+            "worker",
+            "--connect",
+            &a,
+            "--threads",
+            "1",
+            "--id",
+            "qa",
+            "--run",
+            "e2e-11",
+        ]),
+        spawn(&[
+            "worker",
+            "--connect",
+            &b,
+            "--threads",
+            "1",
+            "--id",
+            "qb",
+            "--run",
+            "e2e-12",
+        ]),
+    ];
+    tokio::task::block_in_place(|| {
+        wait_until("both runs in their second module", Duration::from_secs(180), || {
+            outs.iter().all(|o| {
+                std::fs::read_to_string(o.join("progress.jsonl")).is_ok_and(|t| t.contains("\"follow_light\""))
+            })
+        })
+    });
+    let mut c = zenoh::Config::default();
+    c.insert_json5("mode", "\"client\"").unwrap();
+    c.insert_json5("connect/endpoints", &format!("[\"{a}\"]")).unwrap();
+    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
+    let s = zenoh::open(c).await.unwrap();
+    let mut keys = std::collections::BTreeSet::new();
+    let mut errors = Vec::new();
+    let replies = s.get("cambrain/**").timeout(Duration::from_secs(5)).await.unwrap();
+    while let Ok(r) = replies.recv_async().await {
+        match r.result() {
+            Ok(sample) => {
+                let key = sample.key_expr().as_str().to_string();
+                let v: serde_json::Value = serde_json::from_slice(&sample.payload().to_bytes()).unwrap();
+                if key.ends_with("/status") {
+                    assert_eq!(format!("cambrain/{}/status", v["run"].as_str().unwrap()), key);
+                } else {
+                    assert_eq!(
+                        format!(
+                            "cambrain/{}/artifact/{}",
+                            v["run"].as_str().unwrap(),
+                            v["module"].as_str().unwrap()
+                        ),
+                        key
+                    );
+                }
+                keys.insert(key);
+            }
+            Err(e) => errors.push(String::from_utf8_lossy(&e.payload().to_bytes()).into_owned()),
+        }
+    }
+    let _ = s.close().await;
+    stop_all(&mut children);
+    assert!(errors.is_empty(), "error replies: {errors:?}");
+    let want: std::collections::BTreeSet<String> = [
+        "cambrain/e2e-11/status",
+        "cambrain/e2e-12/status",
+        "cambrain/e2e-11/artifact/avoid_obstacle",
+        "cambrain/e2e-12/artifact/avoid_obstacle",
+    ]
+    .into_iter()
+    .map(String::from)
+    .collect();
+    assert_eq!(keys, want);
+}

@@ -14,6 +14,8 @@
 //! dies loses nothing the coordinator cannot send again. Evaluation runs on a
 //! bounded pool of blocking threads, never on zenoh's threads.
 
+pub mod session;
+
 use std::collections::HashMap;
 use std::future::Future;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -233,43 +235,6 @@ async fn answer(
         .congestion_control(CongestionControl::Block)
         .await
         .map_err(|e| format!("publishing results: {e}"))
-}
-
-/// A zenoh client configuration for a worker: connect to `endpoints`,
-/// multicast scouting off, reconnecting, and a 3 s lease so a lost worker is
-/// seen quickly.
-pub fn client_config(endpoints: &[String]) -> Result<zenoh::Config, WorkerError> {
-    client_config_from(None, endpoints)
-}
-
-/// As [`client_config`], starting from a zenoh configuration file (JSON5) if
-/// one is given. With a file, its multicast and lease settings are kept (and
-/// its endpoints, when `endpoints` is empty); without one, multicast
-/// scouting is off and the lease is 3 s.
-pub fn client_config_from(file: Option<&std::path::Path>, endpoints: &[String]) -> Result<zenoh::Config, WorkerError> {
-    let mut c = match file {
-        Some(f) => zenoh::Config::from_file(f)
-            .map_err(|e| WorkerError::Config(format!("{}: not a zenoh configuration: {e}", f.display())))?,
-        None => zenoh::Config::default(),
-    };
-    let set = |c: &mut zenoh::Config, k: &str, v: String| {
-        c.insert_json5(k, &v)
-            .map_err(|e| WorkerError::Config(format!("{k}: {e}")))
-    };
-    set(&mut c, "mode", "\"client\"".into())?;
-    if !endpoints.is_empty() {
-        set(
-            &mut c,
-            "connect/endpoints",
-            serde_json::to_string(endpoints).expect("strings"),
-        )?;
-    }
-    set(&mut c, "connect/timeout_ms", "-1".into())?;
-    if file.is_none() {
-        set(&mut c, "scouting/multicast/enabled", "false".into())?;
-        set(&mut c, "transport/link/tx/lease", "3000".into())?;
-    }
-    Ok(c)
 }
 
 /// Evaluates a batch's genomes on the blocking pool, off zenoh's threads.

@@ -186,32 +186,37 @@ fn the_mean_activation_is_pi_after_every_cycle() {
 #[test]
 fn the_threshold_drops_ten_percent_per_empty_cycle_and_resets_after_a_selection() {
     let mut net = Network::paper();
+    let theta0 = net.theta();
     // FL and GS are executable; the goal's energy goes to RB first, so the
-    // first cycle leaves both below theta = 45 (80 * 20/75 each).
+    // first cycle leaves both below theta (80 * 20/75 each).
     let s = situation([0.0, 0.0, 1.0, 1.0, 1.0], [1.0, 0.0]);
     let first = Network::paper().cycle(&s);
-    assert!(first.activation[FL] < 45.0 && first.activation[GS] < 45.0, "{first:?}");
+    assert!(
+        first.activation[FL] < theta0 && first.activation[GS] < theta0,
+        "{first:?}"
+    );
     let rec = net.step(&s);
     let sel = rec.selected.expect("selected within 50 cycles");
     assert!(sel == FL || sel == GS, "{rec:?}");
     assert!(rec.cycles > 1, "{rec:?}");
-    let want_theta = 45.0 * 0.9f64.powi(rec.cycles as i32 - 1);
+    let want_theta = theta0 * 0.9f64.powi(rec.cycles as i32 - 1);
     assert!(close(rec.theta, want_theta), "{} vs {want_theta}", rec.theta);
     assert!(rec.activation[sel] >= rec.theta);
     assert_eq!(net.activation()[sel], 0.0, "the executed node's activation resets");
-    assert_eq!(net.theta(), 45.0, "theta resets after a selection");
+    assert_eq!(net.theta(), theta0, "theta resets after a selection");
 }
 
 #[test]
 fn with_nothing_executable_no_node_is_selected_and_nothing_breaks() {
     let mut net = Network::paper();
+    let theta0 = net.theta();
     // Exactly 700 on the IR: neither obstacles_close nor nothing_around.
     let s = situation([0.0, 0.0, 0.0, 0.0, 0.0], [1.0, 1.0]);
     let rec = net.step(&s);
     assert_eq!(rec.selected, None);
     assert_eq!(rec.cycles, 50);
     assert!(rec.activation.iter().all(|a| a.is_finite()));
-    assert!(net.theta() < 45.0 * 0.9f64.powi(49) + 1e-9);
+    assert!(net.theta() < theta0 * 0.9f64.powi(49) + 1e-9);
 }
 
 fn two_conflicting() -> Network {

@@ -476,7 +476,12 @@ fn markdown(args: &Args, rows: &[Row], base: &Row, secs: f64) -> String {
         pct(reach.get(reach.len() / 2).copied().unwrap_or(0.0)),
         pct(base.follow.reach_rate)
     );
-    let _ = writeln!(s, "## Survival (Maes network, spec parameters)\n");
+    let p = cambrain_action::Network::paper().params().clone();
+    let _ = writeln!(
+        s,
+        "## Survival (Maes network of `action/networks/paper.toml`: pi {}, theta {}, phi {}, gamma {}, delta {})\n",
+        p.pi, p.theta, p.phi, p.gamma, p.delta
+    );
     let _ = writeln!(
         s,
         "| run seed | runs >= {PAPER_STEPS} steps | median steps | random: >= {PAPER_STEPS} | random: median |"
@@ -494,11 +499,14 @@ fn markdown(args: &Args, rows: &[Row], base: &Row, secs: f64) -> String {
             f.random_median_steps
         );
     }
-    let all: f64 = rows.iter().map(|r| r.survival.reached_paper).sum::<f64>() / rows.len().max(1) as f64;
+    let n = rows.len().max(1) as f64;
+    let all: f64 = rows.iter().map(|r| r.survival.reached_paper).sum::<f64>() / n;
+    let random: f64 = rows.iter().map(|r| r.survival.random_reached_paper).sum::<f64>() / n;
     let _ = writeln!(
         s,
-        "\nEvolved modules: {} % of all survival runs reach {PAPER_STEPS} steps.",
-        pct(all)
+        "\nEvolved modules: {} % of all survival runs reach {PAPER_STEPS} steps (the random policy: {} %).",
+        pct(all),
+        pct(random)
     );
     s
 }

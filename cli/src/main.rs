@@ -168,7 +168,12 @@ mod doc_commands {
     use super::Cli;
 
     /// The Markdown files whose command lines are checked.
-    const DOCS: [&str; 3] = ["README.md", "deploy/README.md", "EXPERIMENTS.md"];
+    const DOCS: [&str; 4] = [
+        "README.md",
+        "deploy/README.md",
+        "deploy/secure/README.md",
+        "EXPERIMENTS.md",
+    ];
 
     /// A command line found in a file: where, and its words.
     #[derive(Debug)]

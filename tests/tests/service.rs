@@ -858,3 +858,163 @@ async fn wildcard_queries_return_every_status_and_artifact_under_its_own_key() {
     .collect();
     assert_eq!(keys, want);
 }
+
+/// A zenoh client session over mutual TLS from a configuration file that
+/// `deploy/secure/make-certs.sh` wrote, connecting to `ep`.
+async fn tls_session(config: &Path, ep: &str) -> zenoh::Result<zenoh::Session> {
+    let mut c = zenoh::Config::from_file(config).unwrap();
+    c.insert_json5("connect/endpoints", &format!("[\"{ep}\"]")).unwrap();
+    c.insert_json5("connect/timeout_ms", "30000").unwrap();
+    zenoh::open(c).await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_nowhere() {
+    let dir = scratch("e2e-tls");
+    if Command::new("openssl").arg("version").output().is_err() {
+        assert!(
+            std::env::var_os("CAMBRAIN_REQUIRE_OPENSSL").is_none(),
+            "no openssl to make certificates"
+        );
+        eprintln!("SKIPPED over_mutual_tls_with_the_acl...: no openssl (apt-get install openssl)");
+        return;
+    }
+    let certs = dir.join("certs");
+    let script = cambrain_tests::workspace().join("deploy/secure/make-certs.sh");
+    let made = Command::new("bash")
+        .arg(&script)
+        .arg(&certs)
+        .args(["--worker", "s1", "--worker", "s2", "--observer", "obs"])
+        .output()
+        .unwrap();
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let exp = experiment(&dir, 20);
+    let want = tokio::task::block_in_place(|| reference(&dir, &exp));
+    let out = dir.join("run");
+    let ep = format!("tls/127.0.0.1:{}", free_port());
+    let cfg = |n: &str| certs.join(format!("{n}.json5"));
+    let mut children = vec![spawn(&[
+        "coordinator",
+        "--config",
+        cfg("coordinator").to_str().unwrap(),
+        "--listen",
+        &ep,
+        "--experiment",
+        exp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])];
+    children.push(spawn(&[
+        "worker",
+        "--config",
+        cfg("worker-s1").to_str().unwrap(),
+        "--connect",
+        &ep,
+        "--id",
+        "s1",
+        "--threads",
+        "1",
+    ]));
+    tokio::task::block_in_place(|| {
+        wait_until("a few generations over TLS", Duration::from_secs(120), || {
+            progress_lines(&out) >= 3
+        })
+    });
+    // Listeners with the rights to hear what was forged, had it got through.
+    let observer = tls_session(&cfg("observer-obs"), &ep).await.unwrap();
+    let progress = observer.declare_subscriber("cambrain/e2e-11/progress").await.unwrap();
+    let artifacts = observer.declare_subscriber("cambrain/e2e-11/artifact/*").await.unwrap();
+    let s2 = tls_session(&cfg("worker-s2"), &ep).await.unwrap();
+    let batches = s2.declare_subscriber("cambrain/e2e-11/batch/s2").await.unwrap();
+    // Forgers: worker s1's identity and the observer's, each in a session
+    // of its own (a session hears its own puts without the router).
+    let forged_fitness = cambrain_protocol::encode(&cambrain_protocol::Message::Results(cambrain_protocol::Results {
+        run: "e2e-11".into(),
+        batch: 1,
+        stage: 0,
+        generation: 0,
+        worker: "s2".into(),
+        fitness: vec![(0, 1.0)],
+    }));
+    let as_s1 = tls_session(&cfg("worker-s1"), &ep).await.unwrap();
+    let as_obs = tls_session(&cfg("observer-obs"), &ep).await.unwrap();
+    for s in [&as_s1, &as_obs] {
+        s.put("cambrain/e2e-11/batch/s2", "FORGED batch").await.unwrap();
+        s.put("cambrain/e2e-11/progress", "{\"run\":\"e2e-11\",\"module\":\"FORGED\"}")
+            .await
+            .unwrap();
+        s.put("cambrain/e2e-11/artifact/avoid_obstacle", "FORGED artifact")
+            .await
+            .unwrap();
+        s.put("cambrain/e2e-11/fitness/s2", forged_fitness.clone())
+            .await
+            .unwrap();
+        s.put("cambrain/e2e-11/fitness/s1", forged_fitness.clone())
+            .await
+            .unwrap();
+    }
+    // The observer reads what it may: the status, over TLS, by the CLI.
+    let status = tokio::task::block_in_place(|| {
+        Command::new(cambrain_bin())
+            .args([
+                "status",
+                "--config",
+                cfg("observer-obs").to_str().unwrap(),
+                "--connect",
+                &ep,
+            ])
+            .output()
+            .unwrap()
+    });
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&status.stdout).unwrap();
+    assert_eq!(v["run"], "e2e-11");
+    // No certificate, no connection. (Last among the connections: a
+    // client whose handshakes fail keeps retrying, and zenoh's listener
+    // pauses 100 ms after each failed handshake, which slows new
+    // connections while it lasts; the links already up are not touched.)
+    let mut bare = zenoh::Config::default();
+    bare.insert_json5("mode", "\"client\"").unwrap();
+    bare.insert_json5("connect/endpoints", &format!("[\"{ep}\"]")).unwrap();
+    bare.insert_json5("connect/timeout_ms", "3000").unwrap();
+    bare.insert_json5("scouting/multicast/enabled", "false").unwrap();
+    bare.insert_json5(
+        "transport/link/tls/root_ca_certificate",
+        &format!("\"{}\"", certs.join("ca.pem").display()),
+    )
+    .unwrap();
+    let refused = tokio::time::timeout(Duration::from_secs(20), zenoh::open(bare)).await;
+    assert!(
+        matches!(refused, Ok(Err(_)) | Err(_)),
+        "a client without a certificate connected"
+    );
+    let ok = tokio::task::block_in_place(|| wait_exit(&mut children[0], Duration::from_secs(240)));
+    assert!(ok, "the coordinator failed");
+    stop_all(&mut children);
+    assert_eq!(summary(&out), want, "the run over TLS differs");
+    let mut heard = Vec::new();
+    for sub in [&progress, &artifacts, &batches] {
+        while let Ok(Some(s)) = sub.try_recv() {
+            heard.push(String::from_utf8_lossy(&s.payload().to_bytes()).into_owned());
+        }
+    }
+    assert!(!heard.is_empty(), "the observer heard the run's own progress");
+    assert!(
+        heard.iter().all(|h| !h.contains("FORGED")),
+        "a forged message got through: {heard:?}"
+    );
+    let log = std::fs::read_to_string(out.join("progress.jsonl")).unwrap();
+    let last: serde_json::Value = serde_json::from_str(log.lines().last().unwrap()).unwrap();
+    // Of the four forged results only one was let through, by design: s1's
+    // own key (s1 may publish there), and the coordinator refused it, since
+    // its payload names s2. The others (s1 as s2, the observer as either)
+    // never reached it.
+    assert_eq!(
+        last["rejected_by_reason"],
+        serde_json::json!({"impersonation": 1}),
+        "{last}"
+    );
+    for s in [observer, s2, as_s1, as_obs] {
+        let _ = s.close().await;
+    }
+}

@@ -1018,3 +1018,118 @@ async fn over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_now
         let _ = s.close().await;
     }
 }
+
+/// Python with the `zenoh` and `jsonschema` packages: `$CAMBRAIN_PYTHON`
+/// (`.ci/run` makes a virtual environment with them) or `python3`. `None`
+/// (the test says SKIPPED) without them, unless `CAMBRAIN_REQUIRE_PYTHON`.
+fn python() -> Option<String> {
+    let py = std::env::var("CAMBRAIN_PYTHON").unwrap_or_else(|_| "python3".into());
+    let ok = Command::new(&py)
+        .args(["-c", "import zenoh, jsonschema"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if ok {
+        return Some(py);
+    }
+    assert!(
+        std::env::var_os("CAMBRAIN_REQUIRE_PYTHON").is_none(),
+        "{py} lacks the zenoh or jsonschema package"
+    );
+    eprintln!("SKIPPED the Python client test: {py} lacks them (pip install eclipse-zenoh==1.10.2 jsonschema)");
+    None
+}
+
+#[test]
+fn the_python_client_reads_a_live_run_and_every_file_fits_its_json_schema() {
+    let Some(py) = python() else { return };
+    let root = cambrain_tests::workspace();
+    let client = root.join("clients/python/cambrain_client.py");
+    let validate = root.join("clients/python/validate.py");
+    let schema = |n: &str| root.join(format!("protocol/schemas/{n}.schema.json"));
+    let dir = scratch("e2e-python");
+    // What a finished run writes fits the schemas.
+    let exp = experiment(&dir, 4);
+    reference(&dir, &exp);
+    let done = dir.join("ref");
+    let artifacts: Vec<PathBuf> = std::fs::read_dir(done.join("artifacts"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(artifacts.len(), 2);
+    let check = |schema: PathBuf, files: &[PathBuf]| {
+        let o = Command::new(&py)
+            .arg(&validate)
+            .arg(schema)
+            .args(files)
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&o.stdout).into_owned();
+        assert!(o.status.success(), "{text}{}", String::from_utf8_lossy(&o.stderr));
+        assert!(text.lines().count() >= files.len(), "{text}");
+    };
+    check(schema("progress"), &[done.join("progress.jsonl")]);
+    check(schema("summary"), &[done.join("summary.json")]);
+    check(schema("artifact"), &artifacts);
+    // A live run, its second module long enough to look at.
+    let text = std::fs::read_to_string(&exp).unwrap();
+    let at = text.rfind("max_generations = 4").unwrap();
+    std::fs::write(
+        &exp,
+        format!("{}max_generations = 500{}", &text[..at], &text[at + 19..]),
+    )
+    .unwrap();
+    let out = dir.join("live");
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let mut children = vec![
+        spawn(&[
+            "coordinator",
+            "--listen",
+            &ep,
+            "--experiment",
+            exp.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        spawn(&["worker", "--connect", &ep, "--threads", "1", "--id", "pyw"]),
+    ];
+    wait_until("the second module", Duration::from_secs(180), || {
+        std::fs::read_to_string(out.join("progress.jsonl")).is_ok_and(|t| t.contains("\"follow_light\""))
+    });
+    let ask = |args: &[&str]| -> String {
+        let o = Command::new(&py)
+            .arg(&client)
+            .args(["--connect", &ep])
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "client {args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    assert_eq!(ask(&["workers"]).trim(), "pyw");
+    let status: serde_json::Value = serde_json::from_str(ask(&["status"]).trim()).unwrap();
+    assert_eq!(status["key"], "cambrain/e2e-11/status");
+    assert_eq!(status["status"]["run"], "e2e-11");
+    let lines = ask(&["follow", "--count", "2"]);
+    let lines: Vec<serde_json::Value> = lines.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 2);
+    assert!(lines
+        .iter()
+        .all(|l| l["run"] == "e2e-11" && l["module"] == "follow_light"));
+    let fetched = dir.join("fetched.json");
+    std::fs::write(&fetched, ask(&["artifact", "e2e-11", "avoid_obstacle"])).unwrap();
+    stop_all(&mut children);
+    check(schema("artifact"), std::slice::from_ref(&fetched));
+    let a: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&fetched).unwrap()).unwrap();
+    let on_disk = std::fs::read_dir(out.join("artifacts"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let b: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(on_disk).unwrap()).unwrap();
+    assert_eq!(a, b, "the artifact over zenoh is the one on disk");
+}

@@ -1133,3 +1133,176 @@ fn the_python_client_reads_a_live_run_and_every_file_fits_its_json_schema() {
     let b: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(on_disk).unwrap()).unwrap();
     assert_eq!(a, b, "the artifact over zenoh is the one on disk");
 }
+
+/// Three network namespaces made for one test, as three hosts: `c` (the
+/// coordinator) linked by a veth pair to each of `a` and `b` (workers), on
+/// 10.231.1.0/24 and 10.231.2.0/24. Removed when dropped.
+struct Hosts {
+    names: [String; 3],
+}
+
+impl Hosts {
+    fn ip(args: &[&str]) -> bool {
+        Command::new("ip").args(args).status().is_ok_and(|s| s.success())
+    }
+
+    /// `None` (the test says SKIPPED) where namespaces cannot be made.
+    fn make() -> Option<Hosts> {
+        let id = std::process::id() % 100_000;
+        let names = [format!("cb{id}c"), format!("cb{id}a"), format!("cb{id}b")];
+        let hosts = Hosts { names };
+        let [c, a, b] = &hosts.names;
+        if !Self::ip(&["netns", "add", c]) {
+            assert!(
+                std::env::var_os("CAMBRAIN_REQUIRE_NETNS").is_none(),
+                "cannot make network namespaces (needs root and iproute2)"
+            );
+            eprintln!("SKIPPED the multi-host test: cannot make network namespaces (needs root and iproute2)");
+            return None;
+        }
+        for (k, w) in [(1, a), (2, b)] {
+            let (here, there) = (format!("{w}c"), format!("{w}w"));
+            let ok = Self::ip(&["netns", "add", w])
+                && Self::ip(&["link", "add", &here, "type", "veth", "peer", "name", &there])
+                && Self::ip(&["link", "set", &here, "netns", c])
+                && Self::ip(&["link", "set", &there, "netns", w])
+                && Self::ip(&["-n", c, "addr", "add", &format!("10.231.{k}.1/24"), "dev", &here])
+                && Self::ip(&["-n", w, "addr", "add", &format!("10.231.{k}.2/24"), "dev", &there])
+                && Self::ip(&["-n", c, "link", "set", &here, "up"])
+                && Self::ip(&["-n", w, "link", "set", &there, "up"])
+                && Self::ip(&["-n", w, "link", "set", "lo", "up"]);
+            assert!(ok, "setting up the link to {w}");
+        }
+        assert!(Self::ip(&["-n", c, "link", "set", "lo", "up"]));
+        Some(hosts)
+    }
+
+    /// `cambrain ARGS` on host `h` (0: c, 1: a, 2: b), its stderr to `log`.
+    fn spawn(&self, h: usize, args: &[&str], log: &Path) -> Child {
+        Command::new("ip")
+            .args(["netns", "exec", &self.names[h]])
+            .arg(cambrain_bin())
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(log).unwrap())
+            .spawn()
+            .unwrap()
+    }
+
+    /// Cuts (or restores) worker host `h`'s link.
+    fn link(&self, h: usize, up: bool) {
+        let w = &self.names[h];
+        assert!(Self::ip(&[
+            "-n",
+            w,
+            "link",
+            "set",
+            &format!("{w}w"),
+            if up { "up" } else { "down" }
+        ]));
+    }
+}
+
+impl Drop for Hosts {
+    fn drop(&mut self) {
+        for n in &self.names {
+            let _ = Command::new("ip").args(["netns", "del", n]).status();
+        }
+    }
+}
+
+/// The longest gap, in run time (`elapsed_s`), between two progress lines
+/// of `out`.
+fn longest_pause(out: &Path) -> f64 {
+    let text = std::fs::read_to_string(out.join("progress.jsonl")).unwrap();
+    let t: Vec<f64> = text
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["elapsed_s"]
+                .as_f64()
+                .unwrap()
+        })
+        .collect();
+    t.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max)
+}
+
+#[test]
+fn across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unchanged() {
+    let dir = scratch("e2e-hosts");
+    let exp = experiment(&dir, 40);
+    let want = reference(&dir, &exp);
+    let Some(hosts) = Hosts::make() else { return };
+    let port = free_port().to_string();
+    let listen = format!("tcp/0.0.0.0:{port}");
+    let e = exp.to_str().unwrap();
+    let worker = |h: usize, log: &Path| {
+        let to = format!("tcp/10.231.{h}.1:{port}");
+        hosts.spawn(
+            h,
+            &[
+                "worker",
+                "--connect",
+                &to,
+                "--threads",
+                "1",
+                "--id",
+                &format!("host{h}"),
+            ],
+            log,
+        )
+    };
+    // 1. A worker's link is cut for 10 s (longer than the 3 s lease).
+    let out = dir.join("cut");
+    let o = out.to_str().unwrap();
+    let mut coord = hosts.spawn(
+        0,
+        &["coordinator", "--listen", &listen, "--experiment", e, "--out", o],
+        &dir.join("c1.log"),
+    );
+    let mut workers = vec![worker(1, &dir.join("a1.log")), worker(2, &dir.join("b1.log"))];
+    wait_until("a few generations across hosts", Duration::from_secs(120), || {
+        progress_lines(&out) >= 4
+    });
+    hosts.link(1, false);
+    std::thread::sleep(Duration::from_secs(10));
+    hosts.link(1, true);
+    assert!(
+        wait_exit(&mut coord, Duration::from_secs(240)),
+        "the coordinator failed after the cut"
+    );
+    stop_all(&mut workers);
+    assert_eq!(summary(&out), want, "a cut link changed the run");
+    // 2. The coordinator is killed and started again 4 s later.
+    let out = dir.join("kill");
+    let o = out.to_str().unwrap();
+    let args = ["coordinator", "--listen", &listen, "--experiment", e, "--out", o];
+    let mut coord = hosts.spawn(0, &args, &dir.join("c2.log"));
+    let mut workers = vec![worker(1, &dir.join("a2.log")), worker(2, &dir.join("b2.log"))];
+    wait_until("a few generations", Duration::from_secs(120), || {
+        progress_lines(&out) >= 4
+    });
+    coord.kill().unwrap();
+    let _ = coord.wait();
+    let killed = Instant::now();
+    let before = progress_lines(&out);
+    std::thread::sleep(Duration::from_secs(4));
+    let mut resume = args.to_vec();
+    resume.push("--resume");
+    let mut coord = hosts.spawn(0, &resume, &dir.join("c3.log"));
+    wait_until("progress after the restart", Duration::from_secs(120), || {
+        progress_lines(&out) > before
+    });
+    let recovery = killed.elapsed();
+    assert!(
+        wait_exit(&mut coord, Duration::from_secs(240)),
+        "the resumed coordinator failed"
+    );
+    stop_all(&mut workers);
+    assert_eq!(summary(&out), want, "a killed coordinator changed the run");
+    eprintln!(
+        "recovery: {:.1} s from the kill to the first progress line after the restart (4 s of it the pause before restarting); the longest gap between generations in the cut-link run: {:.1} s of run time",
+        recovery.as_secs_f64(),
+        longest_pause(&dir.join("cut"))
+    );
+    drop(hosts);
+}

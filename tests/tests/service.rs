@@ -954,8 +954,11 @@ async fn over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_now
             .unwrap();
     }
     // The observer reads what it may: the status, over TLS, by the CLI.
-    let status = tokio::task::block_in_place(|| {
-        Command::new(cambrain_bin())
+    // (Up to three tries: once in CI a new TLS session did not open within
+    // the observer's 10 s while the machine was loaded; not seen since.)
+    let mut tries = Vec::new();
+    let status = tokio::task::block_in_place(|| loop {
+        let o = Command::new(cambrain_bin())
             .args([
                 "status",
                 "--config",
@@ -964,9 +967,20 @@ async fn over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_now
                 &ep,
             ])
             .output()
-            .unwrap()
+            .unwrap();
+        if o.status.success() || tries.len() == 2 {
+            break o;
+        }
+        tries.push(String::from_utf8_lossy(&o.stderr).into_owned());
     });
-    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    assert!(
+        status.status.success(),
+        "{tries:?} {}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    if !tries.is_empty() {
+        eprintln!("status over TLS needed {} more tries: {tries:?}", tries.len());
+    }
     let v: serde_json::Value = serde_json::from_slice(&status.stdout).unwrap();
     assert_eq!(v["run"], "e2e-11");
     // No certificate, no connection. (Last among the connections: a

@@ -681,13 +681,33 @@ pub fn worker(args: Worker) -> Result<()> {
     let threads = args.threads.unwrap_or_else(cores).max(1);
     let id = args.id.unwrap_or_else(|| format!("worker-{}", std::process::id()));
     block_on(async move {
+        // Ctrl-C or SIGTERM (systemd, deploy/cluster.sh) stop the worker,
+        // whatever it is doing: connecting, looking for a run or serving.
+        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+        tokio::spawn(async move {
+            shutdown_signal().await;
+            let _ = stop_tx.send(true);
+        });
+        let stopped = || {
+            let mut rx = stop_rx.clone();
+            async move {
+                let _ = rx.wait_for(|s| *s).await;
+            }
+        };
         let cfg = args.zenoh.session(&[], &args.connect).build(Role::Worker)?;
-        let session = open_client(cfg, &args.connect, &format!("worker {id}"), None).await?;
+        let role = format!("worker {id}");
+        let session = tokio::select! {
+            s = open_client(cfg, &args.connect, &role, None) => s?,
+            _ = stopped() => return Ok(()),
+        };
         let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
         loop {
             let run = match &args.run {
                 Some(r) => r.clone(),
-                None => find_run(&session).await?,
+                None => tokio::select! {
+                    r = find_run(&session) => r?,
+                    _ = stopped() => break,
+                },
             };
             eprintln!("worker {id}: serving run {run} with {threads} threads");
             // Ctrl-C stops the worker; with --follow, so does the end of the
@@ -700,6 +720,7 @@ pub fn worker(args: Worker) -> Result<()> {
                 .map_err(|e| anyhow::anyhow!("{}", zenoh_message(&e)))?;
             let follow = args.follow;
             let flag = interrupted.clone();
+            let user_stop = stopped();
             let stop = async move {
                 let ended = async {
                     while let Ok(s) = gone.recv_async().await {
@@ -709,7 +730,7 @@ pub fn worker(args: Worker) -> Result<()> {
                     }
                 };
                 tokio::select! {
-                    _ = tokio::signal::ctrl_c() => flag.store(true, std::sync::atomic::Ordering::SeqCst),
+                    _ = user_stop => flag.store(true, std::sync::atomic::Ordering::SeqCst),
                     _ = ended, if follow => {}
                 }
             };
@@ -741,6 +762,28 @@ pub fn worker(args: Worker) -> Result<()> {
         eprintln!("worker {id}: stopped");
         Ok(())
     })
+}
+
+/// Ctrl-C, or SIGTERM where there is one.
+async fn shutdown_signal() {
+    #[cfg(unix)]
+    {
+        let mut term = match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(t) => t,
+            Err(_) => {
+                let _ = tokio::signal::ctrl_c().await;
+                return;
+            }
+        };
+        tokio::select! {
+            _ = tokio::signal::ctrl_c() => {}
+            _ = term.recv() => {}
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = tokio::signal::ctrl_c().await;
+    }
 }
 
 /// Waits for a coordinator's liveliness token and returns its run id,

@@ -1320,3 +1320,61 @@ fn across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unch
     );
     drop(hosts);
 }
+
+#[test]
+fn deploy_cluster_sh_starts_a_coordinator_and_workers_and_stops_them() {
+    let dir = scratch("e2e-cluster-sh");
+    let exp = experiment(&dir, 4);
+    let want = reference(&dir, &exp);
+    let script = cambrain_tests::workspace().join("deploy/cluster.sh");
+    let (state, out) = (dir.join("cluster"), dir.join("out"));
+    let listen = format!("tcp/127.0.0.1:{}", free_port());
+    let sh = |args: &[&str]| {
+        let o = Command::new("bash")
+            .arg(&script)
+            .args(args)
+            .env("CAMBRAIN", cambrain_bin())
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "cluster.sh {args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let d = state.to_str().unwrap();
+    sh(&[
+        "start",
+        "--workers",
+        "2",
+        "--listen",
+        &listen,
+        "--dir",
+        d,
+        "--",
+        "--experiment",
+        exp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    sh(&["wait", "--dir", d]);
+    assert_eq!(summary(&out), want);
+    let up = sh(&["status", "--dir", d]);
+    assert_eq!(
+        up.matches(" up").count(),
+        2,
+        "the two --follow workers wait for the next run: {up}"
+    );
+    sh(&["stop", "--dir", d]);
+    let pids: Vec<u32> = std::fs::read_to_string(state.join("pids")).map_or(vec![], |t| {
+        t.lines()
+            .filter_map(|l| l.split_whitespace().nth(1)?.parse().ok())
+            .collect()
+    });
+    assert!(pids.is_empty(), "stop forgets what it stopped");
+    for k in 1..=2 {
+        let log = std::fs::read_to_string(state.join(format!("worker-{k}.log"))).unwrap();
+        assert!(log.contains(": stopped"), "worker {k} stopped cleanly: {log}");
+    }
+}

@@ -104,7 +104,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    // `cambrain ... | head` closes our stdout early: stop quietly, as other
+    // `cambrain ... | head` closes our stdout (or stderr) early: stop quietly, as other
     // command-line tools do, instead of a panic message (Rust's print macros
     // panic on a broken pipe, and this crate forbids the unsafe call that
     // would restore the default SIGPIPE action).
@@ -116,7 +116,7 @@ fn main() -> ExitCode {
             .map(String::as_str)
             .or_else(|| info.payload().downcast_ref::<&str>().copied())
             .unwrap_or("");
-        if msg.contains("failed printing to stdout") && msg.contains("Broken pipe") {
+        if msg.contains("failed printing to std") && msg.contains("Broken pipe") {
             std::process::exit(141);
         }
         default_hook(info);

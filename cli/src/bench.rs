@@ -189,6 +189,7 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
             lease_ms: 120_000,
             max_copies: 2,
             spot_check: 0.0,
+            ..DispatchParams::default()
         },
     };
     let marks = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));

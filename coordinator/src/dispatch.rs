@@ -38,6 +38,11 @@ pub struct DispatchParams {
     /// Fraction of genomes evaluated a second time on another worker.
     /// Default 0 here; `cambrain` runs with 0.05.
     pub spot_check: f64,
+    /// The key of the spot-check choice: which genomes are checked is a
+    /// keyed hash of (key, stage, generation, genome), so a worker cannot
+    /// tell which of its answers will be checked. The service draws it at
+    /// random when it starts; the choice never changes a result.
+    pub check_key: [u8; 32],
 }
 
 impl Default for DispatchParams {
@@ -47,6 +52,7 @@ impl Default for DispatchParams {
             lease_ms: 30_000,
             max_copies: 2,
             spot_check: 0.0,
+            check_key: [0; 32],
         }
     }
 }
@@ -333,17 +339,19 @@ impl Dispatch {
 
     /// Whether genome `index` of the current generation is spot-checked.
     fn checked(&self, index: u32) -> bool {
+        use sha2::{Digest, Sha256};
         let f = self.params.spot_check;
         if f <= 0.0 {
             return false;
         }
         let (stage, generation) = self.generation.unwrap_or((0, 0));
-        let mut z = (stage as u64) << 40 ^ (generation as u64) << 20 ^ index as u64 ^ 0x5107_c4ec;
-        // splitmix64
-        z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
+        let mut h = Sha256::new();
+        h.update(self.params.check_key);
+        h.update(stage.to_le_bytes());
+        h.update(generation.to_le_bytes());
+        h.update(index.to_le_bytes());
+        let d = h.finalize();
+        let z = u64::from_le_bytes(d[..8].try_into().expect("8 bytes"));
         (z >> 11) as f64 / (1u64 << 53) as f64 <= f
     }
 
@@ -739,6 +747,31 @@ mod tests {
             (d.rejected_total(), d.duplicates),
             (0, 1),
             "a late copy is not an error"
+        );
+    }
+
+    #[test]
+    fn which_genomes_are_checked_depends_on_the_secret_key() {
+        let chosen = |key: u8| {
+            let mut d = Dispatch::new(DispatchParams {
+                batch_size: 1000,
+                spot_check: 0.1,
+                check_key: [key; 32],
+                ..Default::default()
+            });
+            d.start_generation(0, 7, 1000);
+            (0..1000u32).filter(|&i| d.checked(i)).collect::<Vec<_>>()
+        };
+        let (a, b) = (chosen(1), chosen(2));
+        assert_eq!(a, chosen(1), "the same key, the same choice");
+        assert_ne!(a, b, "another key, another choice");
+        for c in [&a, &b] {
+            assert!((60..140).contains(&c.len()), "about 10 % checked: {}", c.len());
+        }
+        let both = a.iter().filter(|i| b.contains(i)).count();
+        assert!(
+            both < 30,
+            "the two choices barely overlap ({both} of ~100), as independent ones would"
         );
     }
 

@@ -291,7 +291,13 @@ pub async fn serve(
         .map_err(z)?;
     let mut st = State {
         engine,
-        dispatch: Dispatch::starting_at(opts.dispatch, first_batch_id()),
+        dispatch: Dispatch::starting_at(
+            DispatchParams {
+                check_key: check_key(opts.dispatch.check_key),
+                ..opts.dispatch
+            },
+            first_batch_id(),
+        ),
         generation: Generation {
             jobs: BTreeMap::new(),
             task_hash: [0; 32],
@@ -489,6 +495,24 @@ fn settle_check(st: &mut State, f: CheckFailure) {
         error!(worker = %w, genomes_redone = res.redo.len(),
             "worker excluded from the run: it reported fitness that the coordinator's own evaluation contradicts");
     }
+}
+
+/// The spot-check key: `given` unless it is all zeros, else 32 bytes from
+/// the operating system's random source (this process's own secret).
+fn check_key(given: [u8; 32]) -> [u8; 32] {
+    if given != [0; 32] {
+        return given;
+    }
+    let mut k = [0u8; 32];
+    if getrandom::getrandom(&mut k).is_err() {
+        // No OS randomness: the clock and process id, hashed (weaker, but
+        // still not known to workers in advance).
+        let t = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
+        k = <sha2::Sha256 as sha2::Digest>::digest(format!("{t}-{}", std::process::id()).as_bytes()).into();
+    }
+    k
 }
 
 /// Where this process's batch ids start: the wall-clock second in the high

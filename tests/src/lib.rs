@@ -53,11 +53,16 @@ pub fn ksim_worlds(test: &str) -> Option<PathBuf> {
         dir.display()
     );
     assert!(std::env::var("CAMBRAIN_REQUIRE_KSIM").as_deref() != Ok("1"), "{why}");
-    // Straight to the process's stderr, past the test harness's capture, so
-    // the skip shows in a normal `cargo test`.
+    skipped(test, &why);
+    None
+}
+
+/// Says that `test` is skipped and why, straight to the process's stderr,
+/// past the test harness's capture, so the skip shows in a normal `cargo
+/// test`.
+pub fn skipped(test: &str, why: &str) {
     use std::io::Write as _;
     let _ = writeln!(std::io::stderr(), "SKIPPED {test}: {why}");
-    None
 }
 
 /// A fresh scratch folder for one test.
@@ -85,9 +90,12 @@ pub fn chromium() -> Option<PathBuf> {
         "no Chromium at {}: install Debian's chromium (apt-get install chromium) or set CHROMIUM",
         p.display()
     );
-    eprintln!(
-        "SKIPPED the browser check: no Chromium at {} (apt-get install chromium, or set CHROMIUM)",
-        p.display()
+    skipped(
+        "the browser checks",
+        &format!(
+            "no Chromium at {} (apt-get install chromium, or set CHROMIUM)",
+            p.display()
+        ),
     );
     None
 }

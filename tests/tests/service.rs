@@ -645,7 +645,10 @@ impl Tmpfs {
                 std::env::var_os("CAMBRAIN_REQUIRE_TMPFS").is_none(),
                 "cannot mount a tmpfs (needs root)"
             );
-            eprintln!("SKIPPED a_full_disk_gives_a_clear_error_and_loses_nothing: cannot mount a tmpfs (needs root)");
+            cambrain_tests::skipped(
+                "a_full_disk_gives_a_clear_error_and_loses_nothing",
+                "cannot mount a tmpfs (needs root)",
+            );
             return None;
         }
         Some(Tmpfs(dir))
@@ -876,7 +879,10 @@ async fn over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_now
             std::env::var_os("CAMBRAIN_REQUIRE_OPENSSL").is_none(),
             "no openssl to make certificates"
         );
-        eprintln!("SKIPPED over_mutual_tls_with_the_acl...: no openssl (apt-get install openssl)");
+        cambrain_tests::skipped(
+            "over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_nowhere",
+            "no openssl to make certificates (apt-get install openssl)",
+        );
         return;
     }
     let certs = dir.join("certs");
@@ -1049,7 +1055,10 @@ fn python() -> Option<String> {
         std::env::var_os("CAMBRAIN_REQUIRE_PYTHON").is_none(),
         "{py} lacks the zenoh or jsonschema package"
     );
-    eprintln!("SKIPPED the Python client test: {py} lacks them (pip install eclipse-zenoh==1.10.2 jsonschema)");
+    cambrain_tests::skipped(
+        "the_python_client_reads_a_live_run_and_every_file_fits_its_json_schema",
+        &format!("{py} lacks the zenoh or jsonschema package (pip install eclipse-zenoh==1.10.2 jsonschema, or set CAMBRAIN_PYTHON)"),
+    );
     None
 }
 
@@ -1171,7 +1180,10 @@ impl Hosts {
                 std::env::var_os("CAMBRAIN_REQUIRE_NETNS").is_none(),
                 "cannot make network namespaces (needs root and iproute2)"
             );
-            eprintln!("SKIPPED the multi-host test: cannot make network namespaces (needs root and iproute2)");
+            cambrain_tests::skipped(
+                "across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unchanged",
+                "cannot make network namespaces (needs root and iproute2)",
+            );
             return None;
         }
         for (k, w) in [(1, a), (2, b)] {

@@ -153,6 +153,10 @@ pub struct Worker {
     /// Worker id (default: worker-<host process id>).
     #[arg(long)]
     id: Option<String>,
+    /// The most CA cell updates one genome may take (cells x K x steps x
+    /// trials); batches of larger tasks are refused and logged.
+    #[arg(long, default_value_t = cambrain_worker::Limits::default().max_work)]
+    max_work: u64,
     /// Testing only: report every fitness plus this amount, to check that
     /// the coordinator's spot checks catch and exclude a lying worker.
     #[arg(long, hide = true)]
@@ -525,6 +529,7 @@ pub fn in_process(
                 threads: 1,
                 lie_by: None,
                 null_eval,
+                limits: cambrain_worker::Limits::default(),
             };
             workers.push(tokio::spawn(async move {
                 let cfg = SessionConfig::endpoints(Role::Worker, &[endpoint]).build(Role::Worker)?;
@@ -742,6 +747,10 @@ pub fn worker(args: Worker) -> Result<()> {
                     threads,
                     lie_by: args.lie_by,
                     null_eval: false,
+                    limits: cambrain_worker::Limits {
+                        max_work: args.max_work,
+                        ..cambrain_worker::Limits::default()
+                    },
                 },
                 stop,
             )

@@ -474,6 +474,9 @@ async fn bad_messages_are_counted_and_change_nothing() {
         &ep,
         "--experiment",
         exp.to_str().unwrap(),
+        // A batch the flood below crowds out is sent again after 5 s.
+        "--lease-secs",
+        "5",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -527,6 +530,36 @@ async fn bad_messages_are_counted_and_change_nothing() {
         ("cambrain/e2e-11/batch/b0".to_string(), vec![0xde, 0xad]),
     ];
     inject(&ep, &bad).await;
+    // A flood of forged batches at an honest worker: a round far beyond the
+    // run's (it must not make the worker drop its real work), a task no
+    // coordinator has, thousands of genomes. The worker refuses or drops
+    // them and keeps serving.
+    let forged_batch = |k: u64, genomes: usize| {
+        encode(&Message::Batch(cambrain_protocol::Batch {
+            run: "e2e-11".into(),
+            batch: 1 << 50 | k,
+            stage: u32::MAX,
+            generation: u32::MAX,
+            evaluator: cambrain_eval::EVALUATOR_VERSION.into(),
+            task: [7; 32],
+            genomes: (0..genomes as u32)
+                .map(|index| cambrain_protocol::Genome {
+                    index,
+                    seed: 0,
+                    segments: vec![0; 144],
+                })
+                .collect(),
+        }))
+    };
+    let flood: Vec<(String, Vec<u8>)> = (0..500)
+        .map(|k| {
+            (
+                "cambrain/e2e-11/batch/b0".to_string(),
+                forged_batch(k, if k % 50 == 0 { 5000 } else { 2 }),
+            )
+        })
+        .collect();
+    inject(&ep, &flood).await;
     // From now on an attacker answers every batch it sees, at once: under
     // its own id (the batch was not sent to it), under its own key naming
     // the addressee in the payload, and with NaN and infinite fitness under
@@ -1389,4 +1422,51 @@ fn deploy_cluster_sh_starts_a_coordinator_and_workers_and_stops_them() {
         let log = std::fs::read_to_string(state.join(format!("worker-{k}.log"))).unwrap();
         assert!(log.contains(": stopped"), "worker {k} stopped cleanly: {log}");
     }
+}
+
+#[test]
+fn a_worker_refuses_a_task_over_its_budget_and_says_so() {
+    let dir = scratch("e2e-budget");
+    let exp = experiment(&dir, 4);
+    let out = dir.join("run");
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let log = dir.join("worker.log");
+    let mut coord = spawn(&[
+        "coordinator",
+        "--listen",
+        &ep,
+        "--experiment",
+        exp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let mut worker = Command::new(cambrain_bin())
+        .args([
+            "worker",
+            "--connect",
+            &ep,
+            "--threads",
+            "1",
+            "--id",
+            "thrifty",
+            "--max-work",
+            "1000",
+        ])
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .unwrap();
+    wait_until("the refusal in the worker's log", Duration::from_secs(60), || {
+        std::fs::read_to_string(&log).is_ok_and(|t| t.contains("refusing a batch"))
+    });
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(
+        text.contains("over this worker's budget of 1000 (--max-work)"),
+        "{text}"
+    );
+    assert_eq!(progress_lines(&out), 0, "nothing was evaluated");
+    let _ = worker.kill();
+    let _ = worker.wait();
+    let _ = coord.kill();
+    let _ = coord.wait();
 }

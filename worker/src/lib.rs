@@ -65,6 +65,61 @@ pub struct WorkerOptions {
     /// Skip evaluation and report 0 for every genome: the dispatch
     /// benchmarks measure the path without the work.
     pub null_eval: bool,
+    /// What one batch may cost this worker.
+    pub limits: Limits,
+}
+
+/// What a worker accepts: anything over these is refused with a log line
+/// and counted, never evaluated (a batch can come from anyone who reaches
+/// the batch key).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// CA cell updates one genome may take: cells x K x steps x trials.
+    /// Default 2e9, about 14 times the shipped experiment's largest
+    /// (Following Light's validation round: 192 x 32 x 1000 x 24).
+    pub max_work: u64,
+    /// Genomes in one batch. Default 4096.
+    pub max_genomes: usize,
+    /// Bytes of one task (its JSON, worlds included). Default 32 MiB.
+    pub max_task_bytes: usize,
+    /// Batches held at once, waiting or running, per evaluation thread;
+    /// more are dropped (the coordinator sends them again). Default 8.
+    pub queue_per_thread: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_work: 2_000_000_000,
+            max_genomes: 4096,
+            max_task_bytes: 32 << 20,
+            queue_per_thread: 8,
+        }
+    }
+}
+
+/// The work of one genome of `task` on `brain`, in CA cell updates.
+pub fn work_of(brain: &BrainConfig, task: &Task) -> u64 {
+    let cells = brain.space().map_or(u64::MAX, |d| d.cells() as u64);
+    cells
+        .saturating_mul(brain.io.ca_steps_per_robot_step as u64)
+        .saturating_mul(task.steps as u64)
+        .saturating_mul(task.trials as u64)
+}
+
+/// Why `batch` on `task` is over `limits`, if it is.
+pub fn over_limits(limits: &Limits, brain: &BrainConfig, task: &Task, genomes: usize) -> Option<String> {
+    let work = work_of(brain, task);
+    if work > limits.max_work {
+        return Some(format!(
+            "a genome would take {work} CA cell updates, over this worker's budget of {} (--max-work)",
+            limits.max_work
+        ));
+    }
+    if genomes > limits.max_genomes {
+        return Some(format!("{genomes} genomes in one batch, over {}", limits.max_genomes));
+    }
+    None
 }
 
 /// What a worker did.
@@ -149,20 +204,48 @@ pub async fn run(
                     stats.lock().expect("stats").rejected += 1;
                     continue;
                 }
-                // The key of the newest batch received: a queued batch of an
-                // earlier generation is finished business (the coordinator has
-                // moved on), so it is dropped instead of evaluated.
+                if running.len() >= threads * opts.limits.queue_per_thread.max(1) {
+                    warn!(batch = batch.batch, held = running.len(), "too many batches held; dropping one (the coordinator sends it again)");
+                    stats.lock().expect("stats").rejected += 1;
+                    continue;
+                }
+                if batch.genomes.len() > opts.limits.max_genomes {
+                    error!(batch = batch.batch, genomes = batch.genomes.len(), max = opts.limits.max_genomes,
+                        "refusing a batch with too many genomes");
+                    stats.lock().expect("stats").rejected += 1;
+                    continue;
+                }
+                // The key of the newest batch: a queued batch of an earlier
+                // generation is finished business (the coordinator has moved
+                // on), so it is dropped instead of evaluated. A batch counts
+                // as newest only once its task came from the coordinator, so
+                // a forged batch naming a later round cannot flush the queue.
                 let key = cambrain_protocol::round_order(batch.stage, batch.generation);
-                latest.store(key, Ordering::SeqCst);
                 let (session, cache, stats, id) = (session.clone(), cache.clone(), stats.clone(), opts.id.clone());
                 let (lie_by, null_eval, pool, latest) = (opts.lie_by, opts.null_eval, pool.clone(), latest.clone());
+                let limits = opts.limits;
                 running.spawn(async move {
+                    // The task first, without holding a thread: a batch whose
+                    // task no coordinator answers holds no evaluation slot.
+                    let task = match fetch_task(&session, &cache, &batch.run, batch.task, limits.max_task_bytes).await {
+                        Ok(t) => t,
+                        Err(e) => {
+                            warn!(batch = batch.batch, error = %e, "batch not answered: no task");
+                            return;
+                        }
+                    };
+                    if let Some(why) = over_limits(&limits, &task.0, &task.1, batch.genomes.len()) {
+                        error!(batch = batch.batch, "refusing a batch: {why}");
+                        stats.lock().expect("stats").rejected += 1;
+                        return;
+                    }
+                    latest.fetch_max(key, Ordering::SeqCst);
                     let _permit = pool.acquire_owned().await.expect("the pool is never closed");
                     if latest.load(Ordering::SeqCst) > key {
                         debug!(batch = batch.batch, "skipping a batch of a finished generation");
                         return;
                     }
-                    match answer(&session, &cache, &id, batch, lie_by, null_eval).await {
+                    match answer(&session, &id, batch, task, lie_by, null_eval).await {
                         Ok(()) => stats.lock().expect("stats").batches += 1,
                         Err(e) => warn!(error = %e, "batch not answered; the coordinator will send it again"),
                     }
@@ -180,6 +263,7 @@ async fn fetch_task(
     cache: &Cache,
     run: &str,
     hash: Hash,
+    max_bytes: usize,
 ) -> Result<Arc<(BrainConfig, Task)>, String> {
     if let Some(t) = cache.lock().expect("cache").get(&hash) {
         return Ok(t.clone());
@@ -191,6 +275,13 @@ async fn fetch_task(
         .map_err(|e| format!("asking for task {}: {e}", hex(&hash)))?;
     while let Ok(reply) = replies.recv_async().await {
         if let Ok(sample) = reply.result() {
+            let size = sample.payload().len();
+            if size > max_bytes {
+                return Err(format!(
+                    "task {} is {size} bytes, over this worker's {max_bytes}",
+                    hex(&hash)
+                ));
+            }
             let spec = TaskSpec::from_bytes(&sample.payload().to_bytes(), &hash)?;
             let built = Arc::new(spec.build()?);
             let mut c = cache.lock().expect("cache");
@@ -209,13 +300,12 @@ async fn fetch_task(
 
 async fn answer(
     session: &Session,
-    cache: &Cache,
     id: &str,
     batch: Batch,
+    task: Arc<(BrainConfig, Task)>,
     lie_by: Option<f64>,
     null_eval: bool,
 ) -> Result<(), String> {
-    let task = fetch_task(session, cache, &batch.run, batch.task).await?;
     let genomes = batch.genomes.clone();
     let fitness = if null_eval {
         genomes.iter().map(|g| (g.index, 0.0)).collect()
@@ -257,4 +347,33 @@ async fn evaluate_batch(
     })
     .await
     .map_err(|e| format!("evaluation thread: {e}"))?
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_task_over_the_budget_or_a_batch_too_large_is_refused_and_says_why() {
+        let brain = BrainConfig::default();
+        let mut task = cambrain_eval::arenas::default_avoid_task();
+        let limits = Limits::default();
+        let work = work_of(&brain, &task);
+        assert_eq!(
+            work,
+            brain.space().unwrap().cells() as u64
+                * brain.io.ca_steps_per_robot_step as u64
+                * task.steps as u64
+                * task.trials as u64
+        );
+        assert_eq!(over_limits(&limits, &brain, &task, 10), None);
+        task.steps = u32::MAX;
+        task.trials = u32::MAX;
+        let why = over_limits(&limits, &brain, &task, 10).unwrap();
+        assert!(why.contains("--max-work"), "{why}");
+        task.steps = 1;
+        task.trials = 1;
+        let why = over_limits(&limits, &brain, &task, 5000).unwrap();
+        assert!(why.contains("5000 genomes"), "{why}");
+    }
 }

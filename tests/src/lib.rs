@@ -65,12 +65,37 @@ pub fn skipped(test: &str, why: &str) {
     let _ = writeln!(std::io::stderr(), "SKIPPED {test}: {why}");
 }
 
-/// A fresh scratch folder for one test.
+/// A fresh scratch folder for one test. A test's folder stays after it (to
+/// look at when it fails); the first call in a test process removes the
+/// folders of earlier test processes that are no longer running.
 pub fn scratch(name: &str) -> PathBuf {
+    static SWEEP: std::sync::Once = std::sync::Once::new();
+    SWEEP.call_once(sweep_old_scratch);
     let dir = std::env::temp_dir().join(format!("cambrain-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("creating a scratch folder");
     dir
+}
+
+/// Removes `cambrain-test-<pid>-*` folders whose process is gone (Linux:
+/// no `/proc/<pid>`); anything else in the temporary folder is left alone.
+fn sweep_old_scratch() {
+    let Ok(entries) = std::fs::read_dir(std::env::temp_dir()) else {
+        return;
+    };
+    let me = std::process::id();
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = name.strip_prefix("cambrain-test-") else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if pid != me && Path::new("/proc/self").exists() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
 }
 
 /// Headless Chromium for the replay page's test: `$CHROMIUM`, or Debian's

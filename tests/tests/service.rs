@@ -392,13 +392,30 @@ fn status_answers_with_the_latest_progress_while_the_run_goes_on() {
     stop_all(&mut workers);
 }
 
-/// Puts `bytes` on `key` from a client session of our own.
-async fn inject(ep: &str, messages: &[(String, Vec<u8>)]) {
+/// A plain client session of our own to `ep` (multicast scouting off).
+async fn client(ep: &str) -> zenoh::Session {
     let mut c = zenoh::Config::default();
     c.insert_json5("mode", "\"client\"").unwrap();
     c.insert_json5("connect/endpoints", &format!("[\"{ep}\"]")).unwrap();
     c.insert_json5("scouting/multicast/enabled", "false").unwrap();
-    let s = zenoh::open(c).await.unwrap();
+    zenoh::open(c).await.unwrap()
+}
+
+/// A `Results` message of one genome with fitness 1.0.
+fn forged_result(run: &str, batch: u64, stage: u32, worker: &str) -> Vec<u8> {
+    cambrain_protocol::encode(&cambrain_protocol::Message::Results(cambrain_protocol::Results {
+        run: run.into(),
+        batch,
+        stage,
+        generation: 0,
+        worker: worker.into(),
+        fitness: vec![(0, 1.0)],
+    }))
+}
+
+/// Puts `bytes` on `key` from a client session of our own.
+async fn inject(ep: &str, messages: &[(String, Vec<u8>)]) {
+    let s = client(ep).await;
     for (key, bytes) in messages {
         s.put(key, bytes.clone()).await.unwrap();
     }
@@ -410,11 +427,7 @@ async fn inject(ep: &str, messages: &[(String, Vec<u8>)]) {
 /// Keeps every batch of run `e2e-11` with the worker it was sent to.
 async fn record_batches(ep: String, into: std::sync::Arc<std::sync::Mutex<Vec<(String, cambrain_protocol::Batch)>>>) {
     use cambrain_protocol::{decode, Message};
-    let mut c = zenoh::Config::default();
-    c.insert_json5("mode", "\"client\"").unwrap();
-    c.insert_json5("connect/endpoints", &format!("[\"{ep}\"]")).unwrap();
-    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
-    let s = zenoh::open(c).await.unwrap();
+    let s = client(&ep).await;
     let sub = s.declare_subscriber("cambrain/e2e-11/batch/*").await.unwrap();
     while let Ok(sample) = sub.recv_async().await {
         if let Ok(Message::Batch(b)) = decode(&sample.payload().to_bytes()) {
@@ -428,11 +441,7 @@ async fn record_batches(ep: String, into: std::sync::Arc<std::sync::Mutex<Vec<(S
 /// results (see the caller).
 async fn answer_every_batch(ep: String) {
     use cambrain_protocol::{decode, encode, Message, Results};
-    let mut c = zenoh::Config::default();
-    c.insert_json5("mode", "\"client\"").unwrap();
-    c.insert_json5("connect/endpoints", &format!("[\"{ep}\"]")).unwrap();
-    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
-    let s = zenoh::open(c).await.unwrap();
+    let s = client(&ep).await;
     let sub = s.declare_subscriber("cambrain/e2e-11/batch/*").await.unwrap();
     while let Ok(sample) = sub.recv_async().await {
         let Ok(Message::Batch(b)) = decode(&sample.payload().to_bytes()) else {
@@ -462,7 +471,7 @@ async fn answer_every_batch(ep: String) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_messages_are_counted_and_change_nothing() {
-    use cambrain_protocol::{encode, Message, Results};
+    use cambrain_protocol::{encode, Message};
     let dir = scratch("e2e-bad");
     let exp = experiment(&dir, 20);
     let want = tokio::task::block_in_place(|| reference(&dir, &exp));
@@ -495,30 +504,9 @@ async fn bad_messages_are_counted_and_change_nothing() {
         }))[1..]
             .iter(),
     );
-    let unknown = encode(&Message::Results(Results {
-        run: "e2e-11".into(),
-        batch: 1 << 40,
-        stage: 0,
-        generation: 0,
-        worker: "evil".into(),
-        fitness: vec![(0, 1.0)],
-    }));
-    let future = encode(&Message::Results(Results {
-        run: "e2e-11".into(),
-        batch: 3,
-        stage: 0x7fff,
-        generation: 0,
-        worker: "evil".into(),
-        fitness: vec![(0, 1.0)],
-    }));
-    let other_run = encode(&Message::Results(Results {
-        run: "another".into(),
-        batch: 3,
-        stage: 0,
-        generation: 0,
-        worker: "evil".into(),
-        fitness: vec![(0, 1.0)],
-    }));
+    let unknown = forged_result("e2e-11", 1 << 40, 0, "evil");
+    let future = forged_result("e2e-11", 3, 0x7fff, "evil");
+    let other_run = forged_result("another", 3, 0, "evil");
     let bad = vec![
         ("cambrain/e2e-11/fitness/evil".to_string(), future),
         ("cambrain/e2e-11/fitness/evil".to_string(), other_run),
@@ -850,11 +838,7 @@ async fn wildcard_queries_return_every_status_and_artifact_under_its_own_key() {
             })
         })
     });
-    let mut c = zenoh::Config::default();
-    c.insert_json5("mode", "\"client\"").unwrap();
-    c.insert_json5("connect/endpoints", &format!("[\"{a}\"]")).unwrap();
-    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
-    let s = zenoh::open(c).await.unwrap();
+    let s = client(&a).await;
     let mut keys = std::collections::BTreeSet::new();
     let mut errors = Vec::new();
     let replies = s.get("cambrain/**").timeout(Duration::from_secs(5)).await.unwrap();
@@ -967,14 +951,7 @@ async fn over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_now
     let batches = s2.declare_subscriber("cambrain/e2e-11/batch/s2").await.unwrap();
     // Forgers: worker s1's identity and the observer's, each in a session
     // of its own (a session hears its own puts without the router).
-    let forged_fitness = cambrain_protocol::encode(&cambrain_protocol::Message::Results(cambrain_protocol::Results {
-        run: "e2e-11".into(),
-        batch: 1,
-        stage: 0,
-        generation: 0,
-        worker: "s2".into(),
-        fitness: vec![(0, 1.0)],
-    }));
+    let forged_fitness = forged_result("e2e-11", 1, 0, "s2");
     let as_s1 = tls_session(&cfg("worker-s1"), &ep).await.unwrap();
     let as_obs = tls_session(&cfg("observer-obs"), &ep).await.unwrap();
     for s in [&as_s1, &as_obs] {

@@ -57,6 +57,14 @@ pub fn ksim_worlds(test: &str) -> Option<PathBuf> {
     None
 }
 
+/// For a test that cannot run here (`why`): fails it if `require` (one of
+/// `.ci/run`'s `CAMBRAIN_REQUIRE_*` variables) is set, else says SKIPPED
+/// (see [`skipped`]) so the caller can return.
+pub fn cannot_run(test: &str, why: &str, require: &str) {
+    assert!(std::env::var_os(require).is_none(), "{test}: {why} ({require} is set)");
+    skipped(test, why);
+}
+
 /// Says that `test` is skipped and why, straight to the process's stderr,
 /// past the test harness's capture, so the skip shows in a normal `cargo
 /// test`.

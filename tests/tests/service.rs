@@ -662,13 +662,10 @@ impl Tmpfs {
             .status()
             .is_ok_and(|s| s.success());
         if !ok {
-            assert!(
-                std::env::var_os("CAMBRAIN_REQUIRE_TMPFS").is_none(),
-                "cannot mount a tmpfs (needs root)"
-            );
-            cambrain_tests::skipped(
+            cambrain_tests::cannot_run(
                 "a_full_disk_gives_a_clear_error_and_loses_nothing",
                 "cannot mount a tmpfs (needs root)",
+                "CAMBRAIN_REQUIRE_TMPFS",
             );
             return None;
         }
@@ -892,13 +889,10 @@ async fn tls_session(config: &Path, ep: &str) -> zenoh::Result<zenoh::Session> {
 async fn over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_nowhere() {
     let dir = scratch("e2e-tls");
     if Command::new("openssl").arg("version").output().is_err() {
-        assert!(
-            std::env::var_os("CAMBRAIN_REQUIRE_OPENSSL").is_none(),
-            "no openssl to make certificates"
-        );
-        cambrain_tests::skipped(
+        cambrain_tests::cannot_run(
             "over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_nowhere",
             "no openssl to make certificates (apt-get install openssl)",
+            "CAMBRAIN_REQUIRE_OPENSSL",
         );
         return;
     }
@@ -1061,14 +1055,7 @@ fn python() -> Option<String> {
     if ok {
         return Some(py);
     }
-    assert!(
-        std::env::var_os("CAMBRAIN_REQUIRE_PYTHON").is_none(),
-        "{py} lacks the zenoh or jsonschema package"
-    );
-    cambrain_tests::skipped(
-        "the_python_client_reads_a_live_run_and_every_file_fits_its_json_schema",
-        &format!("{py} lacks the zenoh or jsonschema package (pip install eclipse-zenoh==1.10.2 jsonschema, or set CAMBRAIN_PYTHON)"),
-    );
+    cambrain_tests::cannot_run("the_python_client_reads_a_live_run_and_every_file_fits_its_json_schema", &format!("{py} lacks the zenoh or jsonschema package (pip install eclipse-zenoh==1.10.2 jsonschema, or set CAMBRAIN_PYTHON)"), "CAMBRAIN_REQUIRE_PYTHON");
     None
 }
 
@@ -1186,13 +1173,10 @@ impl Hosts {
         let hosts = Hosts { names };
         let [c, a, b] = &hosts.names;
         if !Self::ip(&["netns", "add", c]) {
-            assert!(
-                std::env::var_os("CAMBRAIN_REQUIRE_NETNS").is_none(),
-                "cannot make network namespaces (needs root and iproute2)"
-            );
-            cambrain_tests::skipped(
+            cambrain_tests::cannot_run(
                 "across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unchanged",
                 "cannot make network namespaces (needs root and iproute2)",
+                "CAMBRAIN_REQUIRE_NETNS",
             );
             return None;
         }

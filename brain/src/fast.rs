@@ -9,16 +9,28 @@
 //! exactly when the neuron fires; no comparison is needed.
 //!
 //! One step:
-//! 1. word by word (this phase is cell-local): axons take their gate slot,
+//! 1. block by block (this phase is cell-local): axons take their gate slot,
 //!    dendrites OR (or saturate-add to 2) their slots, blank cells (`codi`)
 //!    keep what arrived, neurons add their off-axis slots (and the gain) into
 //!    their counters and fire; each cell's outgoing value per slot is written
 //!    to a zero-padded plane;
-//! 2. the kick: every slot's plane is shifted by its neighbour offset into the
-//!    next step's `s1`.
+//! 2. the kick: every slot's plane is shifted by its neighbour offset into
+//!    what the next step receives.
+//!
+//! The kick is not a pass of its own: the outgoing planes are kept for two
+//! steps (written to one buffer, read from the other), and each block reads
+//! what it receives straight from its neighbours' outgoing planes of the
+//! step before. Blocks are four words ([`V`]), so the compiler emits 256-bit
+//! operations where the CPU has AVX2 (chosen at run time; the results are
+//! the same bits either way) and 128-bit ones elsewhere.
+//! [`Network::run`] takes a robot step's K CA steps in one call, so the
+//! kernel for the space's slot count, rule set and counter width is chosen
+//! once per robot step, not per CA step.
 //!
 //! [`FastNet::for_outputs`] compiles only the cells that can change an output
-//! spike and skips the words without any; the evaluator uses it.
+//! spike and skips the blocks without any; the evaluator uses it.
+
+use std::ops::{BitAnd, BitOr, BitOrAssign, BitXor, BitXorAssign, Not};
 
 use crate::grow::{CellType, Grown, Role};
 use crate::oracle::threshold_of;
@@ -29,46 +41,140 @@ use crate::Network;
 /// Counter planes available; enough for thresholds up to 1000.
 const MAX_BITS: usize = 11;
 
-/// The masks of one word (64 cells), per slot.
+/// Words per block.
+const LANES: usize = 4;
+
+/// Four words (256 cells) handled as one value.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(C, align(32))]
+struct V([u64; LANES]);
+
+macro_rules! lanewise {
+    ($($tr:ident $f:ident $op:tt;)*) => {$(
+        impl $tr for V {
+            type Output = V;
+            #[inline(always)]
+            fn $f(self, o: V) -> V {
+                V(std::array::from_fn(|i| self.0[i] $op o.0[i]))
+            }
+        }
+    )*};
+}
+lanewise! {
+    BitAnd bitand &;
+    BitOr bitor |;
+    BitXor bitxor ^;
+}
+
+impl BitOrAssign for V {
+    #[inline(always)]
+    fn bitor_assign(&mut self, o: V) {
+        *self = *self | o;
+    }
+}
+
+impl BitXorAssign for V {
+    #[inline(always)]
+    fn bitxor_assign(&mut self, o: V) {
+        *self = *self ^ o;
+    }
+}
+
+impl Not for V {
+    type Output = V;
+    #[inline(always)]
+    fn not(self) -> V {
+        V(self.0.map(|x| !x))
+    }
+}
+
+impl V {
+    const ZERO: V = V([0; LANES]);
+
+    #[inline(always)]
+    fn any(self) -> bool {
+        self.0.iter().fold(0, |a, &x| a | x) != 0
+    }
+
+    /// The four words at the start of `p`.
+    #[inline(always)]
+    fn load(p: &[u64]) -> V {
+        V(p[..LANES].try_into().expect("four words"))
+    }
+
+    #[inline(always)]
+    fn store(self, p: &mut [u64]) {
+        p[..LANES].copy_from_slice(&self.0);
+    }
+
+    #[inline(always)]
+    fn shr(self, r: u32) -> V {
+        V(self.0.map(|x| x >> r))
+    }
+
+    #[inline(always)]
+    fn shl(self, r: u32) -> V {
+        V(self.0.map(|x| x << r))
+    }
+}
+
+/// The masks of one block (256 cells), per slot.
 #[derive(Clone, Debug, Default)]
 struct Masks {
     /// Cells that write slot `j`: axons (all, or per direction bit with
     /// signal gating), neurons and input cells on their axis, dendrites on
     /// their gate. Cell types are disjoint, so one mask serves all three.
-    emit: [u64; SLOTS],
+    emit: [V; SLOTS],
     /// Dendrites writing slot `j` (for the value 2 of `codi`).
-    emit_dend: [u64; SLOTS],
-    recv_axon: [u64; SLOTS],
-    recv_dend: [u64; SLOTS],
+    emit_dend: [V; SLOTS],
+    recv_axon: [V; SLOTS],
+    recv_dend: [V; SLOTS],
     /// `recv_axon | recv_dend`: under `paper` an axon takes its gate slot and a
     /// dendrite ORs all its slots, so one pass serves both.
-    recv_wire: [u64; SLOTS],
-    recv_blank: [u64; SLOTS],
-    recv_neuron: [u64; SLOTS],
-    gain: u64,
-    neurons: u64,
+    recv_wire: [V; SLOTS],
+    recv_blank: [V; SLOTS],
+    recv_neuron: [V; SLOTS],
+    gain: V,
+    neurons: V,
     /// Plane `b` marks the neurons whose counter bias has bit `b` set: what
     /// their counter holds at activation 0.
-    rest: [u64; MAX_BITS],
+    rest: [V; MAX_BITS],
 }
 
-/// The neuron state of one word.
+/// The neuron state of one block.
 #[derive(Clone, Debug, Default)]
 struct Neurons {
     /// Bit-sliced neuron activations.
-    activ: [u64; MAX_BITS],
+    activ: [V; MAX_BITS],
     /// Neurons that fired this step.
-    fire: u64,
+    fire: V,
     /// Input cells told to spike this step.
-    input_fire: u64,
+    input_fire: V,
+}
+
+/// Where a cell's bit is: block, word in the block, bit in the word.
+#[derive(Clone, Copy, Debug)]
+struct At {
+    block: usize,
+    lane: usize,
+    bit: u64,
+}
+
+/// The bit of cell `i`.
+fn at(i: usize) -> At {
+    At {
+        block: i / (64 * LANES),
+        lane: (i / 64) % LANES,
+        bit: 1u64 << (i & 63),
+    }
 }
 
 /// The bit-plane network.
 #[derive(Clone, Debug)]
 pub struct FastNet {
     n: usize,
-    /// Words per plane.
-    words: usize,
+    /// Words per outgoing plane: `blocks * LANES + 2 * pad`.
+    ostride: usize,
     slots: usize,
     /// Counter width: the smallest `B` with `2^(B-1)` above every threshold
     /// and at least one step's largest input.
@@ -80,46 +186,41 @@ pub struct FastNet {
     thresholds: Vec<u32>,
     codi: bool,
     masks: Vec<Masks>,
-    /// Whether each word holds at least one compiled cell; the others stay
+    /// Whether each block holds at least one compiled cell; the others stay
     /// silent.
     live: Vec<bool>,
     neurons_of: Vec<Neurons>,
-    /// What arrived in each slot, `[word][slot]`: value 1 (any non-zero
-    /// value in `paper`), and value 2 (`codi` only).
-    s1: Vec<[u64; SLOTS]>,
-    s2: Vec<[u64; SLOTS]>,
-    /// Outgoing values before the kick, `[pad + word + pad][slot]`; the
-    /// padding words stay zero, so the kick needs no bounds tests.
-    out1: Vec<[u64; SLOTS]>,
-    out2: Vec<[u64; SLOTS]>,
+    /// Outgoing values before the kick, slot-major with `pad` zero words on
+    /// either side of each slot's plane, so the kick needs no bounds tests:
+    /// value 1 (any non-zero value in `paper`), and value 2 (`codi` only).
+    /// Buffer `cur` holds the last step's, the other the step's before.
+    out1: [Vec<u64>; 2],
+    out2: [Vec<u64>; 2],
+    cur: usize,
     pad: usize,
     /// Per slot: word offset and bit offset of the kick (`slot` even: towards
     /// higher indices, odd: lower; E, N, T are +, W, S, B are -).
     shifts: [(usize, u32); SLOTS],
-    /// Word and bit of each input and output cell.
-    inputs: Vec<(usize, u64)>,
-    outputs: Vec<(usize, u64)>,
+    /// Each input and output cell's bit.
+    inputs: Vec<At>,
+    outputs: Vec<At>,
     /// No signal is in flight: the last step sent nothing (or the net was
     /// just reset). With no input spike and no gain, a step then changes
-    /// nothing and fires no output, so [`Network::step`] skips it.
+    /// nothing and fires no output, so it is skipped.
     quiet: bool,
     /// Some neuron adds a gain every step (`codi`): it is never quiet.
     gain: bool,
     /// The bits of [`Network::step`]'s inputs that name an input cell.
     input_mask: u32,
-    /// Per word: its out planes or fire plane may be non-zero (it acted in
-    /// its last step).
-    busy: Vec<bool>,
-}
-
-/// Word and bit of cell `i`.
-fn bit(i: usize) -> (usize, u64) {
-    (i >> 6, 1u64 << (i & 63))
+    /// Per buffer and block: its out planes there may be non-zero.
+    busy: [Vec<bool>; 2],
+    /// The CPU has AVX2: the kernel compiled for it is used.
+    avx2: bool,
 }
 
 /// Adds the 1-bit planes `carry` at bit `from` into the `B`-bit sliced counter `a`.
 #[inline(always)]
-fn add<const B: usize>(a: &mut [u64; MAX_BITS], mut carry: u64, from: usize) {
+fn add<const B: usize>(a: &mut [V; MAX_BITS], mut carry: V, from: usize) {
     for plane in &mut a[from..B] {
         let c = *plane & carry;
         *plane ^= carry;
@@ -127,29 +228,31 @@ fn add<const B: usize>(a: &mut [u64; MAX_BITS], mut carry: u64, from: usize) {
     }
 }
 
-/// Phase 1 and the outgoing values of word `k`, for `NS` slots and `B`-bit
-/// counters.
+/// The received values of one block, per slot.
+struct Arrived<const NS: usize> {
+    s: [V; NS],
+    t: [V; NS],
+}
+
+/// Phase 1 of one block for `NS` slots and `B`-bit counters: updates its
+/// neurons and returns each slot's outgoing values (value 1, value 2).
 #[inline(always)]
 // The slot loops index several parallel per-slot arrays at once.
 #[allow(clippy::needless_range_loop)]
-fn word<const NS: usize, const CODI: bool, const B: usize>(
+fn block<const NS: usize, const CODI: bool, const B: usize>(
     m: &Masks,
     c: &mut Neurons,
-    s1: &[u64; SLOTS],
-    s2: &[u64; SLOTS],
-    out1: &mut [u64; SLOTS],
-    out2: &mut [u64; SLOTS],
-) -> u64 {
-    let s: [u64; NS] = std::array::from_fn(|j| s1[j]);
-    let t: [u64; NS] = std::array::from_fn(|j| if CODI { s2[j] } else { 0 });
-    let mut heard = if CODI { m.gain } else { 0 };
-    for ((s, t), rn) in s.iter().zip(&t).zip(&m.recv_neuron) {
-        heard |= (s | t) & rn;
+    x: &Arrived<NS>,
+) -> ([V; NS], [V; NS]) {
+    let (s, t) = (&x.s, &x.t);
+    let mut heard = if CODI { m.gain } else { V::ZERO };
+    for j in 0..NS {
+        heard |= (s[j] | t[j]) & m.recv_neuron[j];
     }
     // A neuron with no input this step cannot fire: its activation is at most
     // the threshold since its last step.
-    let mut fire = 0;
-    if heard != 0 {
+    let mut fire = V::ZERO;
+    if heard.any() {
         let a = &mut c.activ;
         for j in 0..NS {
             add::<B>(a, s[j] & m.recv_neuron[j], 0);
@@ -164,11 +267,12 @@ fn word<const NS: usize, const CODI: bool, const B: usize>(
         // activation exceeds the threshold. A neuron that fires goes back to
         // the bias (activation 0).
         fire = a[B - 1] & m.neurons;
-        for (plane, r) in a.iter_mut().zip(&m.rest).take(B) {
-            *plane = (*plane & !fire) | (fire & r);
+        let keep = !fire;
+        for (plane, &r) in a.iter_mut().zip(&m.rest).take(B) {
+            *plane = (*plane & keep) | (fire & r);
         }
     }
-    let (mut wire, mut ge1, mut ge2) = (0u64, 0u64, 0u64);
+    let (mut wire, mut ge1, mut ge2) = (V::ZERO, V::ZERO, V::ZERO);
     for j in 0..NS {
         if CODI {
             wire |= s[j] & m.recv_axon[j];
@@ -183,47 +287,33 @@ fn word<const NS: usize, const CODI: bool, const B: usize>(
     c.fire = fire;
     // Axon, neuron and dendrite bits are at cells of different types.
     let act = wire | fire | c.input_fire | (ge1 & !ge2);
-    let mut sent = 0;
+    let mut o1 = [V::ZERO; NS];
+    let mut o2 = [V::ZERO; NS];
     for j in 0..NS {
-        let o = act & m.emit[j];
+        o1[j] = act & m.emit[j];
         if CODI {
             // A blank cell passes on what arrived (values 0 or 1).
-            out1[j] = o | (s[j] & m.recv_blank[j]);
-            out2[j] = ge2 & m.emit_dend[j];
-            sent |= out1[j] | out2[j];
-        } else {
-            out1[j] = o;
-            sent |= o;
+            o1[j] |= s[j] & m.recv_blank[j];
+            o2[j] = ge2 & m.emit_dend[j];
         }
     }
-    sent
+    (o1, o2)
 }
 
-/// The kick on bit planes: slot `j` of cell `c` receives what cell `c + off_j`
-/// wrote into slot `j`. `(x << 1) << (63 - r)` is `x << (64 - r)` for `r` in
-/// `1..=63` and 0 for `r = 0`, so no shift amount needs a test.
+/// The kick on bit planes, for one block: slot `j` of cell `c` receives what
+/// cell `c + off_j` wrote into slot `j`, with `off_j = 64 q + r`. `src` starts
+/// at the first of the two words that feed the block's first word: word
+/// `q` past it for even slots (towards higher indices), `q + 1` before it for
+/// odd ones. `(x << 1) << (63 - r)` is `x << (64 - r)` for `r` in `1..=63`
+/// and 0 for `r = 0`, so no shift amount needs a test.
 #[inline(always)]
-fn kick<const NS: usize>(
-    s: &mut [[u64; SLOTS]],
-    out: &[[u64; SLOTS]],
-    shifts: &[(usize, u32); SLOTS],
-    words: usize,
-    pad: usize,
-) {
-    let s = &mut s[..words];
-    for j in 0..NS {
-        let (q, r) = shifts[j];
-        // Even slots take from higher indices (word w + q and the next one),
-        // odd slots from lower (word w - q and the one before).
-        let start = if j % 2 == 0 { pad + q } else { pad - q - 1 };
-        let (a, b) = (&out[start..start + words], &out[start + 1..start + 1 + words]);
-        for ((d, x), y) in s.iter_mut().zip(a).zip(b) {
-            d[j] = if j % 2 == 0 {
-                x[j] >> r | (y[j] << 1) << (63 - r)
-            } else {
-                y[j] << r | (x[j] >> 1) >> (63 - r)
-            };
-        }
+fn gather(src: &[u64], r: u32, even: bool) -> V {
+    let x = V::load(src);
+    let y = V::load(&src[1..]);
+    if even {
+        x.shr(r) | y.shl(1).shl(63 - r)
+    } else {
+        y.shl(r) | x.shr(1).shr(63 - r)
     }
 }
 
@@ -323,8 +413,9 @@ impl FastNet {
     fn compile(grown: &Grown, params: SignalParams, prune: bool) -> Self {
         let dims = grown.dims;
         let n = dims.cells();
-        let words = n.div_ceil(64);
+        let blocks = n.div_ceil(64 * LANES);
         let active = dims.active_slots();
+        let slots = if dims.z() > 1 { 6 } else { 4 };
         let thresholds: Vec<u32> = (0..n)
             .map(|i| match grown.types[i] {
                 CellType::Neuron => threshold_of(grown.roles[i], &params).max(0) as u32,
@@ -350,34 +441,37 @@ impl FastNet {
             shifts[s] = (k / 64, (k % 64) as u32);
         }
         let pad = shifts.iter().map(|&(q, _)| q + 1).max().unwrap_or(1);
+        let ostride = blocks * LANES + 2 * pad;
         let wiring: Vec<Wiring> = (0..n).map(|i| wiring(grown, &params, &active, i)).collect();
         let keep = if prune {
             relevant(grown, &params, &wiring)
         } else {
             vec![true; n]
         };
-        let mut masks = vec![Masks::default(); words];
+        let mut masks = vec![Masks::default(); blocks];
+        let mut live = vec![false; blocks];
         for (i, wi) in wiring.iter().enumerate().filter(|(i, _)| keep[*i]) {
-            let (w, b) = bit(i);
-            let m = &mut masks[w];
+            let At { block, lane, bit: b } = at(i);
+            live[block] = true;
+            let m = &mut masks[block];
             let role = grown.roles[i];
             if grown.types[i] == CellType::Neuron && !matches!(role, Role::Input(_)) {
-                m.neurons |= b;
+                m.neurons.0[lane] |= b;
                 if params.gain() > 0 {
-                    m.gain |= b;
+                    m.gain.0[lane] |= b;
                 }
                 let bias = half - 1 - thresholds[i];
                 for (p, plane) in m.rest.iter_mut().enumerate() {
                     if bias >> p & 1 == 1 {
-                        *plane |= b;
+                        plane.0[lane] |= b;
                     }
                 }
             }
             for &j in &active {
                 let (emits, hears) = (wi.emits >> j & 1 == 1, wi.hears >> j & 1 == 1);
-                let mark = |p: &mut [u64; SLOTS], yes: bool| {
+                let mark = |p: &mut [V; SLOTS], yes: bool| {
                     if yes {
-                        p[j] |= b;
+                        p[j].0[lane] |= b;
                     }
                 };
                 match grown.types[i] {
@@ -398,93 +492,199 @@ impl FastNet {
                 }
             }
         }
-        let live: Vec<bool> = (0..words)
-            .map(|w| (0..64).any(|k| w * 64 + k < n && keep[w * 64 + k]))
-            .collect();
         for m in &mut masks {
             m.recv_wire = std::array::from_fn(|j| m.recv_axon[j] | m.recv_dend[j]);
         }
-        let gain = masks.iter().any(|m| m.gain != 0);
+        let gain = masks.iter().any(|m| m.gain.any());
+        let codi = params.dendrite_cap() > 1;
         FastNet {
             quiet: true,
             gain,
             input_mask: (0..grown.io.inputs.len().min(32)).fold(0, |m, k| m | 1 << k),
-            busy: vec![false; words],
+            busy: [vec![false; blocks], vec![false; blocks]],
             n,
-            words,
-            slots: if dims.z() > 1 { 6 } else { 4 },
+            ostride,
+            slots,
             bits,
             half,
             thresholds,
-            codi: params.dendrite_cap() > 1,
+            codi,
             masks,
             live,
-            neurons_of: vec![Neurons::default(); words],
-            s1: vec![[0; SLOTS]; words],
-            s2: vec![[0; SLOTS]; words],
-            out1: vec![[0; SLOTS]; words + 2 * pad],
-            out2: vec![[0; SLOTS]; words + 2 * pad],
+            neurons_of: vec![Neurons::default(); blocks],
+            out1: [vec![0; slots * ostride], vec![0; slots * ostride]],
+            out2: if codi {
+                [vec![0; slots * ostride], vec![0; slots * ostride]]
+            } else {
+                [Vec::new(), Vec::new()]
+            },
+            cur: 0,
             pad,
             shifts,
-            inputs: grown.io.inputs.iter().map(|&i| bit(i)).collect(),
-            outputs: grown.io.outputs.iter().map(|&i| bit(i)).collect(),
+            inputs: grown.io.inputs.iter().map(|&i| at(i)).collect(),
+            outputs: grown.io.outputs.iter().map(|&i| at(i)).collect(),
+            avx2: has_avx2(),
         }
     }
 
-    /// Counter widths other than the common ones.
-    fn step_any<const NS: usize>(&mut self, codi: bool, bits: usize) {
-        match (codi, bits) {
-            (false, ..=2) => self.step_with::<NS, false, 2>(),
-            (false, 3) => self.step_with::<NS, false, 3>(),
-            (false, 4) => self.step_with::<NS, false, 4>(),
-            (false, 5) => self.step_with::<NS, false, 5>(),
-            (false, 6) => self.step_with::<NS, false, 6>(),
-            (false, 7) => self.step_with::<NS, false, 7>(),
-            (false, 8) => self.step_with::<NS, false, 8>(),
-            (false, 9) => self.step_with::<NS, false, 9>(),
-            (false, 10) => self.step_with::<NS, false, 10>(),
-            (false, _) => self.step_with::<NS, false, MAX_BITS>(),
-            (true, 6) => self.step_with::<NS, true, 6>(),
-            (true, _) => self.step_with::<NS, true, MAX_BITS>(),
+    /// The same network run by the portable kernel even where the CPU has
+    /// AVX2 (for tests that check both give the same bits).
+    #[doc(hidden)]
+    pub fn portable(mut self) -> Self {
+        self.avx2 = false;
+        self
+    }
+
+    /// Picks the kernel for the space's slot count, rule set and counter
+    /// width, and runs it over `inputs`. 2-D spaces run the four in-plane
+    /// slots, others all six (slots without neighbours have empty masks).
+    #[inline(always)]
+    fn run_in(&mut self, inputs: &[u32], counts: &mut [u32]) {
+        match (self.slots == 4, self.codi, self.bits) {
+            (true, false, ..=2) => self.run_with::<4, false, 2>(inputs, counts),
+            (true, false, 3) => self.run_with::<4, false, 3>(inputs, counts),
+            (true, false, 4) => self.run_with::<4, false, 4>(inputs, counts),
+            (true, false, 5) => self.run_with::<4, false, 5>(inputs, counts),
+            (true, true, 6) => self.run_with::<4, true, 6>(inputs, counts),
+            (false, false, ..=4) => self.run_with::<6, false, 4>(inputs, counts),
+            (false, false, 5) => self.run_with::<6, false, 5>(inputs, counts),
+            (false, true, 6) => self.run_with::<6, true, 6>(inputs, counts),
+            // Wider counters (higher thresholds) are rare: one kernel each
+            // for the widest.
+            (true, codi, _) => self.run_wide::<4>(codi, inputs, counts),
+            (false, codi, _) => self.run_wide::<6>(codi, inputs, counts),
         }
     }
 
+    #[inline(always)]
+    fn run_wide<const NS: usize>(&mut self, codi: bool, inputs: &[u32], counts: &mut [u32]) {
+        if codi {
+            self.run_with::<NS, true, MAX_BITS>(inputs, counts);
+        } else {
+            self.run_with::<NS, false, MAX_BITS>(inputs, counts);
+        }
+    }
+
+    /// AVX2 build of [`FastNet::run_in`].
+    ///
+    /// # Safety
+    /// Only on a CPU with AVX2 (`self.avx2`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(unsafe_code)]
+    unsafe fn run_avx2(&mut self, inputs: &[u32], counts: &mut [u32]) {
+        self.run_in(inputs, counts);
+    }
+
+    #[inline(always)]
+    fn run_with<const NS: usize, const CODI: bool, const B: usize>(&mut self, inputs: &[u32], counts: &mut [u32]) {
+        for &step in inputs {
+            // Nothing in flight, nothing coming in: every cell keeps its
+            // state, no neuron hears anything, so none fires (the outputs
+            // included). The fire planes are only read in the step that sets
+            // them.
+            if self.quiet && !self.gain && step & self.input_mask == 0 {
+                continue;
+            }
+            self.set_inputs(step, true);
+            self.step_with::<NS, CODI, B>();
+            self.set_inputs(step, false);
+            for (c, o) in counts.iter_mut().zip(&self.outputs) {
+                *c += (self.neurons_of[o.block].fire.0[o.lane] & o.bit != 0) as u32;
+            }
+        }
+    }
+
+    /// Marks (or clears) the input cells named by the bits of `step`.
+    #[inline(always)]
+    fn set_inputs(&mut self, step: u32, on: bool) {
+        let mut rest = step & self.input_mask;
+        while rest != 0 {
+            let k = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            let At { block, lane, bit } = self.inputs[k];
+            let f = &mut self.neurons_of[block].input_fire.0[lane];
+            *f = if on { *f | bit } else { 0 };
+        }
+    }
+
+    #[inline(always)]
     fn step_with<const NS: usize, const CODI: bool, const B: usize>(&mut self) {
-        let (words, pad) = (self.words, self.pad);
-        let out1 = &mut self.out1[pad..pad + words];
-        let out2 = &mut self.out2[pad..pad + words];
-        let cells = self.masks.iter().zip(&self.live).zip(self.neurons_of.iter_mut());
-        let planes = self.s1.iter().zip(&self.s2).zip(out1.iter_mut().zip(out2.iter_mut()));
-        let mut sent = 0;
-        let gain = self.gain;
-        for ((((m, &live), c), ((s1, s2), (o1, o2))), busy) in cells.zip(planes).zip(self.busy.iter_mut()) {
-            // A word without compiled cells writes nothing, ever (its out
+        let (ostride, pad, gain) = (self.ostride, self.pad, self.gain);
+        // Where each slot's received words start in the outgoing planes of
+        // the step before.
+        let from: [(usize, u32, bool); NS] = std::array::from_fn(|j| {
+            let (q, r) = self.shifts[j];
+            let start = if j % 2 == 0 { pad + q } else { pad - q - 1 };
+            (j * ostride + start, r, j % 2 == 0)
+        });
+        let (prev, cur) = (self.cur, 1 - self.cur);
+        self.cur = cur;
+        let [a1, b1] = &mut self.out1;
+        let (src1, dst1) = if prev == 0 { (&*a1, b1) } else { (&*b1, a1) };
+        let [a2, b2] = &mut self.out2;
+        let (src2, dst2) = if prev == 0 { (&*a2, b2) } else { (&*b2, a2) };
+        let busy = &mut self.busy[cur];
+        let mut sent = false;
+        for (b, ((m, c), &live)) in self.masks.iter().zip(&mut self.neurons_of).zip(&self.live).enumerate() {
+            // A block without compiled cells writes nothing, ever (its out
             // planes stay 0 from the start).
             if !live {
                 continue;
             }
-            // Nothing arrived and no input spikes: no cell of the word acts,
-            // so it sends nothing and fires nothing. If it was idle the step
-            // before too, its planes already say so.
-            let arrived = (0..NS).fold(0, |a, j| a | s1[j] | if CODI { s2[j] } else { 0 });
-            if arrived | c.input_fire == 0 && !gain {
-                if *busy {
-                    o1[..NS].fill(0);
-                    o2[..NS].fill(0);
-                    c.fire = 0;
-                    *busy = false;
+            let at = b * LANES;
+            let x = Arrived::<NS> {
+                s: std::array::from_fn(|j| gather(&src1[from[j].0 + at..], from[j].1, from[j].2)),
+                t: std::array::from_fn(|j| {
+                    if CODI {
+                        gather(&src2[from[j].0 + at..], from[j].1, from[j].2)
+                    } else {
+                        V::ZERO
+                    }
+                }),
+            };
+            // Nothing arrived and no input spikes: no cell of the block acts,
+            // so it sends nothing and fires nothing.
+            let arrived = x.s.iter().chain(&x.t).fold(c.input_fire, |a, &v| a | v);
+            if !arrived.any() && !gain {
+                c.fire = V::ZERO;
+                if busy[b] {
+                    for j in 0..NS {
+                        V::ZERO.store(&mut dst1[j * ostride + pad + at..]);
+                        if CODI {
+                            V::ZERO.store(&mut dst2[j * ostride + pad + at..]);
+                        }
+                    }
+                    busy[b] = false;
                 }
                 continue;
             }
-            let w = word::<NS, CODI, B>(m, c, s1, s2, o1, o2);
-            *busy = w | c.fire != 0;
-            sent |= w;
+            let (o1, o2) = block::<NS, CODI, B>(m, c, &x);
+            let mut out = V::ZERO;
+            for j in 0..NS {
+                o1[j].store(&mut dst1[j * ostride + pad + at..]);
+                out |= o1[j];
+                if CODI {
+                    o2[j].store(&mut dst2[j * ostride + pad + at..]);
+                    out |= o2[j];
+                }
+            }
+            busy[b] = out.any();
+            sent |= busy[b];
         }
-        self.quiet = sent == 0;
-        kick::<NS>(&mut self.s1, &self.out1, &self.shifts, words, pad);
-        if CODI {
-            kick::<NS>(&mut self.s2, &self.out2, &self.shifts, words, pad);
-        }
+        self.quiet = !sent;
+    }
+}
+
+/// Whether the CPU runs AVX2 code.
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
     }
 }
 
@@ -493,24 +693,20 @@ impl Network for FastNet {
         for c in &mut self.neurons_of {
             *c = Neurons::default();
         }
-        self.s1.fill([0; SLOTS]);
-        self.s2.fill([0; SLOTS]);
-        self.quiet = true;
-        for w in 0..self.words {
-            if self.busy[w] {
-                self.out1[self.pad + w] = [0; SLOTS];
-                self.out2[self.pad + w] = [0; SLOTS];
-                self.busy[w] = false;
-            }
+        for k in 0..2 {
+            self.out1[k].fill(0);
+            self.out2[k].fill(0);
+            self.busy[k].fill(false);
         }
+        self.quiet = true;
         for (i, &v) in init.iter().enumerate().take(self.n) {
-            let (w, b) = bit(i);
-            if self.masks[w].neurons & b != 0 {
+            let At { block, lane, bit } = at(i);
+            if self.masks[block].neurons.0[lane] & bit != 0 {
                 let t = self.thresholds[i];
                 let v = v.clamp(0, t as i32) as u32 + self.half - 1 - t;
-                for (p, plane) in self.neurons_of[w].activ.iter_mut().enumerate().take(self.bits) {
+                for (p, plane) in self.neurons_of[block].activ.iter_mut().enumerate().take(self.bits) {
                     if v >> p & 1 == 1 {
-                        *plane |= b;
+                        plane.0[lane] |= bit;
                     }
                 }
             }
@@ -518,56 +714,34 @@ impl Network for FastNet {
     }
 
     fn step(&mut self, inputs: u32) -> u32 {
-        // Nothing in flight, nothing coming in: every cell keeps its state,
-        // no neuron hears anything, so none fires (the outputs included).
-        // The fire planes are only read in the step that sets them.
-        if self.quiet && !self.gain && inputs & self.input_mask == 0 {
-            return 0;
+        let mut counts = [0u32; 32];
+        let k = self.outputs.len().min(32);
+        self.run(&[inputs], &mut counts[..k]);
+        counts.iter().enumerate().fold(0, |m, (k, &c)| m | c << k)
+    }
+
+    fn run(&mut self, inputs: &[u32], counts: &mut [u32]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is set only where the CPU reports AVX2.
+            #[allow(unsafe_code)]
+            unsafe {
+                self.run_avx2(inputs, counts)
+            };
+            return;
         }
-        let mut rest = inputs;
-        while rest != 0 {
-            let k = rest.trailing_zeros() as usize;
-            rest &= rest - 1;
-            if let Some(&(w, b)) = self.inputs.get(k) {
-                self.neurons_of[w].input_fire |= b;
-            }
-        }
-        // 2-D spaces run the four in-plane slots, others all six (slots without
-        // neighbours have empty masks); counters run at the smallest width
-        // that holds them.
-        match (self.slots == 4, self.codi, self.bits) {
-            (true, false, 3) => self.step_with::<4, false, 3>(),
-            (true, false, 4) => self.step_with::<4, false, 4>(),
-            (true, true, 6) => self.step_with::<4, true, 6>(),
-            (false, false, 4) => self.step_with::<6, false, 4>(),
-            (false, true, 6) => self.step_with::<6, true, 6>(),
-            (true, codi, b) => self.step_any::<4>(codi, b),
-            (false, codi, b) => self.step_any::<6>(codi, b),
-        }
-        let mut rest = inputs;
-        while rest != 0 {
-            let k = rest.trailing_zeros() as usize;
-            rest &= rest - 1;
-            if let Some(&(w, _)) = self.inputs.get(k) {
-                self.neurons_of[w].input_fire = 0;
-            }
-        }
-        let mut fired = 0;
-        for (k, &(w, b)) in self.outputs.iter().enumerate() {
-            fired |= ((self.neurons_of[w].fire & b != 0) as u32) << k;
-        }
-        fired
+        self.run_in(inputs, counts);
     }
 
     fn activations(&self) -> Vec<i32> {
         (0..self.n)
             .map(|i| {
-                let (w, b) = bit(i);
-                if self.masks[w].neurons & b == 0 {
+                let At { block, lane, bit } = at(i);
+                if self.masks[block].neurons.0[lane] & bit == 0 {
                     return 0;
                 }
-                let a = &self.neurons_of[w].activ;
-                let v: i32 = (0..self.bits).map(|p| ((a[p] & b != 0) as i32) << p).sum();
+                let a = &self.neurons_of[block].activ;
+                let v: i32 = (0..self.bits).map(|p| ((a[p].0[lane] & bit != 0) as i32) << p).sum();
                 v - (self.half - 1 - self.thresholds[i]) as i32
             })
             .collect()
@@ -578,7 +752,7 @@ impl Network for FastNet {
 mod tests {
     use super::*;
 
-    fn plane(bits_at: &[usize], words: usize) -> Vec<u64> {
+    fn plane_of(bits_at: &[usize], words: usize) -> Vec<u64> {
         let mut p = vec![0; words];
         for &i in bits_at {
             p[i / 64] |= 1 << (i % 64);
@@ -602,29 +776,35 @@ mod tests {
             (64, 0, vec![6, 66]),
             (128, 0, vec![2]),
         ] {
-            let (words, pad) = (3, 3);
-            let mut out = vec![[0u64; SLOTS]; words + 2 * pad];
-            for (w, v) in plane(&[70, 130], words).into_iter().enumerate() {
-                out[pad + w][slot] = v;
+            // Three words of cells in a plane of one block.
+            let pad = 3;
+            let mut out = vec![0u64; LANES + 2 * pad];
+            for (w, v) in plane_of(&[70, 130], 3).into_iter().enumerate() {
+                out[pad + w] = v;
             }
-            let mut shifts = [(0usize, 0u32); SLOTS];
-            shifts[slot] = (off / 64, (off % 64) as u32);
-            let mut s = vec![[!0u64; SLOTS]; words];
-            kick::<2>(&mut s, &out, &shifts, words, pad);
-            let got: Vec<u64> = s.iter().map(|x| x[slot]).collect();
-            assert_eq!(ones(&got), want, "offset {off} slot {slot}");
+            let (q, r) = (off / 64, (off % 64) as u32);
+            let even = slot % 2 == 0;
+            let start = if even { pad + q } else { pad - q - 1 };
+            let got = &gather(&out[start..], r, even).0[..3];
+            assert_eq!(ones(got), want, "offset {off} slot {slot}");
         }
     }
 
     #[test]
     fn bit_sliced_counters_add() {
-        let mut a = [0u64; MAX_BITS];
+        let lanes = |x: u64| V([x, 0, 0, x << 2]);
+        let mut a = [V::ZERO; MAX_BITS];
         for _ in 0..5 {
-            add::<4>(&mut a, 0b01, 0);
+            add::<4>(&mut a, lanes(0b01), 0);
         }
-        add::<4>(&mut a, 0b11, 1);
-        // Cell 0: 5 + 2 = 7 (bits 1, 1, 1); cell 1: 2 (bits 0, 1, 0).
-        assert_eq!((a[0] & 1, a[1] & 1, a[2] & 1), (1, 1, 1));
-        assert_eq!((a[0] >> 1 & 1, a[1] >> 1 & 1, a[2] >> 1 & 1), (0, 1, 0));
+        add::<4>(&mut a, lanes(0b11), 1);
+        // Cell 0: 5 + 2 = 7 (bits 1, 1, 1); cell 1: 2 (bits 0, 1, 0); the
+        // same two cells two bits up in the last word.
+        for (lane, shift) in [(0, 0), (3, 2)] {
+            let bit = |p: usize, cell: usize| a[p].0[lane] >> (cell + shift) & 1;
+            assert_eq!((bit(0, 0), bit(1, 0), bit(2, 0)), (1, 1, 1));
+            assert_eq!((bit(0, 1), bit(1, 1), bit(2, 1)), (0, 1, 0));
+        }
+        assert_eq!((a[0].0[1], a[0].0[2]), (0, 0), "empty lanes stay empty");
     }
 }

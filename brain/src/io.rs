@@ -49,6 +49,8 @@ pub struct Controller<N: Network = FastNet> {
     io: IoConfig,
     sensors: usize,
     counts: Vec<u32>,
+    /// The input spikes of the K CA steps of a robot step.
+    steps: Vec<u32>,
 }
 
 /// The input and output layout a config gives for `sensors` sensor inputs.
@@ -77,6 +79,7 @@ impl<N: Network> Controller<N> {
             io,
             sensors,
             counts: vec![0; io.outputs.outputs()],
+            steps: Vec::with_capacity(io.ca_steps_per_robot_step as usize),
         }
     }
 
@@ -93,7 +96,12 @@ impl<N: Network> Controller<N> {
         let bias = if self.io.bias { 1u32 << self.sensors } else { 0 };
         let (pairs, odd) = (thresholds.chunks_exact(2), thresholds.len() % 2 == 1);
         let last = thresholds.last().copied().unwrap_or(0);
-        for _ in 0..self.io.ca_steps_per_robot_step {
+        // The K steps' input spikes are drawn first, in the order the steps
+        // take them (nothing else draws from `rng` in between), then the
+        // network runs the K steps in one call.
+        self.steps.clear();
+        let k = self.io.ca_steps_per_robot_step;
+        for _ in 0..k {
             // One 64-bit draw serves two inputs (low half first).
             let mut bits = bias;
             for (pair, ts) in pairs.clone().enumerate() {
@@ -104,14 +112,10 @@ impl<N: Network> Controller<N> {
             if odd {
                 bits |= (((rng.next_u64() & 0xffff_ffff) < last) as u32) << (thresholds.len() - 1);
             }
-            let fired = self.net.step(bits);
-            if fired != 0 {
-                for (k, c) in self.counts.iter_mut().enumerate() {
-                    *c += fired >> k & 1;
-                }
-            }
+            self.steps.push(bits);
         }
-        motor_commands(self.io.outputs, &self.counts, self.io.ca_steps_per_robot_step)
+        self.net.run(&self.steps, &mut self.counts);
+        motor_commands(self.io.outputs, &self.counts, k)
     }
 
     /// The spike counts of the last robot step, one per output neuron.

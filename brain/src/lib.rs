@@ -54,6 +54,17 @@ pub trait Network {
     /// Runs one CA step. Bit `k` of `inputs` makes input cell `k` spike in this
     /// step; bit `k` of the result says output neuron `k` fired in this step.
     fn step(&mut self, inputs: u32) -> u32;
+    /// Runs one CA step per entry of `inputs` (as [`Network::step`] takes
+    /// them) and adds each output neuron's spikes into `counts` (entry `k`
+    /// for output `k`; outputs past its end are not counted).
+    fn run(&mut self, inputs: &[u32], counts: &mut [u32]) {
+        for &step in inputs {
+            let fired = self.step(step);
+            for (k, c) in counts.iter_mut().enumerate().take(32) {
+                *c += fired >> k & 1;
+            }
+        }
+    }
     /// Every cell's neuron activation (0 for cells that are not neurons).
     fn activations(&self) -> Vec<i32>;
 }

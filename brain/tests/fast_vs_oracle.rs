@@ -1,7 +1,8 @@
 //! Contract: the bit-plane network gives the same spikes and activations as the
 //! cell-by-cell oracle, step for step, on random chromosomes, 2-D and 3-D,
 //! both presets and both gatings; its pruned form (only the cells that can
-//! reach an output) gives the same output spikes.
+//! reach an output) gives the same output spikes, and so do its AVX2 and
+//! portable kernels and its many-step `run`.
 
 use cambrain_brain::oracle::initial_activations;
 use cambrain_brain::{grow, Chromosome, Dims, FastNet, Gating, IoLayout, Network, OracleNet, Preset, SignalParams};
@@ -27,9 +28,12 @@ fn check(
     let mut oracle = OracleNet::new(&grown, params);
     let mut fast = FastNet::new(&grown, params);
     let mut pruned = FastNet::for_outputs(&grown, params);
+    // The kernel without AVX2 (where the CPU has it, the others use it).
+    let mut portable = FastNet::new(&grown, params).portable();
     oracle.reset(&init);
     fast.reset(&init);
     pruned.reset(&init);
+    portable.reset(&init);
     let mut total = 0u32;
     for t in 0..steps {
         let inputs: u32 = if sparse && rng.random_bool(0.9) {
@@ -41,10 +45,17 @@ fn check(
         let b = fast.step(inputs);
         prop_assert_eq!(a, b, "output spikes differ at step {}", t);
         prop_assert_eq!(a, pruned.step(inputs), "pruned output spikes differ at step {}", t);
+        prop_assert_eq!(a, portable.step(inputs), "portable output spikes differ at step {}", t);
         prop_assert_eq!(
             oracle.activations(),
             fast.activations(),
             "activations differ at step {}",
+            t
+        );
+        prop_assert_eq!(
+            fast.activations(),
+            portable.activations(),
+            "portable activations, step {}",
             t
         );
         total += a.count_ones();
@@ -54,6 +65,21 @@ fn check(
     fast.reset(&init);
     for t in 0..20 {
         prop_assert_eq!(oracle.step(1), fast.step(1), "after reset, step {}", t);
+    }
+    // `run` takes a robot step's CA steps in one call: the same spike counts
+    // as the oracle's steps one by one, window after window.
+    oracle.reset(&init);
+    pruned.reset(&init);
+    for (w, len) in [1usize, 32, 7, 32, 64].into_iter().enumerate() {
+        let inputs: Vec<u32> = (0..len)
+            .map(|_| rng.random::<u32>() & ((1 << io.inputs.len()) - 1) & if sparse { 1 } else { !0 })
+            .collect();
+        let mut want = vec![0u32; io.outputs.len()];
+        oracle.run(&inputs, &mut want);
+        let mut got = vec![0u32; io.outputs.len()];
+        pruned.run(&inputs, &mut got);
+        prop_assert_eq!(&want, &got, "spike counts differ in window {}", w);
+        prop_assert!(w > 0 || want.iter().all(|&c| c <= 1));
     }
     let _ = total;
     Ok(())

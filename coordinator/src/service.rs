@@ -613,6 +613,16 @@ async fn finish_generation(
     }
     on_progress(&st.latest);
     if let Some(s) = summary {
+        // A router storage (deploy/router) that restarted mid-run holds only
+        // the modules published since: publish the earlier ones once more,
+        // so that it has every module when this process is gone.
+        let last = artifact.as_ref().map(|a| a.module.as_str());
+        for (module, json) in st.artifacts.iter().filter(|(m, _)| Some(m.as_str()) != last) {
+            let _ = session
+                .put(keys::artifact(&opts.run, module), json.clone())
+                .encoding(Encoding::APPLICATION_JSON)
+                .await;
+        }
         let json = serde_json::to_vec_pretty(&s).expect("summaries serialise");
         write_atomic(&opts.out.join("summary.json"), &json)?;
         return Ok(Some(s));

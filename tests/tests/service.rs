@@ -1156,9 +1156,11 @@ fn the_python_client_reads_a_live_run_and_every_file_fits_its_json_schema() {
 
 /// Three network namespaces made for one test, as three hosts: `c` (the
 /// coordinator) linked by a veth pair to each of `a` and `b` (workers), on
-/// 10.231.1.0/24 and 10.231.2.0/24. Removed when dropped.
+/// 10.231.N.0/24 with N = 2 tag + 1 and 2 tag + 2 (so that tests running at
+/// once each have their own). Removed when dropped.
 struct Hosts {
     names: [String; 3],
+    tag: u8,
 }
 
 impl Hosts {
@@ -1167,20 +1169,25 @@ impl Hosts {
     }
 
     /// `None` (the test says SKIPPED) where namespaces cannot be made.
-    fn make() -> Option<Hosts> {
+    fn make(test: &str, tag: u8) -> Option<Hosts> {
         let id = std::process::id() % 100_000;
-        let names = [format!("cb{id}c"), format!("cb{id}a"), format!("cb{id}b")];
-        let hosts = Hosts { names };
+        let names = [
+            format!("cb{id}{tag}c"),
+            format!("cb{id}{tag}a"),
+            format!("cb{id}{tag}b"),
+        ];
+        let hosts = Hosts { names, tag };
         let [c, a, b] = &hosts.names;
         if !Self::ip(&["netns", "add", c]) {
             cambrain_tests::cannot_run(
-                "across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unchanged",
+                test,
                 "cannot make network namespaces (needs root and iproute2)",
                 "CAMBRAIN_REQUIRE_NETNS",
             );
             return None;
         }
-        for (k, w) in [(1, a), (2, b)] {
+        for (h, w) in [(1, a), (2, b)] {
+            let k = hosts.subnet(h);
             let (here, there) = (format!("{w}c"), format!("{w}w"));
             let ok = Self::ip(&["netns", "add", w])
                 && Self::ip(&["link", "add", &here, "type", "veth", "peer", "name", &there])
@@ -1197,11 +1204,26 @@ impl Hosts {
         Some(hosts)
     }
 
+    /// The third byte of worker host `h`'s subnet.
+    fn subnet(&self, h: usize) -> usize {
+        2 * self.tag as usize + h
+    }
+
+    /// Host `c`'s address as worker host `h` (1: a, 2: b) reaches it.
+    fn coordinator_ip(&self, h: usize) -> String {
+        format!("10.231.{}.1", self.subnet(h))
+    }
+
     /// `cambrain ARGS` on host `h` (0: c, 1: a, 2: b), its stderr to `log`.
     fn spawn(&self, h: usize, args: &[&str], log: &Path) -> Child {
+        self.spawn_program(h, &cambrain_bin(), args, log)
+    }
+
+    /// `PROGRAM ARGS` on host `h`, its stderr to `log`.
+    fn spawn_program(&self, h: usize, program: &Path, args: &[&str], log: &Path) -> Child {
         Command::new("ip")
             .args(["netns", "exec", &self.names[h]])
-            .arg(cambrain_bin())
+            .arg(program)
             .args(args)
             .stdout(Stdio::null())
             .stderr(std::fs::File::create(log).unwrap())
@@ -1251,12 +1273,17 @@ fn across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unch
     let dir = scratch("e2e-hosts");
     let exp = experiment(&dir, 40);
     let want = reference(&dir, &exp);
-    let Some(hosts) = Hosts::make() else { return };
+    let Some(hosts) = Hosts::make(
+        "across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unchanged",
+        0,
+    ) else {
+        return;
+    };
     let port = free_port().to_string();
     let listen = format!("tcp/0.0.0.0:{port}");
     let e = exp.to_str().unwrap();
     let worker = |h: usize, log: &Path| {
-        let to = format!("tcp/10.231.{h}.1:{port}");
+        let to = format!("tcp/{}:{port}", hosts.coordinator_ip(h));
         hosts.spawn(
             h,
             &[
@@ -1323,6 +1350,307 @@ fn across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unch
         "recovery: {:.1} s from the kill to the first progress line after the restart (4 s of it the pause before restarting); the longest gap between generations in the cut-link run: {:.1} s of run time",
         recovery.as_secs_f64(),
         longest_pause(&dir.join("cut"))
+    );
+    drop(hosts);
+}
+
+#[test]
+fn over_quic_with_mutual_tls_and_the_acl_a_run_completes() {
+    let dir = scratch("e2e-quic");
+    if Command::new("openssl").arg("version").output().is_err() {
+        cambrain_tests::cannot_run(
+            "over_quic_with_mutual_tls_and_the_acl_a_run_completes",
+            "no openssl to make certificates (apt-get install openssl)",
+            "CAMBRAIN_REQUIRE_OPENSSL",
+        );
+        return;
+    }
+    let certs = dir.join("certs");
+    let script = cambrain_tests::workspace().join("deploy/secure/make-certs.sh");
+    let made = Command::new("bash")
+        .arg(&script)
+        .arg(&certs)
+        .args(["--worker", "q1"])
+        .output()
+        .unwrap();
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let exp = experiment(&dir, 6);
+    let want = reference(&dir, &exp);
+    let out = dir.join("run");
+    // The same certificates and ACL as over TLS; only the endpoints change.
+    let ep = format!("quic/127.0.0.1:{}", free_port());
+    let cfg = |n: &str| certs.join(format!("{n}.json5"));
+    let mut children = vec![spawn(&[
+        "coordinator",
+        "--config",
+        cfg("coordinator").to_str().unwrap(),
+        "--listen",
+        &ep,
+        "--experiment",
+        exp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])];
+    children.push(spawn(&[
+        "worker",
+        "--config",
+        cfg("worker-q1").to_str().unwrap(),
+        "--connect",
+        &ep,
+        "--id",
+        "q1",
+        "--threads",
+        "1",
+    ]));
+    assert!(
+        wait_exit(&mut children[0], Duration::from_secs(240)),
+        "the coordinator over QUIC failed"
+    );
+    stop_all(&mut children);
+    assert_eq!(summary(&out), want, "QUIC changed the run");
+}
+
+#[test]
+fn with_user_password_authentication_only_known_users_connect() {
+    let dir = scratch("e2e-usrpwd");
+    // Long enough that the coordinator is still up for the status queries.
+    let exp = experiment(&dir, 40);
+    let want = reference(&dir, &exp);
+    let users = dir.join("users.txt");
+    std::fs::write(&users, "worker1:w1-secret\nobserver:look-only\n").unwrap();
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let out = dir.join("out");
+    let creds = |user: &str, password: &str| {
+        [
+            "--cfg".to_string(),
+            format!("transport/auth/usrpwd/user:\"{user}\""),
+            "--cfg".to_string(),
+            format!("transport/auth/usrpwd/password:\"{password}\""),
+        ]
+    };
+    let dict = format!("transport/auth/usrpwd/dictionary_file:\"{}\"", users.display());
+    let coordinator = spawn(&[
+        "coordinator",
+        "--listen",
+        &ep,
+        "--cfg",
+        &dict,
+        "--experiment",
+        exp.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let worker_creds = creds("worker1", "w1-secret");
+    let mut worker_args = vec!["worker", "--connect", &ep, "--id", "w1", "--threads", "1"];
+    worker_args.extend(worker_creds.iter().map(String::as_str));
+    let mut children = vec![coordinator, spawn(&worker_args)];
+    wait_until("a generation with a password", Duration::from_secs(120), || {
+        progress_lines(&out) >= 1
+    });
+    let status = |extra: &[String]| {
+        let mut c = Command::new(cambrain_bin());
+        c.args(["status", "--connect", &ep, "--run", "e2e-11"]).args(extra);
+        c.output().unwrap()
+    };
+    let known = status(&creds("observer", "look-only"));
+    assert!(known.status.success(), "{}", String::from_utf8_lossy(&known.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&known.stdout).unwrap();
+    assert_eq!(s["run"], "e2e-11");
+    for (what, extra) in [
+        ("no credentials", Vec::new()),
+        ("a wrong password", creds("observer", "guess").to_vec()),
+        ("an unknown user", creds("mallory", "look-only").to_vec()),
+    ] {
+        let o = status(&extra);
+        assert!(
+            !o.status.success(),
+            "{what}: connected and got {}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+        assert!(
+            o.stdout.is_empty(),
+            "{what}: printed {}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+    }
+    assert!(
+        wait_exit(&mut children[0], Duration::from_secs(240)),
+        "the coordinator with a password failed"
+    );
+    stop_all(&mut children);
+    assert_eq!(summary(&out), want, "authentication changed the run");
+}
+
+/// The zenohd of `deploy/router/install.sh`: `CAMBRAIN_ZENOHD`, else
+/// `zenohd` on the PATH, else the script's default place.
+fn zenohd() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("CAMBRAIN_ZENOHD") {
+        return Some(PathBuf::from(p));
+    }
+    let on_path = std::env::var_os("PATH")
+        .into_iter()
+        .flat_map(|p| std::env::split_paths(&p).collect::<Vec<_>>())
+        .map(|d| d.join("zenohd"));
+    let home = std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local/cambrain-router/bin/zenohd"));
+    on_path.chain(home).find(|p| p.is_file())
+}
+
+/// `curl URL` on host `h`: the HTTP body, parsed as JSON.
+fn curl_json(hosts: &Hosts, h: usize, url: &str) -> serde_json::Value {
+    let out = Command::new("ip")
+        .args(["netns", "exec", &hosts.names[h], "curl", "-sS", "--max-time", "10", url])
+        .output()
+        .expect("curl runs");
+    assert!(
+        out.status.success(),
+        "curl {url}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("curl {url}: {e}: {}", String::from_utf8_lossy(&out.stdout)))
+}
+
+#[test]
+fn through_a_standalone_zenohd_a_killed_router_leaves_the_summary_unchanged_and_artifacts_outlive_the_coordinator() {
+    const TEST: &str = "through_a_standalone_zenohd_a_killed_router_leaves_the_summary_unchanged_and_artifacts_outlive_the_coordinator";
+    let Some(zenohd) = zenohd() else {
+        cambrain_tests::cannot_run(
+            TEST,
+            "no zenohd (deploy/router/install.sh installs it; or set CAMBRAIN_ZENOHD)",
+            "CAMBRAIN_REQUIRE_ZENOHD",
+        );
+        return;
+    };
+    let dir = scratch("e2e-zenohd");
+    let exp = experiment(&dir, 40);
+    let want = reference(&dir, &exp);
+    let Some(hosts) = Hosts::make(TEST, 1) else { return };
+    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/router/zenohd.json5");
+    let (port, http) = (free_port(), free_port());
+    let router_args = [
+        "-c".to_string(),
+        config.to_str().unwrap().to_string(),
+        "--cfg".into(),
+        format!("listen/endpoints:[\"tcp/0.0.0.0:{port}\"]"),
+        "--cfg".into(),
+        format!("plugins/rest/http_port:{http}"),
+    ];
+    let router_args: Vec<&str> = router_args.iter().map(String::as_str).collect();
+    let start_router = |log: &str| hosts.spawn_program(0, &zenohd, &router_args, &dir.join(log));
+    let mut router = start_router("zenohd1.log");
+    // The coordinator beside zenohd, the workers on the other two hosts:
+    // everyone connects to zenohd, nobody to anybody else.
+    let out = dir.join("out");
+    let here = format!("tcp/127.0.0.1:{port}");
+    let mut coord = hosts.spawn(
+        0,
+        &[
+            "coordinator",
+            "--listen",
+            &format!("tcp/127.0.0.1:{}", free_port()),
+            "--connect",
+            &here,
+            "--experiment",
+            exp.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &dir.join("c.log"),
+    );
+    let mut workers: Vec<Child> = (1..=2)
+        .map(|h| {
+            let to = format!("tcp/{}:{port}", hosts.coordinator_ip(h));
+            hosts.spawn(
+                h,
+                &[
+                    "worker",
+                    "--connect",
+                    &to,
+                    "--threads",
+                    "1",
+                    "--id",
+                    &format!("zhost{h}"),
+                ],
+                &dir.join(format!("w{h}.log")),
+            )
+        })
+        .collect();
+    wait_until("a few generations through zenohd", Duration::from_secs(120), || {
+        progress_lines(&out) >= 4
+    });
+    // REST, from a worker's host: the status answers through zenohd.
+    let url = |h: usize, key: &str| format!("http://{}:{http}/{key}", hosts.coordinator_ip(h));
+    let status = curl_json(&hosts, 1, &url(1, "cambrain/e2e-11/status"));
+    assert_eq!(status[0]["key"], "cambrain/e2e-11/status", "{status}");
+    assert_eq!(status[0]["value"]["run"], "e2e-11", "{status}");
+    // zenohd is killed and started again 4 s later.
+    router.kill().unwrap();
+    let _ = router.wait();
+    let killed = Instant::now();
+    let before = progress_lines(&out);
+    std::thread::sleep(Duration::from_secs(4));
+    let mut router = start_router("zenohd2.log");
+    wait_until("progress after zenohd's restart", Duration::from_secs(120), || {
+        progress_lines(&out) > before
+    });
+    let recovery = killed.elapsed();
+    assert!(
+        wait_exit(&mut coord, Duration::from_secs(300)),
+        "the coordinator failed after zenohd's restart"
+    );
+    stop_all(&mut workers);
+    assert_eq!(summary(&out), want, "a killed zenohd changed the run");
+    // The coordinator is gone; zenohd's storage still has every module, for
+    // REST and for `cambrain artifacts get`.
+    let stored = curl_json(&hosts, 2, &url(2, "cambrain/e2e-11/artifact/*"));
+    let mut keys: Vec<&str> = stored
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["key"].as_str().unwrap())
+        .collect();
+    keys.sort();
+    assert_eq!(
+        keys,
+        [
+            "cambrain/e2e-11/artifact/avoid_obstacle",
+            "cambrain/e2e-11/artifact/follow_light"
+        ],
+        "{stored}"
+    );
+    for module in ["avoid_obstacle", "follow_light"] {
+        let file = std::fs::read_dir(out.join("artifacts"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .find(|p| {
+                p.file_name()
+                    .unwrap()
+                    .to_str()
+                    .unwrap()
+                    .starts_with(&format!("{module}-"))
+            })
+            .unwrap();
+        let on_disk: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
+        let o = Command::new("ip")
+            .args(["netns", "exec", &hosts.names[1]])
+            .arg(cambrain_bin())
+            .args(["artifacts", "get", module, "--run", "e2e-11", "--connect"])
+            .arg(format!("tcp/{}:{port}", hosts.coordinator_ip(1)))
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "artifacts get {module}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let fetched: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(fetched, on_disk, "{module} from zenohd's storage is the file");
+    }
+    let _ = router.kill();
+    let _ = router.wait();
+    eprintln!(
+        "zenohd: {:.1} s from its kill to the first progress line after its restart (4 s of it the pause before restarting)",
+        recovery.as_secs_f64()
     );
     drop(hosts);
 }

@@ -164,7 +164,13 @@ struct State {
     generation: Generation,
     tasks: BTreeMap<[u8; 32], Vec<u8>>,
     artifacts: BTreeMap<String, String>,
+    /// Workers holding a liveliness token (at most [`MAX_WORKERS`]).
     alive: BTreeSet<String>,
+    /// Ready messages of workers whose token has not been seen yet (it may
+    /// travel slower than the message): capacity and arrival, served when
+    /// the token comes, forgotten after [`PENDING_FOR`]; at most
+    /// [`MAX_PENDING`].
+    pending: BTreeMap<String, (usize, Instant)>,
     latest: Progress,
     /// Messages refused by the service itself (before dispatch), by reason.
     rejected: BTreeMap<&'static str, u64>,
@@ -244,6 +250,14 @@ impl State {
     }
 }
 
+/// The most workers the coordinator serves at once; more liveliness tokens
+/// are ignored (and counted), so a flood of tokens cannot grow its tables.
+pub const MAX_WORKERS: usize = 4096;
+/// The most ready messages held for workers whose token has not arrived.
+pub const MAX_PENDING: usize = 256;
+/// How long such a message is held (workers say ready every 0.5 s).
+pub const PENDING_FOR: Duration = Duration::from_secs(5);
+
 /// Runs `engine` to the end over `session`, calling `on_progress` after every
 /// generation; returns the summary.
 pub async fn serve(
@@ -306,6 +320,7 @@ pub async fn serve(
         tasks: BTreeMap::new(),
         artifacts: BTreeMap::new(),
         alive: BTreeSet::new(),
+        pending: BTreeMap::new(),
         latest: Progress {
             run: run.clone(),
             ..Progress::default()
@@ -324,23 +339,44 @@ pub async fn serve(
                 let Ok(s) = s else { break };
                 let id = s.key_expr().as_str().rsplit('/').next().unwrap_or_default().to_string();
                 match s.kind() {
-                    SampleKind::Put => { st.alive.insert(id); }
+                    SampleKind::Put if st.alive.len() >= MAX_WORKERS && !st.alive.contains(&id) => {
+                        warn!(worker = %id, max = MAX_WORKERS, reason = "too_many_workers", "a worker token beyond the worker table's bound; ignored");
+                        st.reject("too_many_workers");
+                    }
+                    SampleKind::Put => {
+                        if let Some((capacity, _)) = st.pending.remove(&id) {
+                            st.dispatch.worker_ready(&id, capacity);
+                        }
+                        st.alive.insert(id);
+                    }
                     SampleKind::Delete => {
                         info!(worker = %id, "worker gone: its batches go back to the queue");
                         st.alive.remove(&id);
+                        st.pending.remove(&id);
                         st.dispatch.worker_left(&id);
                     }
                 }
             }
             s = ready.recv_async() => {
                 let Ok(s) = s else { break };
+                let sender = s.key_expr().as_str().rsplit('/').next().unwrap_or_default().to_string();
                 match decode(&s.payload().to_bytes()) {
                     Ok(Message::Ready(r)) if r.evaluator == EVALUATOR_VERSION => {
-                        if keys::check_id("worker", &r.worker).is_ok() {
-                            st.dispatch.worker_ready(&r.worker, r.capacity as usize);
-                        } else {
+                        if keys::check_id("worker", &r.worker).is_err() {
                             warn!(worker = ?r.worker, reason = "bad_worker_id", "a ready message with an unusable worker id; dropped");
                             st.reject("bad_worker_id");
+                        } else if r.worker != sender {
+                            warn!(key = %s.key_expr(), claimed = %r.worker, reason = "impersonation",
+                                "a ready message whose payload names another worker than its key; dropped");
+                            st.reject("impersonation");
+                        } else if st.alive.contains(&r.worker) {
+                            st.dispatch.worker_ready(&r.worker, r.capacity as usize);
+                        } else if st.pending.len() < MAX_PENDING || st.pending.contains_key(&r.worker) {
+                            // Served once its liveliness token arrives.
+                            st.pending.insert(r.worker, (r.capacity as usize, Instant::now()));
+                        } else {
+                            debug!(worker = %r.worker, reason = "no_token", "a ready message from a worker without a liveliness token; dropped");
+                            st.reject("no_token");
                         }
                     }
                     Ok(Message::Ready(r)) => {
@@ -442,6 +478,7 @@ pub async fn serve(
                 }
             }
             _ = tick.tick() => {
+                st.pending.retain(|_, (_, at)| at.elapsed() < PENDING_FOR);
                 let now = st.now();
                 for b in st.dispatch.tick(now) {
                     warn!(batch = b, "lease expired: sending the batch again");

@@ -417,7 +417,11 @@ fn forged_result(run: &str, batch: u64, stage: u32, worker: &str) -> Vec<u8> {
 async fn inject(ep: &str, messages: &[(String, Vec<u8>)]) {
     let s = client(ep).await;
     for (key, bytes) in messages {
-        s.put(key, bytes.clone()).await.unwrap();
+        // Every message arrives (a put's default is to drop under load).
+        s.put(key, bytes.clone())
+            .congestion_control(zenoh::qos::CongestionControl::Block)
+            .await
+            .unwrap();
     }
     // Let the puts leave before the session closes.
     tokio::time::sleep(Duration::from_millis(300)).await;
@@ -473,7 +477,7 @@ async fn answer_every_batch(ep: String) {
 async fn bad_messages_are_counted_and_change_nothing() {
     use cambrain_protocol::{encode, Message};
     let dir = scratch("e2e-bad");
-    let exp = experiment(&dir, 20);
+    let exp = experiment(&dir, 40);
     let want = tokio::task::block_in_place(|| reference(&dir, &exp));
     let out = dir.join("run");
     let ep = format!("tcp/127.0.0.1:{}", free_port());
@@ -553,6 +557,32 @@ async fn bad_messages_are_counted_and_change_nothing() {
     // the addressee in the payload, and with NaN and infinite fitness under
     // the addressee's key.
     let attacker = tokio::spawn(answer_every_batch(ep.clone()));
+    // 10,000 ready messages of workers that hold no liveliness token, and one
+    // that names an honest worker under another key: none is served, the
+    // coordinator's tables stay bounded.
+    let rss = || {
+        std::fs::read_to_string(format!("/proc/{}/status", coord.id()))
+            .ok()
+            .and_then(|t| t.lines().find(|l| l.starts_with("VmRSS:")).map(str::to_string))
+            .unwrap_or_default()
+    };
+    let (rss_before, lines_before) = (rss(), progress_lines(&out));
+    let fake_ready = |id: &str| {
+        encode(&Message::Ready(cambrain_protocol::Ready {
+            worker: id.into(),
+            capacity: 64,
+            evaluator: cambrain_eval::EVALUATOR_VERSION.into(),
+        }))
+    };
+    let mut readies: Vec<(String, Vec<u8>)> = (0..10_000)
+        .map(|k| format!("fake{k}"))
+        .map(|id| (format!("cambrain/e2e-11/ready/{id}"), fake_ready(&id)))
+        .collect();
+    readies.push(("cambrain/e2e-11/ready/evil".into(), fake_ready("b0")));
+    let flooded = Instant::now();
+    inject(&ep, &readies).await;
+    let flood_secs = flooded.elapsed().as_secs_f64();
+    let rss_after = rss();
     let ok = tokio::task::block_in_place(|| wait_exit(&mut coord, Duration::from_secs(240)));
     attacker.abort();
     assert!(ok, "the coordinator failed");
@@ -574,6 +604,32 @@ async fn bad_messages_are_counted_and_change_nothing() {
     }
     let sum: u64 = by.as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum();
     assert_eq!(sum, last["rejected_messages"].as_u64().unwrap(), "{last}");
+    let no_token = by["no_token"].as_u64().unwrap_or(0);
+    // All but those held while their token might still come (at most
+    // MAX_PENDING at a time, each for PENDING_FOR) are refused.
+    assert!(
+        (5_000..=10_000).contains(&no_token),
+        "ready messages without a token: {by}"
+    );
+    assert_eq!(last["workers"], 2, "only the two real workers are served: {last}");
+    // How long generations took before the flood and while it came in.
+    let text = std::fs::read_to_string(out.join("progress.jsonl")).unwrap();
+    let t: Vec<f64> = text
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["elapsed_s"]
+                .as_f64()
+                .unwrap()
+        })
+        .collect();
+    let gap = |a: usize, b: usize| (t[b.min(t.len() - 1)] - t[a]) / (b.min(t.len() - 1) - a).max(1) as f64;
+    eprintln!(
+        "10,000 fake ready messages in {flood_secs:.1} s, {no_token} refused as no_token; a generation took {:.2} s before, {:.2} s while they came (with the batch flood's 5 s leases and the attacker at the same time); coordinator {} before, {} after",
+        gap(0, lines_before - 1),
+        gap(lines_before - 1, lines_before + 2),
+        rss_before.trim(),
+        rss_after.trim()
+    );
 }
 
 #[test]

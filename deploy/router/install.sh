@@ -12,7 +12,7 @@
 #
 #   PREFIX/bin/zenohd -c deploy/router/zenohd.json5
 #
-# Takes 10-20 minutes on 2 cores the first time; a second call with both
+# Takes about 17 minutes on 2 cores the first time; a second call with both
 # already in place returns at once (set CAMBRAIN_ROUTER_REBUILD=1 to force).
 set -euo pipefail
 
@@ -36,11 +36,13 @@ if [ "${CAMBRAIN_ROUTER_REBUILD:-0}" != 1 ] && have_all; then
     exit 0
 fi
 
-echo "installing zenohd $version into $prefix (10-20 minutes on 2 cores)"
-cargo install zenohd --version "=$version" --locked --root "$prefix"
+# One target folder for both builds: this workspace's Cargo.lock starts from
+# zenohd 1.10.2's own, so most of what zenohd compiles the plugins reuse.
+target=${CARGO_TARGET_DIR:-$here/target}
+echo "installing zenohd $version into $prefix"
+cargo install zenohd --version "=$version" --locked --root "$prefix" --target-dir "$target"
 
 echo "building the REST and storage-manager plugins"
-target=${CARGO_TARGET_DIR:-$here/target}
 CARGO_TARGET_DIR=$target cargo build --release --locked --manifest-path "$here/Cargo.toml" \
     -p zenoh-plugin-rest -p zenoh-plugin-storage-manager
 for p in "${plugins[@]}"; do

@@ -96,12 +96,6 @@ impl V {
         self.0.iter().fold(0, |a, &x| a | x) != 0
     }
 
-    /// The four words at the start of `p`.
-    #[inline(always)]
-    fn load(p: &[u64]) -> V {
-        V(p[..LANES].try_into().expect("four words"))
-    }
-
     #[inline(always)]
     fn store(self, p: &mut [u64]) {
         p[..LANES].copy_from_slice(&self.0);
@@ -198,9 +192,10 @@ pub struct FastNet {
     out2: [Vec<u64>; 2],
     cur: usize,
     pad: usize,
-    /// Per slot: word offset and bit offset of the kick (`slot` even: towards
-    /// higher indices, odd: lower; E, N, T are +, W, S, B are -).
-    shifts: [(usize, u32); SLOTS],
+    /// Per slot: where its received words start in an outgoing buffer (the
+    /// kick's word offset, and the pad), the kick's bit offset, and whether
+    /// it takes from higher indices (even slots: E, N, T) or lower.
+    from: [(usize, u32, bool); SLOTS],
     /// Each input and output cell's bit.
     inputs: Vec<At>,
     outputs: Vec<At>,
@@ -308,8 +303,10 @@ fn block<const NS: usize, const CODI: bool, const B: usize>(
 /// and 0 for `r = 0`, so no shift amount needs a test.
 #[inline(always)]
 fn gather(src: &[u64], r: u32, even: bool) -> V {
-    let x = V::load(src);
-    let y = V::load(&src[1..]);
+    // One bounds check for the five words.
+    let w: &[u64; LANES + 1] = src[..LANES + 1].try_into().expect("five words");
+    let x = V(std::array::from_fn(|i| w[i]));
+    let y = V(std::array::from_fn(|i| w[i + 1]));
     if even {
         x.shr(r) | y.shl(1).shl(63 - r)
     } else {
@@ -442,6 +439,11 @@ impl FastNet {
         }
         let pad = shifts.iter().map(|&(q, _)| q + 1).max().unwrap_or(1);
         let ostride = blocks * LANES + 2 * pad;
+        let from = std::array::from_fn(|j| {
+            let (q, r) = shifts[j];
+            let start = if j % 2 == 0 { pad + q } else { pad - q - 1 };
+            (j * ostride + start, r, j % 2 == 0)
+        });
         let wiring: Vec<Wiring> = (0..n).map(|i| wiring(grown, &params, &active, i)).collect();
         let keep = if prune {
             relevant(grown, &params, &wiring)
@@ -520,7 +522,7 @@ impl FastNet {
             },
             cur: 0,
             pad,
-            shifts,
+            from,
             inputs: grown.io.inputs.iter().map(|&i| at(i)).collect(),
             outputs: grown.io.outputs.iter().map(|&i| at(i)).collect(),
             avx2: has_avx2(),
@@ -587,10 +589,12 @@ impl FastNet {
                 continue;
             }
             self.set_inputs(step, true);
-            self.step_with::<NS, CODI, B>();
+            let fired = self.step_with::<NS, CODI, B>();
             self.set_inputs(step, false);
-            for (c, o) in counts.iter_mut().zip(&self.outputs) {
-                *c += (self.neurons_of[o.block].fire.0[o.lane] & o.bit != 0) as u32;
+            if fired {
+                for (c, o) in counts.iter_mut().zip(&self.outputs) {
+                    *c += (self.neurons_of[o.block].fire.0[o.lane] & o.bit != 0) as u32;
+                }
             }
         }
     }
@@ -608,16 +612,10 @@ impl FastNet {
         }
     }
 
+    /// One CA step; says whether any neuron fired.
     #[inline(always)]
-    fn step_with<const NS: usize, const CODI: bool, const B: usize>(&mut self) {
-        let (ostride, pad, gain) = (self.ostride, self.pad, self.gain);
-        // Where each slot's received words start in the outgoing planes of
-        // the step before.
-        let from: [(usize, u32, bool); NS] = std::array::from_fn(|j| {
-            let (q, r) = self.shifts[j];
-            let start = if j % 2 == 0 { pad + q } else { pad - q - 1 };
-            (j * ostride + start, r, j % 2 == 0)
-        });
+    fn step_with<const NS: usize, const CODI: bool, const B: usize>(&mut self) -> bool {
+        let (ostride, pad, gain, from) = (self.ostride, self.pad, self.gain, self.from);
         let (prev, cur) = (self.cur, 1 - self.cur);
         self.cur = cur;
         let [a1, b1] = &mut self.out1;
@@ -625,7 +623,7 @@ impl FastNet {
         let [a2, b2] = &mut self.out2;
         let (src2, dst2) = if prev == 0 { (&*a2, b2) } else { (&*b2, a2) };
         let busy = &mut self.busy[cur];
-        let mut sent = false;
+        let (mut sent, mut fired) = (false, false);
         for (b, ((m, c), &live)) in self.masks.iter().zip(&mut self.neurons_of).zip(&self.live).enumerate() {
             // A block without compiled cells writes nothing, ever (its out
             // planes stay 0 from the start).
@@ -671,8 +669,10 @@ impl FastNet {
             }
             busy[b] = out.any();
             sent |= busy[b];
+            fired |= c.fire.any();
         }
         self.quiet = !sent;
+        fired
     }
 }
 

@@ -223,12 +223,6 @@ fn add<const B: usize>(a: &mut [V; MAX_BITS], mut carry: V, from: usize) {
     }
 }
 
-/// The received values of one block, per slot.
-struct Arrived<const NS: usize> {
-    s: [V; NS],
-    t: [V; NS],
-}
-
 /// Phase 1 of one block for `NS` slots and `B`-bit counters: updates its
 /// neurons and returns each slot's outgoing values (value 1, value 2).
 #[inline(always)]
@@ -237,9 +231,9 @@ struct Arrived<const NS: usize> {
 fn block<const NS: usize, const CODI: bool, const B: usize>(
     m: &Masks,
     c: &mut Neurons,
-    x: &Arrived<NS>,
+    s: [V; NS],
+    t: [V; NS],
 ) -> ([V; NS], [V; NS]) {
-    let (s, t) = (&x.s, &x.t);
     let mut heard = if CODI { m.gain } else { V::ZERO };
     for j in 0..NS {
         heard |= (s[j] | t[j]) & m.recv_neuron[j];
@@ -303,8 +297,12 @@ fn block<const NS: usize, const CODI: bool, const B: usize>(
 /// and 0 for `r = 0`, so no shift amount needs a test.
 #[inline(always)]
 fn gather(src: &[u64], r: u32, even: bool) -> V {
-    // One bounds check for the five words.
-    let w: &[u64; LANES + 1] = src[..LANES + 1].try_into().expect("five words");
+    // One bounds check for the five words, and no panic (the planes' padding
+    // makes the check always pass): a closure that cannot panic lets the
+    // compiler keep what it returns in registers.
+    let Some(w) = src.first_chunk::<{ LANES + 1 }>() else {
+        return V::ZERO;
+    };
     let x = V(std::array::from_fn(|i| w[i]));
     let y = V(std::array::from_fn(|i| w[i + 1]));
     if even {
@@ -614,6 +612,9 @@ impl FastNet {
 
     /// One CA step; says whether any neuron fired.
     #[inline(always)]
+    // Indexing by a constant-bounded `j` lets the slot loops unroll into
+    // registers.
+    #[allow(clippy::needless_range_loop)]
     fn step_with<const NS: usize, const CODI: bool, const B: usize>(&mut self) -> bool {
         let (ostride, pad, gain, from) = (self.ostride, self.pad, self.gain, self.from);
         let (prev, cur) = (self.cur, 1 - self.cur);
@@ -631,19 +632,16 @@ impl FastNet {
                 continue;
             }
             let at = b * LANES;
-            let x = Arrived::<NS> {
-                s: std::array::from_fn(|j| gather(&src1[from[j].0 + at..], from[j].1, from[j].2)),
-                t: std::array::from_fn(|j| {
-                    if CODI {
-                        gather(&src2[from[j].0 + at..], from[j].1, from[j].2)
-                    } else {
-                        V::ZERO
-                    }
-                }),
+            // What each slot received: value 1, value 2 (`codi` only).
+            let take = |src: &[u64], j: usize| {
+                let (start, r, even) = from[j];
+                src.get(start + at..).map_or(V::ZERO, |p| gather(p, r, even))
             };
+            let s: [V; NS] = std::array::from_fn(|j| take(src1, j));
+            let t: [V; NS] = std::array::from_fn(|j| if CODI { take(src2, j) } else { V::ZERO });
+            let arrived = s.iter().chain(&t).fold(c.input_fire, |a, &v| a | v);
             // Nothing arrived and no input spikes: no cell of the block acts,
             // so it sends nothing and fires nothing.
-            let arrived = x.s.iter().chain(&x.t).fold(c.input_fire, |a, &v| a | v);
             if !arrived.any() && !gain {
                 c.fire = V::ZERO;
                 if busy[b] {
@@ -657,7 +655,7 @@ impl FastNet {
                 }
                 continue;
             }
-            let (o1, o2) = block::<NS, CODI, B>(m, c, &x);
+            let (o1, o2) = block::<NS, CODI, B>(m, c, s, t);
             let mut out = V::ZERO;
             for j in 0..NS {
                 o1[j].store(&mut dst1[j * ostride + pad + at..]);
@@ -717,7 +715,7 @@ impl Network for FastNet {
         let mut counts = [0u32; 32];
         let k = self.outputs.len().min(32);
         self.run(&[inputs], &mut counts[..k]);
-        counts.iter().enumerate().fold(0, |m, (k, &c)| m | c << k)
+        counts[..k].iter().enumerate().fold(0, |m, (k, &c)| m | c << k)
     }
 
     fn run(&mut self, inputs: &[u32], counts: &mut [u32]) {

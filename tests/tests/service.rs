@@ -1704,8 +1704,18 @@ fn through_a_standalone_zenohd_a_killed_router_leaves_the_summary_unchanged_and_
     }
     let _ = router.kill();
     let _ = router.wait();
+    let text = std::fs::read_to_string(out.join("progress.jsonl")).unwrap();
+    let most = text
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["workers"]
+                .as_u64()
+                .unwrap()
+        })
+        .max()
+        .unwrap_or(0);
     eprintln!(
-        "zenohd: {:.1} s from its kill to the first progress line after its restart (4 s of it the pause before restarting)",
+        "zenohd: {:.1} s from its kill to the first progress line after its restart (4 s of it the pause before restarting); at most {most} of the 2 workers served at once",
         recovery.as_secs_f64()
     );
     drop(hosts);

@@ -398,6 +398,9 @@ async fn client(ep: &str) -> zenoh::Session {
     c.insert_json5("mode", "\"client\"").unwrap();
     c.insert_json5("connect/endpoints", &format!("[\"{ep}\"]")).unwrap();
     c.insert_json5("scouting/multicast/enabled", "false").unwrap();
+    // The coordinator may still be starting (a loaded machine): keep trying
+    // for 30 s, as the workers do.
+    c.insert_json5("connect/timeout_ms", "30000").unwrap();
     zenoh::open(c).await.unwrap()
 }
 

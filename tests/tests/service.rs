@@ -937,6 +937,29 @@ async fn wildcard_queries_return_every_status_and_artifact_under_its_own_key() {
 
 /// A zenoh client session over mutual TLS from a configuration file that
 /// `deploy/secure/make-certs.sh` wrote, connecting to `ep`.
+/// Certificates and configs from `deploy/secure/make-certs.sh ARGS` in
+/// `dir/certs`; `None` (the test says SKIPPED) without openssl.
+fn make_certs(dir: &Path, test: &str, args: &[&str]) -> Option<PathBuf> {
+    if Command::new("openssl").arg("version").output().is_err() {
+        cambrain_tests::cannot_run(
+            test,
+            "no openssl to make certificates (apt-get install openssl)",
+            "CAMBRAIN_REQUIRE_OPENSSL",
+        );
+        return None;
+    }
+    let certs = dir.join("certs");
+    let script = cambrain_tests::workspace().join("deploy/secure/make-certs.sh");
+    let made = Command::new("bash")
+        .arg(&script)
+        .arg(&certs)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    Some(certs)
+}
+
 async fn tls_session(config: &Path, ep: &str) -> zenoh::Result<zenoh::Session> {
     let mut c = zenoh::Config::from_file(config).unwrap();
     c.insert_json5("connect/endpoints", &format!("[\"{ep}\"]")).unwrap();
@@ -947,23 +970,13 @@ async fn tls_session(config: &Path, ep: &str) -> zenoh::Result<zenoh::Session> {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_nowhere() {
     let dir = scratch("e2e-tls");
-    if Command::new("openssl").arg("version").output().is_err() {
-        cambrain_tests::cannot_run(
-            "over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_nowhere",
-            "no openssl to make certificates (apt-get install openssl)",
-            "CAMBRAIN_REQUIRE_OPENSSL",
-        );
+    let Some(certs) = make_certs(
+        &dir,
+        "over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_nowhere",
+        &["--worker", "s1", "--worker", "s2", "--observer", "obs"],
+    ) else {
         return;
-    }
-    let certs = dir.join("certs");
-    let script = cambrain_tests::workspace().join("deploy/secure/make-certs.sh");
-    let made = Command::new("bash")
-        .arg(&script)
-        .arg(&certs)
-        .args(["--worker", "s1", "--worker", "s2", "--observer", "obs"])
-        .output()
-        .unwrap();
-    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    };
     let exp = experiment(&dir, 20);
     let want = tokio::task::block_in_place(|| reference(&dir, &exp));
     let out = dir.join("run");
@@ -1416,23 +1429,13 @@ fn across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unch
 #[test]
 fn over_quic_with_mutual_tls_and_the_acl_a_run_completes() {
     let dir = scratch("e2e-quic");
-    if Command::new("openssl").arg("version").output().is_err() {
-        cambrain_tests::cannot_run(
-            "over_quic_with_mutual_tls_and_the_acl_a_run_completes",
-            "no openssl to make certificates (apt-get install openssl)",
-            "CAMBRAIN_REQUIRE_OPENSSL",
-        );
+    let Some(certs) = make_certs(
+        &dir,
+        "over_quic_with_mutual_tls_and_the_acl_a_run_completes",
+        &["--worker", "q1"],
+    ) else {
         return;
-    }
-    let certs = dir.join("certs");
-    let script = cambrain_tests::workspace().join("deploy/secure/make-certs.sh");
-    let made = Command::new("bash")
-        .arg(&script)
-        .arg(&certs)
-        .args(["--worker", "q1"])
-        .output()
-        .unwrap();
-    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    };
     let exp = experiment(&dir, 6);
     let want = reference(&dir, &exp);
     let out = dir.join("run");

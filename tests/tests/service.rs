@@ -616,15 +616,7 @@ async fn bad_messages_are_counted_and_change_nothing() {
     );
     assert_eq!(last["workers"], 2, "only the two real workers are served: {last}");
     // How long generations took before the flood and while it came in.
-    let text = std::fs::read_to_string(out.join("progress.jsonl")).unwrap();
-    let t: Vec<f64> = text
-        .lines()
-        .map(|l| {
-            serde_json::from_str::<serde_json::Value>(l).unwrap()["elapsed_s"]
-                .as_f64()
-                .unwrap()
-        })
-        .collect();
+    let t = progress_field(&out, "elapsed_s");
     let gap = |a: usize, b: usize| (t[b.min(t.len() - 1)] - t[a]) / (b.min(t.len() - 1) - a).max(1) as f64;
     eprintln!(
         "10,000 fake ready messages in {flood_secs:.1} s, {no_token} refused as no_token; a generation took {:.2} s before, {:.2} s while they came (with the batch flood's 5 s leases and the attacker at the same time); coordinator {} before, {} after",
@@ -960,6 +952,37 @@ fn make_certs(dir: &Path, test: &str, args: &[&str]) -> Option<PathBuf> {
     Some(certs)
 }
 
+/// A coordinator on `ep` and worker `id`, each with its config from
+/// `make_certs` (certificates and the ACL); the coordinator first.
+fn start_secured(certs: &Path, ep: &str, exp: &Path, out: &Path, id: &str) -> Vec<Child> {
+    let cfg = |n: &str| certs.join(format!("{n}.json5"));
+    let (coordinator, worker) = (cfg("coordinator"), cfg(&format!("worker-{id}")));
+    vec![
+        spawn(&[
+            "coordinator",
+            "--config",
+            coordinator.to_str().unwrap(),
+            "--listen",
+            ep,
+            "--experiment",
+            exp.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        spawn(&[
+            "worker",
+            "--config",
+            worker.to_str().unwrap(),
+            "--connect",
+            ep,
+            "--id",
+            id,
+            "--threads",
+            "1",
+        ]),
+    ]
+}
+
 async fn tls_session(config: &Path, ep: &str) -> zenoh::Result<zenoh::Session> {
     let mut c = zenoh::Config::from_file(config).unwrap();
     c.insert_json5("connect/endpoints", &format!("[\"{ep}\"]")).unwrap();
@@ -982,28 +1005,7 @@ async fn over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_now
     let out = dir.join("run");
     let ep = format!("tls/127.0.0.1:{}", free_port());
     let cfg = |n: &str| certs.join(format!("{n}.json5"));
-    let mut children = vec![spawn(&[
-        "coordinator",
-        "--config",
-        cfg("coordinator").to_str().unwrap(),
-        "--listen",
-        &ep,
-        "--experiment",
-        exp.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ])];
-    children.push(spawn(&[
-        "worker",
-        "--config",
-        cfg("worker-s1").to_str().unwrap(),
-        "--connect",
-        &ep,
-        "--id",
-        "s1",
-        "--threads",
-        "1",
-    ]));
+    let mut children = start_secured(&certs, &ep, &exp, &out, "s1");
     tokio::task::block_in_place(|| {
         wait_until("a few generations over TLS", Duration::from_secs(120), || {
             progress_lines(&out) >= 3
@@ -1291,6 +1293,12 @@ impl Hosts {
         self.spawn_program(h, &cambrain_bin(), args, log)
     }
 
+    /// A one-thread worker `id` on host `h`, connected to `port` on host `c`.
+    fn worker(&self, h: usize, port: &str, id: &str, log: &Path) -> Child {
+        let to = format!("tcp/{}:{port}", self.coordinator_ip(h));
+        self.spawn(h, &["worker", "--connect", &to, "--threads", "1", "--id", id], log)
+    }
+
     /// `PROGRAM ARGS` on host `h`, its stderr to `log`.
     fn spawn_program(&self, h: usize, program: &Path, args: &[&str], log: &Path) -> Child {
         Command::new("ip")
@@ -1325,18 +1333,38 @@ impl Drop for Hosts {
     }
 }
 
-/// The longest gap, in run time (`elapsed_s`), between two progress lines
-/// of `out`.
-fn longest_pause(out: &Path) -> f64 {
+/// Kills `child` (SIGKILL), starts `restart` 4 s later and waits for the
+/// next progress line of `out`; returns the new process and the time from
+/// the kill to that line.
+fn kill_and_restart(mut child: Child, out: &Path, restart: impl FnOnce() -> Child) -> (Child, Duration) {
+    child.kill().unwrap();
+    let _ = child.wait();
+    let killed = Instant::now();
+    let before = progress_lines(out);
+    std::thread::sleep(Duration::from_secs(4));
+    let started = restart();
+    wait_until("progress after the restart", Duration::from_secs(120), || {
+        progress_lines(out) > before
+    });
+    (started, killed.elapsed())
+}
+
+/// Field `key` of every progress line of `out`, as a number.
+fn progress_field(out: &Path, key: &str) -> Vec<f64> {
     let text = std::fs::read_to_string(out.join("progress.jsonl")).unwrap();
-    let t: Vec<f64> = text
-        .lines()
+    text.lines()
         .map(|l| {
-            serde_json::from_str::<serde_json::Value>(l).unwrap()["elapsed_s"]
+            serde_json::from_str::<serde_json::Value>(l).unwrap()[key]
                 .as_f64()
                 .unwrap()
         })
-        .collect();
+        .collect()
+}
+
+/// The longest gap, in run time (`elapsed_s`), between two progress lines
+/// of `out`.
+fn longest_pause(out: &Path) -> f64 {
+    let t = progress_field(out, "elapsed_s");
     t.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max)
 }
 
@@ -1354,22 +1382,7 @@ fn across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unch
     let port = free_port().to_string();
     let listen = format!("tcp/0.0.0.0:{port}");
     let e = exp.to_str().unwrap();
-    let worker = |h: usize, log: &Path| {
-        let to = format!("tcp/{}:{port}", hosts.coordinator_ip(h));
-        hosts.spawn(
-            h,
-            &[
-                "worker",
-                "--connect",
-                &to,
-                "--threads",
-                "1",
-                "--id",
-                &format!("host{h}"),
-            ],
-            log,
-        )
-    };
+    let worker = |h: usize, log: &Path| hosts.worker(h, &port, &format!("host{h}"), log);
     // 1. A worker's link is cut for 10 s (longer than the 3 s lease).
     let out = dir.join("cut");
     let o = out.to_str().unwrap();
@@ -1395,23 +1408,14 @@ fn across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unch
     let out = dir.join("kill");
     let o = out.to_str().unwrap();
     let args = ["coordinator", "--listen", &listen, "--experiment", e, "--out", o];
-    let mut coord = hosts.spawn(0, &args, &dir.join("c2.log"));
+    let coord = hosts.spawn(0, &args, &dir.join("c2.log"));
     let mut workers = vec![worker(1, &dir.join("a2.log")), worker(2, &dir.join("b2.log"))];
     wait_until("a few generations", Duration::from_secs(120), || {
         progress_lines(&out) >= 4
     });
-    coord.kill().unwrap();
-    let _ = coord.wait();
-    let killed = Instant::now();
-    let before = progress_lines(&out);
-    std::thread::sleep(Duration::from_secs(4));
     let mut resume = args.to_vec();
     resume.push("--resume");
-    let mut coord = hosts.spawn(0, &resume, &dir.join("c3.log"));
-    wait_until("progress after the restart", Duration::from_secs(120), || {
-        progress_lines(&out) > before
-    });
-    let recovery = killed.elapsed();
+    let (mut coord, recovery) = kill_and_restart(coord, &out, || hosts.spawn(0, &resume, &dir.join("c3.log")));
     assert!(
         wait_exit(&mut coord, Duration::from_secs(240)),
         "the resumed coordinator failed"
@@ -1441,29 +1445,7 @@ fn over_quic_with_mutual_tls_and_the_acl_a_run_completes() {
     let out = dir.join("run");
     // The same certificates and ACL as over TLS; only the endpoints change.
     let ep = format!("quic/127.0.0.1:{}", free_port());
-    let cfg = |n: &str| certs.join(format!("{n}.json5"));
-    let mut children = vec![spawn(&[
-        "coordinator",
-        "--config",
-        cfg("coordinator").to_str().unwrap(),
-        "--listen",
-        &ep,
-        "--experiment",
-        exp.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ])];
-    children.push(spawn(&[
-        "worker",
-        "--config",
-        cfg("worker-q1").to_str().unwrap(),
-        "--connect",
-        &ep,
-        "--id",
-        "q1",
-        "--threads",
-        "1",
-    ]));
+    let mut children = start_secured(&certs, &ep, &exp, &out, "q1");
     assert!(
         wait_exit(&mut children[0], Duration::from_secs(240)),
         "the coordinator over QUIC failed"
@@ -1599,7 +1581,7 @@ fn through_a_standalone_zenohd_a_killed_router_leaves_the_summary_unchanged_and_
     ];
     let router_args: Vec<&str> = router_args.iter().map(String::as_str).collect();
     let start_router = |log: &str| hosts.spawn_program(0, &zenohd, &router_args, &dir.join(log));
-    let mut router = start_router("zenohd1.log");
+    let router = start_router("zenohd1.log");
     // The coordinator beside zenohd, the workers on the other two hosts:
     // everyone connects to zenohd, nobody to anybody else.
     let out = dir.join("out");
@@ -1621,18 +1603,10 @@ fn through_a_standalone_zenohd_a_killed_router_leaves_the_summary_unchanged_and_
     );
     let mut workers: Vec<Child> = (1..=2)
         .map(|h| {
-            let to = format!("tcp/{}:{port}", hosts.coordinator_ip(h));
-            hosts.spawn(
+            hosts.worker(
                 h,
-                &[
-                    "worker",
-                    "--connect",
-                    &to,
-                    "--threads",
-                    "1",
-                    "--id",
-                    &format!("zhost{h}"),
-                ],
+                &port.to_string(),
+                &format!("zhost{h}"),
                 &dir.join(format!("w{h}.log")),
             )
         })
@@ -1646,16 +1620,7 @@ fn through_a_standalone_zenohd_a_killed_router_leaves_the_summary_unchanged_and_
     assert_eq!(status[0]["key"], "cambrain/e2e-11/status", "{status}");
     assert_eq!(status[0]["value"]["run"], "e2e-11", "{status}");
     // zenohd is killed and started again 4 s later.
-    router.kill().unwrap();
-    let _ = router.wait();
-    let killed = Instant::now();
-    let before = progress_lines(&out);
-    std::thread::sleep(Duration::from_secs(4));
-    let mut router = start_router("zenohd2.log");
-    wait_until("progress after zenohd's restart", Duration::from_secs(120), || {
-        progress_lines(&out) > before
-    });
-    let recovery = killed.elapsed();
+    let (mut router, recovery) = kill_and_restart(router, &out, || start_router("zenohd2.log"));
     assert!(
         wait_exit(&mut coord, Duration::from_secs(300)),
         "the coordinator failed after zenohd's restart"
@@ -1710,16 +1675,7 @@ fn through_a_standalone_zenohd_a_killed_router_leaves_the_summary_unchanged_and_
     }
     let _ = router.kill();
     let _ = router.wait();
-    let text = std::fs::read_to_string(out.join("progress.jsonl")).unwrap();
-    let most = text
-        .lines()
-        .map(|l| {
-            serde_json::from_str::<serde_json::Value>(l).unwrap()["workers"]
-                .as_u64()
-                .unwrap()
-        })
-        .max()
-        .unwrap_or(0);
+    let most = progress_field(&out, "workers").into_iter().fold(0.0, f64::max);
     eprintln!(
         "zenohd: {:.1} s from its kill to the first progress line after its restart (4 s of it the pause before restarting); at most {most} of the 2 workers served at once",
         recovery.as_secs_f64()

@@ -2,7 +2,7 @@
 # Certificates and zenoh configurations for a cambrain cluster with mutual
 # TLS and a deny-by-default access-control list.
 #
-#   deploy/secure/make-certs.sh OUT [--host NAME]... [--port N]
+#   deploy/secure/make-certs.sh OUT [--host NAME]... [--port N] [--router]
 #                               [--worker ID]... [--observer ID]...
 #
 # Writes into OUT (created; nothing in it is committed):
@@ -14,6 +14,13 @@
 #   coordinator.json5                   router on tls/0.0.0.0:PORT, mTLS, the ACL
 #   worker-ID.json5, observer-ID.json5  clients of tls/HOST:PORT (HOST: the
 #                                       first --host, else localhost)
+# With --router, a standalone zenohd in the middle holds the listener and
+# the ACL instead of the coordinator:
+#   router.pem, router-key.pem          CN=router; valid for the same names
+#   router.json5                        zenohd on tls/0.0.0.0:PORT, mTLS, the
+#                                       ACL, a memory store of the artifacts
+#   coordinator.json5                   a router that connects to zenohd as
+#                                       CN=coordinator and listens nowhere
 #
 # The certificate's common name is the identity the ACL checks: a worker may
 # hold its own liveliness token, receive its own batches, fetch tasks and
@@ -23,15 +30,16 @@
 # configuration is rewritten with every worker whose certificate is in OUT).
 set -euo pipefail
 
-usage() { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-0}"; }
+usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-0}"; }
 [ $# -ge 1 ] || usage 1
 case "$1" in -h|--help) usage 0 ;; esac
 out=$1; shift
-hosts=(); workers=(); observers=(); port=7447
+hosts=(); workers=(); observers=(); port=7447; router=0
 while [ $# -gt 0 ]; do
     case "$1" in
         --host) hosts+=("$2"); shift 2 ;;
         --port) port=$2; shift 2 ;;
+        --router) router=1; shift ;;
         --worker) workers+=("$2"); shift 2 ;;
         --observer) observers+=("$2"); shift 2 ;;
         -h|--help) usage 0 ;;
@@ -71,6 +79,7 @@ for h in "${hosts[@]+"${hosts[@]}"}"; do
     if [[ "$h" =~ ^[0-9.]+$ || "$h" == *:* ]]; then san="$san,IP:$h"; else san="$san,DNS:$h"; fi
 done
 cert coordinator coordinator "$san" "serverAuth,clientAuth"
+if [ "$router" = 1 ]; then cert router router "$san" "serverAuth,clientAuth"; fi
 for w in "${workers[@]+"${workers[@]}"}"; do cert "worker-$w" "$w" "DNS:$w" clientAuth; done
 for o in "${observers[@]+"${observers[@]}"}"; do cert "observer-$o" "$o" "DNS:$o" clientAuth; done
 connect_host=${hosts[0]:-localhost}
@@ -81,25 +90,27 @@ for f in "$out"/worker-*-key.pem; do [ -e "$f" ] || continue; b=${f##*/worker-};
 for f in "$out"/observer-*-key.pem; do [ -e "$f" ] || continue; b=${f##*/observer-}; all_observers+=("${b%-key.pem}"); done
 
 q() { printf '"%s"' "$1"; }
-{
+
+# tls_link ROLE CERT: the TLS section of a listener (ROLE listen) or a
+# connector (ROLE connect) that shows certificate CERT.
+tls_link() {
     cat <<JSON
-// Written by deploy/secure/make-certs.sh: the coordinator as a zenoh router
-// with mutual TLS and a deny-by-default access-control list. Rerun the
-// script to add workers; start with: cambrain coordinator --config THIS_FILE
-{
-  mode: "router",
-  listen: { endpoints: ["tls/0.0.0.0:$port"] },
-  scouting: { multicast: { enabled: false } },
   transport: {
     link: {
       tls: {
         root_ca_certificate: $(q "$out/ca.pem"),
-        listen_certificate: $(q "$out/coordinator.pem"),
-        listen_private_key: $(q "$out/coordinator-key.pem"),
+        ${1}_certificate: $(q "$out/$2.pem"),
+        ${1}_private_key: $(q "$out/$2-key.pem"),
         enable_mtls: true,
       },
     },
   },
+JSON
+}
+
+# The access-control list of whoever holds the listener: deny by default.
+acl() {
+    cat <<JSON
   access_control: {
     enabled: true,
     default_permission: "deny",
@@ -131,8 +142,18 @@ JSON
         key_exprs: [$(q "cambrain/*/batch/$w")] },
 JSON
     done
+    if [ "$router" = 1 ]; then
+        cat <<JSON
+      // The coordinator (behind this router): everything on the run's keys.
+      { id: "coordinator-all", permission: "allow", flows: ["ingress", "egress"],
+        messages: ["put", "delete", "declare_subscriber", "query", "declare_queryable", "reply",
+                   "liveliness_token", "declare_liveliness_subscriber", "liveliness_query"],
+        key_exprs: ["cambrain/**"] },
+JSON
+    fi
     echo "    ],"
     echo "    subjects: ["
+    if [ "$router" = 1 ]; then echo '      { id: "coordinator", cert_common_names: ["coordinator"] },'; fi
     for w in "${all_workers[@]+"${all_workers[@]}"}"; do
         echo "      { id: $(q "worker-$w"), cert_common_names: [$(q "$w")] },"
     done
@@ -141,6 +162,7 @@ JSON
     done
     echo "    ],"
     echo "    policies: ["
+    if [ "$router" = 1 ]; then echo '      { id: "p-coordinator", subjects: ["coordinator"], rules: ["coordinator-all"] },'; fi
     for w in "${all_workers[@]+"${all_workers[@]}"}"; do
         echo "      { id: $(q "p-worker-$w"), subjects: [$(q "worker-$w")], rules: [\"discover\", \"discover-answers\", \"tasks\", \"task-answers\", $(q "w-$w-out"), $(q "w-$w-token"), $(q "w-$w-sub"), $(q "w-$w-in")] },"
     done
@@ -149,8 +171,68 @@ JSON
     done
     echo "    ],"
     echo "  },"
-    echo "}"
-} > "$out/coordinator.json5"
+}
+
+if [ "$router" = 1 ]; then
+    {
+        cat <<JSON
+// Written by deploy/secure/make-certs.sh --router: zenohd 1.10.2 as the
+// cluster's router, with mutual TLS and a deny-by-default access-control
+// list. Rerun the script to add workers; start with:
+//   zenohd -c THIS_FILE          (deploy/router/install.sh installs zenohd)
+// No REST plugin: HTTP would bypass the certificates and the ACL.
+{
+  mode: "router",
+  listen: { endpoints: ["tls/0.0.0.0:$port"] },
+  scouting: { multicast: { enabled: false } },
+  timestamping: { enabled: { router: true, peer: false, client: false } },
+JSON
+        tls_link listen router
+        acl
+        cat <<JSON
+  plugins_loading: { enabled: true },
+  plugins: {
+    storage_manager: {
+      storages: {
+        // Every finished module, kept in memory after the coordinator exits.
+        cambrain_artifacts: { key_expr: "cambrain/*/artifact/*", volume: "memory" },
+      },
+    },
+  },
+}
+JSON
+    } > "$out/router.json5"
+    {
+        cat <<JSON
+// Written by deploy/secure/make-certs.sh --router: the coordinator behind
+// zenohd (router.json5), connected to it over mutual TLS as CN=coordinator.
+// It listens nowhere: everyone else connects to zenohd. Start with:
+//   cambrain coordinator --config THIS_FILE
+{
+  mode: "router",
+  listen: { endpoints: [] },
+  connect: { endpoints: ["tls/$connect_host:$port"] },
+  scouting: { multicast: { enabled: false } },
+JSON
+        tls_link connect coordinator
+        echo "}"
+    } > "$out/coordinator.json5"
+else
+    {
+        cat <<JSON
+// Written by deploy/secure/make-certs.sh: the coordinator as a zenoh router
+// with mutual TLS and a deny-by-default access-control list. Rerun the
+// script to add workers; start with: cambrain coordinator --config THIS_FILE
+{
+  mode: "router",
+  listen: { endpoints: ["tls/0.0.0.0:$port"] },
+  scouting: { multicast: { enabled: false } },
+JSON
+        tls_link listen coordinator
+        acl
+        echo "}"
+    } > "$out/coordinator.json5"
+fi
 
 client() {
     local name=$1
@@ -176,4 +258,4 @@ JSON
 }
 for w in "${workers[@]+"${workers[@]}"}"; do client "worker-$w"; done
 for o in "${observers[@]+"${observers[@]}"}"; do client "observer-$o"; done
-echo "wrote $out: ca.pem, coordinator.{pem,json5}${workers[*]+, workers: ${workers[*]}}${observers[*]+, observers: ${observers[*]}}"
+echo "wrote $out: ca.pem, coordinator.{pem,json5}$([ "$router" = 1 ] && echo ", router.{pem,json5}")${workers[*]+, workers: ${workers[*]}}${observers[*]+, observers: ${observers[*]}}"

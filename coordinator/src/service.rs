@@ -275,11 +275,6 @@ pub async fn serve(
         write_atomic(&opts.out.join("summary.json"), &json)?;
         return Ok(summary);
     }
-    let _token = session
-        .liveliness()
-        .declare_token(keys::coordinator(&run))
-        .await
-        .map_err(z)?;
     let live = session
         .liveliness()
         .declare_subscriber(keys::workers())
@@ -301,6 +296,17 @@ pub async fn serve(
     let status_q = session.declare_queryable(keys::status(&run)).await.map_err(z)?;
     let artifact_q = session
         .declare_queryable(format!("cambrain/{run}/artifact/*"))
+        .await
+        .map_err(z)?;
+    // The token last: it tells workers and observers that this run is
+    // here, so everything they then ask of it must already be declared.
+    // zenoh keeps a link's declarations in order, so whoever sees the token
+    // (through any number of routers) already knows the queryables and
+    // subscribers; declared first, a worker's first task query could find
+    // no queryable yet and go unanswered (seen through zenohd).
+    let _token = session
+        .liveliness()
+        .declare_token(keys::coordinator(&run))
         .await
         .map_err(z)?;
     let mut st = State {
@@ -332,9 +338,24 @@ pub async fn serve(
     load_artifacts(&opts.out, &mut st.artifacts);
     st.begin_generation();
     let mut tick = tokio::time::interval(Duration::from_millis(100));
+    let mut seen = look_at_tokens(session.clone());
     info!(run = %run, out = %opts.out.display(), "coordinator started");
     loop {
         tokio::select! {
+            Some(ids) = seen.recv() => {
+                // A worker that says it is ready and whose token is there,
+                // though the subscriber never reported it: served.
+                for id in ids {
+                    if st.alive.contains(&id) || st.alive.len() >= MAX_WORKERS {
+                        continue;
+                    }
+                    if let Some((capacity, _)) = st.pending.remove(&id) {
+                        info!(worker = %id, "a worker's token found by query, not by the subscriber; serving it");
+                        st.dispatch.worker_ready(&id, capacity);
+                        st.alive.insert(id);
+                    }
+                }
+            }
             s = live.recv_async() => {
                 let Ok(s) = s else { break };
                 let id = s.key_expr().as_str().rsplit('/').next().unwrap_or_default().to_string();
@@ -344,6 +365,7 @@ pub async fn serve(
                         st.reject("too_many_workers");
                     }
                     SampleKind::Put => {
+                        debug!(worker = %id, "worker token");
                         if let Some((capacity, _)) = st.pending.remove(&id) {
                             st.dispatch.worker_ready(&id, capacity);
                         }
@@ -373,6 +395,9 @@ pub async fn serve(
                             st.dispatch.worker_ready(&r.worker, r.capacity as usize);
                         } else if st.pending.len() < MAX_PENDING || st.pending.contains_key(&r.worker) {
                             // Served once its liveliness token arrives.
+                            if !st.pending.contains_key(&r.worker) {
+                                debug!(worker = %r.worker, "ready before its token: held");
+                            }
                             st.pending.insert(r.worker, (r.capacity as usize, Instant::now()));
                         } else {
                             debug!(worker = %r.worker, reason = "no_token", "a ready message from a worker without a liveliness token; dropped");
@@ -503,6 +528,57 @@ pub async fn serve(
         }
     }
     Err(ServiceError::Zenoh("the session closed before the run finished".into()))
+}
+
+/// Every worker token there is, asked for once a second; the ids go to the
+/// returned channel.
+///
+/// The liveliness subscriber alone was not enough: under load, with links
+/// to zenohd flapping (3 s leases on a starved machine), a coordinator
+/// once missed the token of workers that came back, and with their ready
+/// messages held for a token that never arrived it waited for ever. The
+/// query's answer only admits workers whose ready message is pending, so
+/// a stale answer cannot bring back a worker that has gone: it must still
+/// be saying it is ready.
+fn look_at_tokens(session: Session) -> tokio::sync::mpsc::Receiver<Vec<String>> {
+    let (tx, rx) = tokio::sync::mpsc::channel(1);
+    tokio::spawn(async move {
+        let mut every = tokio::time::interval(Duration::from_secs(1));
+        loop {
+            every.tick().await;
+            if tx.is_closed() {
+                break;
+            }
+            let Ok(replies) = session
+                .liveliness()
+                .get(keys::workers())
+                .timeout(Duration::from_secs(2))
+                .await
+            else {
+                continue;
+            };
+            let mut ids = Vec::new();
+            while let Ok(reply) = replies.recv_async().await {
+                if let Ok(sample) = reply.result() {
+                    if ids.len() < MAX_WORKERS {
+                        ids.push(
+                            sample
+                                .key_expr()
+                                .as_str()
+                                .rsplit('/')
+                                .next()
+                                .unwrap_or_default()
+                                .to_string(),
+                        );
+                    }
+                }
+            }
+            if tx.send(ids).await.is_err() {
+                break;
+            }
+        }
+    });
+    rx
 }
 
 /// Two workers disagree on a genome: the coordinator evaluates it itself

@@ -258,6 +258,9 @@ pub async fn run(
     Ok(out)
 }
 
+/// How long a task query that nobody answers is asked again.
+const TASK_DISCOVERY: Duration = Duration::from_secs(3);
+
 async fn fetch_task(
     session: &Session,
     cache: &Cache,
@@ -268,13 +271,26 @@ async fn fetch_task(
     if let Some(t) = cache.lock().expect("cache").get(&hash) {
         return Ok(t.clone());
     }
-    let replies = session
-        .get(keys::task(run, &hex(&hash)))
-        .timeout(Duration::from_secs(10))
-        .await
-        .map_err(|e| format!("asking for task {}: {e}", hex(&hash)))?;
-    while let Ok(reply) = replies.recv_async().await {
-        if let Ok(sample) = reply.result() {
+    // A query that nobody answers is asked again for a few seconds: the
+    // batch came from the coordinator, but this session may not yet have
+    // heard of its task queryable (seen through zenohd with the first
+    // batches of a run). An answer, even an error, ends the asking.
+    let until = tokio::time::Instant::now() + TASK_DISCOVERY;
+    let mut error = None;
+    loop {
+        let replies = session
+            .get(keys::task(run, &hex(&hash)))
+            .timeout(Duration::from_secs(10))
+            .await
+            .map_err(|e| format!("asking for task {}: {e}", hex(&hash)))?;
+        while let Ok(reply) = replies.recv_async().await {
+            let sample = match reply.result() {
+                Ok(sample) => sample,
+                Err(e) => {
+                    error = Some(String::from_utf8_lossy(&e.payload().to_bytes()).into_owned());
+                    continue;
+                }
+            };
             let size = sample.payload().len();
             if size > max_bytes {
                 return Err(format!(
@@ -294,6 +310,13 @@ async fn fetch_task(
             c.insert(hash, built.clone());
             return Ok(built);
         }
+        if let Some(e) = error {
+            return Err(format!("task {}: the coordinator answered: {e}", hex(&hash)));
+        }
+        if tokio::time::Instant::now() >= until {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
     }
     Err(format!("no coordinator answered for task {}", hex(&hash)))
 }

@@ -796,29 +796,61 @@ async fn shutdown_signal() {
 }
 
 /// Waits for a coordinator's liveliness token and returns its run id,
-/// saying every 5 s that it is still waiting.
+/// saying every 5 s that it is still waiting and which routers it reaches.
+///
+/// Two ways to hear of a coordinator, so that a missed one is made up by
+/// the other: a liveliness subscriber (with history) hears a token the
+/// moment the router learns of it, and a liveliness query every 0.5 s asks
+/// for the tokens the router holds.
 async fn find_run(session: &zenoh::Session) -> Result<String> {
+    const COORDINATORS: &str = "cambrain/*/coordinator";
+    let run_of = |sample: &zenoh::sample::Sample| {
+        (sample.kind() == zenoh::sample::SampleKind::Put)
+            .then(|| sample.key_expr().as_str().split('/').nth(1).map(str::to_string))
+            .flatten()
+    };
     let started = std::time::Instant::now();
+    let arrivals = session
+        .liveliness()
+        .declare_subscriber(COORDINATORS)
+        .history(true)
+        .await
+        .map_err(|e| anyhow::anyhow!("{}", zenoh_message(&e)))?;
     for attempt in 1u64.. {
         let replies = session
             .liveliness()
-            .get("cambrain/*/coordinator")
+            .get(COORDINATORS)
             .await
             .map_err(|e| anyhow::anyhow!("{}", zenoh_message(&e)))?;
         while let Ok(reply) = replies.recv_async().await {
-            if let Ok(sample) = reply.result() {
-                if let Some(run) = sample.key_expr().as_str().split('/').nth(1) {
-                    return Ok(run.to_string());
-                }
+            if let Some(run) = reply.result().ok().and_then(run_of) {
+                return Ok(run);
             }
         }
         if attempt % 10 == 0 {
+            let routers: Vec<String> = session.info().routers_zid().await.map(|z| z.to_string()).collect();
+            let via = if routers.is_empty() {
+                "no router reached yet".to_string()
+            } else {
+                format!("connected to router {}", routers.join(", "))
+            };
             eprintln!(
-                "connected, waiting for a coordinator to start a run ({:.0} s so far)",
+                "{via}, waiting for a coordinator to start a run ({:.0} s so far)",
                 started.elapsed().as_secs_f64()
             );
         }
-        tokio::time::sleep(std::time::Duration::from_millis(500)).await;
+        let pause = tokio::time::sleep(std::time::Duration::from_millis(500));
+        tokio::pin!(pause);
+        loop {
+            tokio::select! {
+                _ = &mut pause => break,
+                s = arrivals.recv_async() => {
+                    if let Some(run) = s.ok().as_ref().and_then(run_of) {
+                        return Ok(run);
+                    }
+                }
+            }
+        }
     }
     unreachable!("the loop only ends by returning")
 }
@@ -863,20 +895,49 @@ async fn observer(args: &Observe) -> Result<(zenoh::Session, String)> {
 pub fn status(args: Observe) -> Result<()> {
     block_on(async move {
         let (session, run) = observer(&args).await?;
+        match first_reply(&session, &cambrain_protocol::keys::status(&run)).await? {
+            Some(Ok(text)) => {
+                println!("{text}");
+                let _ = session.close().await;
+                Ok(())
+            }
+            Some(Err(e)) => bail!("the coordinator of run {run}: {e}"),
+            None => bail!("the coordinator of run {run} did not answer within 10 s"),
+        }
+    })
+}
+
+/// The first reply to a query of `key`: a value's text, or an error
+/// reply's. A query answered by nobody is asked again, every 0.2 s for up
+/// to 10 s: a session that has only just opened may not have heard of the
+/// queryable yet, and zenoh sends a query only towards queryables it knows
+/// (seen through zenohd: `cambrain status` right after connecting got no
+/// reply). `None` if nobody answered.
+async fn first_reply(session: &zenoh::Session, key: &str) -> Result<Option<Result<String, String>>> {
+    let text = |b: &zenoh::bytes::ZBytes| String::from_utf8_lossy(&b.to_bytes()).into_owned();
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    loop {
+        let left = until.saturating_duration_since(std::time::Instant::now());
         let replies = session
-            .get(cambrain_protocol::keys::status(&run))
-            .timeout(std::time::Duration::from_secs(10))
+            .get(key)
+            .timeout(left.max(std::time::Duration::from_millis(100)))
             .await
             .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let mut error = None;
         while let Ok(reply) = replies.recv_async().await {
-            if let Ok(sample) = reply.result() {
-                println!("{}", String::from_utf8_lossy(&sample.payload().to_bytes()));
-                let _ = session.close().await;
-                return Ok(());
+            match reply.result() {
+                Ok(sample) => return Ok(Some(Ok(text(sample.payload())))),
+                Err(e) => error = error.or(Some(text(e.payload()))),
             }
         }
-        bail!("the coordinator of run {run} did not answer")
-    })
+        if let Some(e) = error {
+            return Ok(Some(Err(e)));
+        }
+        if std::time::Instant::now() >= until {
+            return Ok(None);
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(200)).await;
+    }
 }
 
 /// Follows a running coordinator's progress, a line per generation, until
@@ -1004,18 +1065,10 @@ pub fn artifacts(cmd: Artifacts) -> Result<()> {
             ..
         } if !connect.is_empty() || zenoh.config.is_some() => block_on(async move {
             let (session, run) = observer(&Observe { connect, run, zenoh }).await?;
-            let replies = session
-                .get(cambrain_protocol::keys::artifact(&run, &module))
-                .timeout(std::time::Duration::from_secs(10))
-                .await
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            let reply = replies
-                .recv_async()
-                .await
-                .map_err(|_| anyhow::anyhow!("the coordinator of run {run} did not answer"))?;
-            let text = match reply.result() {
-                Ok(sample) => String::from_utf8_lossy(&sample.payload().to_bytes()).into_owned(),
-                Err(e) => bail!("{}", String::from_utf8_lossy(&e.payload().to_bytes())),
+            let text = match first_reply(&session, &cambrain_protocol::keys::artifact(&run, &module)).await? {
+                Some(Ok(text)) => text,
+                Some(Err(e)) => bail!("{e}"),
+                None => bail!("nobody answered for module {module} of run {run} within 10 s (neither its coordinator nor a router's storage)"),
             };
             print!("{text}");
             let _ = session.close().await;

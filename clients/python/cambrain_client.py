@@ -18,6 +18,7 @@ the file turns it on.
 import argparse
 import json
 import sys
+import time
 
 import zenoh
 
@@ -34,6 +35,19 @@ def session(args):
     return zenoh.open(conf)
 
 
+def answers(s, key, timeout):
+    """The replies to a query of `key`. A query that nobody answers is asked
+    again every 0.2 s until `timeout` seconds have passed: a session that has
+    just opened may not have heard of the coordinator's queryables yet, and
+    zenoh sends a query only towards queryables it knows."""
+    until = time.monotonic() + timeout
+    while True:
+        got = list(s.get(key, timeout=max(until - time.monotonic(), 0.1)))
+        if got or time.monotonic() >= until:
+            return got
+        time.sleep(0.2)
+
+
 def workers(s, args):
     found = []
     for reply in s.liveliness().get("cambrain/workers/*", timeout=args.timeout):
@@ -46,7 +60,7 @@ def workers(s, args):
 
 def status(s, args):
     n = 0
-    for reply in s.get("cambrain/*/status", timeout=args.timeout):
+    for reply in answers(s, "cambrain/*/status", args.timeout):
         if reply.ok is not None:
             print(json.dumps({"key": str(reply.ok.key_expr), "status": json.loads(reply.ok.payload.to_string())}))
             n += 1
@@ -68,10 +82,12 @@ def follow(s, args):
 
 
 def artifact(s, args):
-    for reply in s.get(f"cambrain/{args.run}/artifact/{args.module}", timeout=args.timeout):
+    got = answers(s, f"cambrain/{args.run}/artifact/{args.module}", args.timeout)
+    for reply in got:
         if reply.ok is not None:
             print(reply.ok.payload.to_string())
             return 0
+    for reply in got:
         print(f"error: {reply.err.payload.to_string()}", file=sys.stderr)
         return 1
     print(f"no coordinator of run {args.run} answered", file=sys.stderr)

@@ -952,23 +952,20 @@ fn make_certs(dir: &Path, test: &str, args: &[&str]) -> Option<PathBuf> {
     Some(certs)
 }
 
-/// A coordinator on `ep` and worker `id`, each with its config from
-/// `make_certs` (certificates and the ACL); the coordinator first.
-fn start_secured(certs: &Path, ep: &str, exp: &Path, out: &Path, id: &str) -> Vec<Child> {
+/// A coordinator and worker `id`, each with its config from `make_certs`
+/// (certificates and the ACL); the coordinator first. The coordinator
+/// listens on `ep`, or, `behind_router`, connects to the zenohd there as
+/// its config says.
+fn start_secured(certs: &Path, ep: &str, exp: &Path, out: &Path, id: &str, behind_router: bool) -> Vec<Child> {
     let cfg = |n: &str| certs.join(format!("{n}.json5"));
     let (coordinator, worker) = (cfg("coordinator"), cfg(&format!("worker-{id}")));
+    let mut args = vec!["coordinator", "--config", coordinator.to_str().unwrap()];
+    if !behind_router {
+        args.extend(["--listen", ep]);
+    }
+    args.extend(["--experiment", exp.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     vec![
-        spawn(&[
-            "coordinator",
-            "--config",
-            coordinator.to_str().unwrap(),
-            "--listen",
-            ep,
-            "--experiment",
-            exp.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]),
+        spawn(&args),
         spawn(&[
             "worker",
             "--config",
@@ -992,20 +989,53 @@ async fn tls_session(config: &Path, ep: &str) -> zenoh::Result<zenoh::Session> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_nowhere() {
-    let dir = scratch("e2e-tls");
-    let Some(certs) = make_certs(
-        &dir,
+    secured_run_refuses_forgeries(
         "over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_nowhere",
-        &["--worker", "s1", "--worker", "s2", "--observer", "obs"],
-    ) else {
+        "e2e-tls",
+        None,
+    )
+    .await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn through_zenohd_with_mutual_tls_and_its_acl_a_run_completes_and_forged_messages_go_nowhere() {
+    const TEST: &str = "through_zenohd_with_mutual_tls_and_its_acl_a_run_completes_and_forged_messages_go_nowhere";
+    let Some(zenohd) = zenohd_or_skip(TEST) else { return };
+    secured_run_refuses_forgeries(TEST, "e2e-tls-zenohd", Some(&zenohd)).await;
+}
+
+/// A run over mutual TLS with the ACL of `deploy/secure/make-certs.sh`:
+/// with the coordinator as the router (`zenohd` `None`), or behind a zenohd
+/// that holds the listener and the ACL (`make-certs.sh --router`). It must
+/// finish with the unsecured summary while worker s1's and an observer's
+/// identities try to publish what they may not; nothing forged arrives.
+async fn secured_run_refuses_forgeries(test: &str, name: &str, zenohd: Option<&Path>) {
+    let dir = scratch(name);
+    let port = free_port();
+    let port_arg = port.to_string();
+    let mut args: Vec<&str> = "--worker s1 --worker s2 --observer obs --port".split(' ').collect();
+    args.push(&port_arg);
+    if zenohd.is_some() {
+        args.push("--router");
+    }
+    let Some(certs) = make_certs(&dir, test, &args) else {
         return;
     };
     let exp = experiment(&dir, 20);
     let want = tokio::task::block_in_place(|| reference(&dir, &exp));
     let out = dir.join("run");
-    let ep = format!("tls/127.0.0.1:{}", free_port());
+    let ep = format!("tls/127.0.0.1:{port}");
     let cfg = |n: &str| certs.join(format!("{n}.json5"));
-    let mut children = start_secured(&certs, &ep, &exp, &out, "s1");
+    let mut children = Vec::new();
+    if let Some(zenohd) = zenohd {
+        let listen = format!("listen/endpoints:[\"{ep}\"]");
+        children.push(spawn_program(
+            zenohd,
+            &["-c", cfg("router").to_str().unwrap(), "--cfg", &listen],
+            &dir.join("zenohd.log"),
+        ));
+    }
+    children.extend(start_secured(&certs, &ep, &exp, &out, "s1", zenohd.is_some()));
     tokio::task::block_in_place(|| {
         wait_until("a few generations over TLS", Duration::from_secs(120), || {
             progress_lines(&out) >= 3
@@ -1086,7 +1116,8 @@ async fn over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_now
         matches!(refused, Ok(Err(_)) | Err(_)),
         "a client without a certificate connected"
     );
-    let ok = tokio::task::block_in_place(|| wait_exit(&mut children[0], Duration::from_secs(240)));
+    let coordinator = usize::from(zenohd.is_some());
+    let ok = tokio::task::block_in_place(|| wait_exit(&mut children[coordinator], Duration::from_secs(240)));
     assert!(ok, "the coordinator failed");
     stop_all(&mut children);
     assert_eq!(summary(&out), want, "the run over TLS differs");
@@ -1301,14 +1332,9 @@ impl Hosts {
 
     /// `PROGRAM ARGS` on host `h`, its stderr to `log`.
     fn spawn_program(&self, h: usize, program: &Path, args: &[&str], log: &Path) -> Child {
-        Command::new("ip")
-            .args(["netns", "exec", &self.names[h]])
-            .arg(program)
-            .args(args)
-            .stdout(Stdio::null())
-            .stderr(std::fs::File::create(log).unwrap())
-            .spawn()
-            .unwrap()
+        let mut c = Command::new("ip");
+        c.args(["netns", "exec", &self.names[h]]).arg(program).args(args);
+        spawn_logged(c, log)
     }
 
     /// Cuts (or restores) worker host `h`'s link.
@@ -1326,7 +1352,16 @@ impl Hosts {
 }
 
 impl Drop for Hosts {
+    /// Kills whatever still runs on the hosts (a test that failed midway
+    /// leaves its processes there), then removes the namespaces.
     fn drop(&mut self) {
+        for n in &self.names {
+            if let Ok(o) = Command::new("ip").args(["netns", "pids", n]).output() {
+                for pid in String::from_utf8_lossy(&o.stdout).split_whitespace() {
+                    let _ = Command::new("kill").args(["-9", pid]).status();
+                }
+            }
+        }
         for n in &self.names {
             let _ = Command::new("ip").args(["netns", "del", n]).status();
         }
@@ -1445,7 +1480,7 @@ fn over_quic_with_mutual_tls_and_the_acl_a_run_completes() {
     let out = dir.join("run");
     // The same certificates and ACL as over TLS; only the endpoints change.
     let ep = format!("quic/127.0.0.1:{}", free_port());
-    let mut children = start_secured(&certs, &ep, &exp, &out, "q1");
+    let mut children = start_secured(&certs, &ep, &exp, &out, "q1", false);
     assert!(
         wait_exit(&mut children[0], Duration::from_secs(240)),
         "the coordinator over QUIC failed"
@@ -1526,17 +1561,43 @@ fn with_user_password_authentication_only_known_users_connect() {
 }
 
 /// The zenohd of `deploy/router/install.sh`: `CAMBRAIN_ZENOHD`, else
-/// `zenohd` on the PATH, else the script's default place.
-fn zenohd() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("CAMBRAIN_ZENOHD") {
-        return Some(PathBuf::from(p));
+/// `zenohd` on the PATH, else the script's default place; `None` (and
+/// `test` says SKIPPED) where there is none.
+fn zenohd_or_skip(test: &str) -> Option<PathBuf> {
+    let found = if let Some(p) = std::env::var_os("CAMBRAIN_ZENOHD") {
+        Some(PathBuf::from(p))
+    } else {
+        let on_path = std::env::var_os("PATH")
+            .into_iter()
+            .flat_map(|p| std::env::split_paths(&p).collect::<Vec<_>>())
+            .map(|d| d.join("zenohd"));
+        let home = std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local/cambrain-router/bin/zenohd"));
+        on_path.chain(home).find(|p| p.is_file())
+    };
+    if found.is_none() {
+        cambrain_tests::cannot_run(
+            test,
+            "no zenohd (deploy/router/install.sh installs it; or set CAMBRAIN_ZENOHD)",
+            "CAMBRAIN_REQUIRE_ZENOHD",
+        );
     }
-    let on_path = std::env::var_os("PATH")
-        .into_iter()
-        .flat_map(|p| std::env::split_paths(&p).collect::<Vec<_>>())
-        .map(|d| d.join("zenohd"));
-    let home = std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local/cambrain-router/bin/zenohd"));
-    on_path.chain(home).find(|p| p.is_file())
+    found
+}
+
+/// `PROGRAM ARGS` on this host, its stderr to `log`.
+fn spawn_program(program: &Path, args: &[&str], log: &Path) -> Child {
+    let mut c = Command::new(program);
+    c.args(args);
+    spawn_logged(c, log)
+}
+
+/// Starts `command` with its stderr to `log` (and its stdout nowhere).
+fn spawn_logged(mut command: Command, log: &Path) -> Child {
+    command
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(log).unwrap())
+        .spawn()
+        .unwrap()
 }
 
 /// `curl URL` on host `h`: the HTTP body, parsed as JSON.
@@ -1557,14 +1618,7 @@ fn curl_json(hosts: &Hosts, h: usize, url: &str) -> serde_json::Value {
 #[test]
 fn through_a_standalone_zenohd_a_killed_router_leaves_the_summary_unchanged_and_artifacts_outlive_the_coordinator() {
     const TEST: &str = "through_a_standalone_zenohd_a_killed_router_leaves_the_summary_unchanged_and_artifacts_outlive_the_coordinator";
-    let Some(zenohd) = zenohd() else {
-        cambrain_tests::cannot_run(
-            TEST,
-            "no zenohd (deploy/router/install.sh installs it; or set CAMBRAIN_ZENOHD)",
-            "CAMBRAIN_REQUIRE_ZENOHD",
-        );
-        return;
-    };
+    let Some(zenohd) = zenohd_or_skip(TEST) else { return };
     let dir = scratch("e2e-zenohd");
     let exp = experiment(&dir, 40);
     let want = reference(&dir, &exp);
@@ -1680,6 +1734,123 @@ fn through_a_standalone_zenohd_a_killed_router_leaves_the_summary_unchanged_and_
         "zenohd: {:.1} s from its kill to the first progress line after its restart (4 s of it the pause before restarting); at most {most} of the 2 workers served at once",
         recovery.as_secs_f64()
     );
+    drop(hosts);
+}
+
+/// Field `workers` of the last progress line of `out` (0 before the first).
+fn workers_now(out: &Path) -> f64 {
+    if !out.join("progress.jsonl").exists() {
+        return 0.0;
+    }
+    progress_field(out, "workers").last().copied().unwrap_or(0.0)
+}
+
+#[test]
+fn across_three_hosts_through_zenohd_with_mutual_tls_a_cut_link_leaves_the_summary_unchanged() {
+    const TEST: &str = "across_three_hosts_through_zenohd_with_mutual_tls_a_cut_link_leaves_the_summary_unchanged";
+    let Some(zenohd) = zenohd_or_skip(TEST) else { return };
+    let dir = scratch("e2e-zenohd-tls");
+    // Long enough that the run outlasts the cut and the rejoin.
+    let exp = experiment(&dir, 200);
+    let want = reference(&dir, &exp);
+    let Some(hosts) = Hosts::make(TEST, 2) else { return };
+    // The set-up of deploy/secure/README.md for a router in the middle:
+    // one make-certs.sh call names every address the router is reached by.
+    let port = free_port().to_string();
+    let (ip_a, ip_b) = (hosts.coordinator_ip(1), hosts.coordinator_ip(2));
+    let mut args: Vec<&str> = "--router --worker h1 --worker h2 --observer me --port"
+        .split(' ')
+        .collect();
+    args.extend([port.as_str(), "--host", &ip_a, "--host", &ip_b]);
+    let Some(certs) = make_certs(&dir, TEST, &args) else {
+        return;
+    };
+    let cfg = |n: &str| certs.join(format!("{n}.json5")).to_str().unwrap().to_string();
+    let mut router = hosts.spawn_program(0, &zenohd, &["-c", &cfg("router")], &dir.join("zenohd.log"));
+    let mut workers: Vec<Child> = (1..=2)
+        .map(|h| {
+            let to = format!("tls/{}:{port}", hosts.coordinator_ip(h));
+            let (id, config) = (format!("h{h}"), cfg(&format!("worker-h{h}")));
+            let args = [
+                "worker",
+                "--config",
+                &config,
+                "--connect",
+                &to,
+                "--id",
+                &id,
+                "--threads",
+                "1",
+            ];
+            hosts.spawn(h, &args, &dir.join(format!("w{h}.log")))
+        })
+        .collect();
+    // The workers start first (a pool waiting for runs) and say whom they
+    // reach while no coordinator is there.
+    let logs = [dir.join("w1.log"), dir.join("w2.log")];
+    wait_until("both workers waiting at the router", Duration::from_secs(60), || {
+        logs.iter().all(|l| {
+            std::fs::read_to_string(l)
+                .is_ok_and(|t| t.contains("connected to router") && t.contains("waiting for a coordinator"))
+        })
+    });
+    let out = dir.join("out");
+    let (e, o) = (exp.to_str().unwrap(), out.to_str().unwrap());
+    let mut coord = hosts.spawn(
+        0,
+        &[
+            "coordinator",
+            "--config",
+            &cfg("coordinator"),
+            "--experiment",
+            e,
+            "--out",
+            o,
+        ],
+        &dir.join("c.log"),
+    );
+    // Both workers, on their own hosts, join through the router.
+    wait_until(
+        "both workers serving through the secured zenohd",
+        Duration::from_secs(120),
+        || workers_now(&out) >= 2.0,
+    );
+    // An observer on host b reads the status with its certificate.
+    let status = Command::new("ip")
+        .args(["netns", "exec", &hosts.names[2]])
+        .arg(cambrain_bin())
+        .args(["status", "--config", &cfg("observer-me"), "--connect"])
+        .arg(format!("tls/{ip_b}:{port}"))
+        .args(["--run", "e2e-11"])
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let s: serde_json::Value = serde_json::from_slice(&status.stdout).unwrap();
+    assert_eq!(s["run"], "e2e-11", "{s}");
+    // Host a's link is cut for 10 s, longer than the 3 s lease: its worker
+    // is dropped, then comes back and serves again.
+    hosts.link(1, false);
+    std::thread::sleep(Duration::from_secs(10));
+    let cut_lines = progress_lines(&out);
+    let alone = progress_field(&out, "workers");
+    hosts.link(1, true);
+    assert!(
+        alone.last() == Some(&1.0),
+        "with host a cut off only one worker should serve: {alone:?}"
+    );
+    wait_until(
+        "host a's worker serving again after the cut",
+        Duration::from_secs(120),
+        || progress_lines(&out) > cut_lines && workers_now(&out) >= 2.0,
+    );
+    assert!(
+        wait_exit(&mut coord, Duration::from_secs(300)),
+        "the coordinator failed after the cut"
+    );
+    stop_all(&mut workers);
+    let _ = router.kill();
+    let _ = router.wait();
+    assert_eq!(summary(&out), want, "a cut link changed the run");
     drop(hosts);
 }
 

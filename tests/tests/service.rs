@@ -271,12 +271,18 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_summary() {
     };
     let args: Vec<String> = coord_args(false);
     let mut coord = spawn(&args.iter().map(String::as_str).collect::<Vec<_>>());
-    let mut workers = spawn_workers(&ep, 2, "r");
     // Every batch the first coordinator sends, to be answered falsely, as a
-    // straggler would, after the restart.
+    // straggler would, after the restart. The recorder listens before any
+    // worker starts: the first generations take well under a second.
     let rt = tokio::runtime::Runtime::new().unwrap();
     let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
-    let recorder = rt.spawn(record_batches(ep.clone(), seen.clone()));
+    let listening = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let recorder = rt.spawn(record_batches(ep.clone(), seen.clone(), listening.clone()));
+    wait_until("the batch recorder listening", Duration::from_secs(60), || {
+        listening.load(std::sync::atomic::Ordering::SeqCst)
+    });
+    std::thread::sleep(Duration::from_millis(500));
+    let mut workers = spawn_workers(&ep, 2, "r");
     wait_until("a few generations", Duration::from_secs(120), || {
         progress_lines(&out) >= 5
     });
@@ -432,10 +438,15 @@ async fn inject(ep: &str, messages: &[(String, Vec<u8>)]) {
 }
 
 /// Keeps every batch of run `e2e-11` with the worker it was sent to.
-async fn record_batches(ep: String, into: std::sync::Arc<std::sync::Mutex<Vec<(String, cambrain_protocol::Batch)>>>) {
+async fn record_batches(
+    ep: String,
+    into: std::sync::Arc<std::sync::Mutex<Vec<(String, cambrain_protocol::Batch)>>>,
+    listening: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) {
     use cambrain_protocol::{decode, Message};
     let s = client(&ep).await;
     let sub = s.declare_subscriber("cambrain/e2e-11/batch/*").await.unwrap();
+    listening.store(true, std::sync::atomic::Ordering::SeqCst);
     while let Ok(sample) = sub.recv_async().await {
         if let Ok(Message::Batch(b)) = decode(&sample.payload().to_bytes()) {
             let to = sample.key_expr().as_str().rsplit('/').next().unwrap().to_string();

@@ -1348,6 +1348,24 @@ impl Hosts {
         spawn_logged(c, log)
     }
 
+    /// Cuts worker host `h`'s link for 10 s (longer than the 3 s lease) and
+    /// restores it; asserts that its worker was not counted during the cut
+    /// and serves again after it, in the run writing to `out`.
+    fn cut_and_rejoin(&self, h: usize, out: &Path) {
+        self.link(h, false);
+        std::thread::sleep(Duration::from_secs(10));
+        let cut_lines = progress_lines(out);
+        let alone = progress_field(out, "workers");
+        self.link(h, true);
+        assert!(
+            alone.last().is_some_and(|&w| w < 2.0),
+            "with host {h} cut off its worker should not be counted: {alone:?}"
+        );
+        wait_until("the cut host's worker serving again", Duration::from_secs(120), || {
+            progress_lines(out) > cut_lines && workers_now(out) >= 2.0
+        });
+    }
+
     /// Cuts (or restores) worker host `h`'s link.
     fn link(&self, h: usize, up: bool) {
         let w = &self.names[h];
@@ -1688,20 +1706,7 @@ fn through_a_standalone_zenohd_a_cut_link_and_a_killed_router_leave_the_summary_
     assert_eq!(status[0]["value"]["run"], "e2e-11", "{status}");
     // Host a's link is cut for 10 s, longer than the 3 s lease: its worker
     // is dropped, then comes back and serves again.
-    hosts.link(1, false);
-    std::thread::sleep(Duration::from_secs(10));
-    let cut_lines = progress_lines(&out);
-    let alone = progress_field(&out, "workers");
-    hosts.link(1, true);
-    assert!(
-        alone.last().is_some_and(|&w| w < 2.0),
-        "with host a cut off its worker should not be counted: {alone:?}"
-    );
-    wait_until(
-        "host a's worker serving again after the cut",
-        Duration::from_secs(120),
-        || progress_lines(&out) > cut_lines && workers_now(&out) >= 2.0,
-    );
+    hosts.cut_and_rejoin(1, &out);
     // zenohd is killed and started again 4 s later.
     let (mut router, recovery) = kill_and_restart(router, &out, || start_router("zenohd2.log"));
     assert!(
@@ -1859,20 +1864,7 @@ fn across_three_hosts_through_zenohd_with_mutual_tls_a_cut_link_leaves_the_summa
     assert_eq!(s["run"], "e2e-11", "{s}");
     // Host a's link is cut for 10 s, longer than the 3 s lease: its worker
     // is dropped, then comes back and serves again.
-    hosts.link(1, false);
-    std::thread::sleep(Duration::from_secs(10));
-    let cut_lines = progress_lines(&out);
-    let alone = progress_field(&out, "workers");
-    hosts.link(1, true);
-    assert!(
-        alone.last().is_some_and(|&w| w < 2.0),
-        "with host a cut off its worker should not be counted: {alone:?}"
-    );
-    wait_until(
-        "host a's worker serving again after the cut",
-        Duration::from_secs(120),
-        || progress_lines(&out) > cut_lines && workers_now(&out) >= 2.0,
-    );
+    hosts.cut_and_rejoin(1, &out);
     assert!(
         wait_exit(&mut coord, Duration::from_secs(300)),
         "the coordinator failed after the cut"

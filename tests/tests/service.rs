@@ -1032,7 +1032,8 @@ async fn secured_run_refuses_forgeries(test: &str, name: &str, zenohd: Option<&P
     let Some(certs) = make_certs(&dir, test, &args) else {
         return;
     };
-    let exp = experiment(&dir, 20);
+    // 40 generations a stage: the run must outlast the forging rounds.
+    let exp = experiment(&dir, 40);
     let want = tokio::task::block_in_place(|| reference(&dir, &exp));
     let out = dir.join("run");
     let ep = format!("tls/127.0.0.1:{port}");
@@ -1063,20 +1064,50 @@ async fn secured_run_refuses_forgeries(test: &str, name: &str, zenohd: Option<&P
     let forged_fitness = forged_result("e2e-11", 1, 0, "s2");
     let as_s1 = tls_session(&cfg("worker-s1"), &ep).await.unwrap();
     let as_obs = tls_session(&cfg("observer-obs"), &ep).await.unwrap();
-    for s in [&as_s1, &as_obs] {
-        s.put("cambrain/e2e-11/batch/s2", "FORGED batch").await.unwrap();
-        s.put("cambrain/e2e-11/progress", "{\"run\":\"e2e-11\",\"module\":\"FORGED\"}")
-            .await
-            .unwrap();
-        s.put("cambrain/e2e-11/artifact/avoid_obstacle", "FORGED artifact")
-            .await
-            .unwrap();
-        s.put("cambrain/e2e-11/fitness/s2", forged_fitness.clone())
-            .await
-            .unwrap();
-        s.put("cambrain/e2e-11/fitness/s1", forged_fitness.clone())
-            .await
-            .unwrap();
+    // A session just opened may not yet have heard of the coordinator's
+    // subscribers (through zenohd, in CI, the forgeries once went out before
+    // and were dropped by the sender): forge in rounds until the coordinator
+    // counts the one forgery the ACL lets through, so that each of the
+    // others has had as many chances to get through.
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(60);
+    let mut rounds = 0;
+    loop {
+        for s in [&as_s1, &as_obs] {
+            s.put("cambrain/e2e-11/batch/s2", "FORGED batch").await.unwrap();
+            s.put("cambrain/e2e-11/progress", "{\"run\":\"e2e-11\",\"module\":\"FORGED\"}")
+                .await
+                .unwrap();
+            s.put("cambrain/e2e-11/artifact/avoid_obstacle", "FORGED artifact")
+                .await
+                .unwrap();
+            s.put("cambrain/e2e-11/fitness/s2", forged_fitness.clone())
+                .await
+                .unwrap();
+            s.put("cambrain/e2e-11/fitness/s1", forged_fitness.clone())
+                .await
+                .unwrap();
+        }
+        rounds += 1;
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        let rejected = match observer.get("cambrain/e2e-11/status").await {
+            Ok(replies) => match tokio::time::timeout(Duration::from_secs(5), replies.recv_async()).await {
+                Ok(Ok(r)) => r
+                    .result()
+                    .ok()
+                    .and_then(|s| serde_json::from_slice::<serde_json::Value>(&s.payload().to_bytes()).ok())
+                    .and_then(|v| v["rejected_messages"].as_u64())
+                    .unwrap_or(0),
+                _ => 0,
+            },
+            Err(_) => 0,
+        };
+        if rejected > 0 {
+            break;
+        }
+        assert!(
+            tokio::time::Instant::now() < deadline,
+            "after {rounds} rounds of forgeries the coordinator had refused none"
+        );
     }
     // The observer reads what it may: the status, over TLS, by the CLI.
     // (Up to three tries: once in CI a new TLS session did not open within
@@ -1147,12 +1178,15 @@ async fn secured_run_refuses_forgeries(test: &str, name: &str, zenohd: Option<&P
     let last: serde_json::Value = serde_json::from_str(log.lines().last().unwrap()).unwrap();
     // Of the four forged results only one was let through, by design: s1's
     // own key (s1 may publish there), and the coordinator refused it, since
-    // its payload names s2. The others (s1 as s2, the observer as either)
-    // never reached it.
-    assert_eq!(
-        last["rejected_by_reason"],
-        serde_json::json!({"impersonation": 1}),
-        "{last}"
+    // its payload names s2; once a round for each round that reached it. The
+    // others (s1 as s2, the observer as either) never reached it: they
+    // would be counted under other reasons.
+    let reasons = last["rejected_by_reason"].as_object().cloned().unwrap_or_default();
+    assert_eq!(reasons.keys().collect::<Vec<_>>(), ["impersonation"], "{last}");
+    let n = reasons["impersonation"].as_u64().unwrap();
+    assert!(
+        (1..=rounds).contains(&n),
+        "{n} impersonations from {rounds} rounds: {last}"
     );
     for s in [observer, s2, as_s1, as_obs] {
         let _ = s.close().await;

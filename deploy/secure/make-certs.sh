@@ -3,6 +3,7 @@
 # TLS and a deny-by-default access-control list.
 #
 #   deploy/secure/make-certs.sh OUT [--host NAME]... [--port N] [--router]
+#                               [--transport quic|tls]
 #                               [--worker ID]... [--observer ID]...
 #
 # Writes into OUT (created; nothing in it is committed):
@@ -11,13 +12,18 @@
 #                                       127.0.0.1 and every --host
 #   worker-ID.pem, worker-ID-key.pem    CN=ID, one per --worker
 #   observer-ID.pem, observer-ID-key.pem  CN=ID, one per --observer
-#   coordinator.json5                   router on tls/0.0.0.0:PORT, mTLS, the ACL
-#   worker-ID.json5, observer-ID.json5  clients of tls/HOST:PORT (HOST: the
+#   coordinator.json5                   router on quic/0.0.0.0:PORT, mTLS, the ACL
+#   worker-ID.json5, observer-ID.json5  clients of quic/HOST:PORT (HOST: the
 #                                       first --host, else localhost)
+# --transport: quic (the default; UDP) or tls (TLS over TCP, for networks
+# that pass only TCP). Both are mutual TLS 1.3 with the same certificates.
+# Zenoh 1.10's TLS-over-TCP link drops under traffic both ways (zenoh issue
+# #2557: one rustls stream read and written from two threads at once); the
+# QUIC link does not, so it is the default. See README.md.
 # With --router, a standalone zenohd in the middle holds the listener and
 # the ACL instead of the coordinator:
 #   router.pem, router-key.pem          CN=router; valid for the same names
-#   router.json5                        zenohd on tls/0.0.0.0:PORT, mTLS, the
+#   router.json5                        zenohd on quic/0.0.0.0:PORT, mTLS, the
 #                                       ACL, a memory store of the artifacts
 #   coordinator.json5                   a router that connects to zenohd as
 #                                       CN=coordinator and listens nowhere
@@ -30,16 +36,19 @@
 # configuration is rewritten with every worker whose certificate is in OUT).
 set -euo pipefail
 
-usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-0}"; }
+usage() { sed -n '2,36p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-0}"; }
 [ $# -ge 1 ] || usage 1
 case "$1" in -h|--help) usage 0 ;; esac
 out=$1; shift
-hosts=(); workers=(); observers=(); port=7447; router=0
+hosts=(); workers=(); observers=(); port=7447; router=0; proto=quic
 while [ $# -gt 0 ]; do
     case "$1" in
         --host) hosts+=("$2"); shift 2 ;;
         --port) port=$2; shift 2 ;;
         --router) router=1; shift ;;
+        --transport)
+            case "${2:-}" in quic|tls) proto=$2 ;; *) echo "make-certs.sh: --transport quic or tls, not '${2:-}'" >&2; exit 1 ;; esac
+            shift 2 ;;
         --worker) workers+=("$2"); shift 2 ;;
         --observer) observers+=("$2"); shift 2 ;;
         -h|--help) usage 0 ;;
@@ -177,13 +186,13 @@ if [ "$router" = 1 ]; then
     {
         cat <<JSON
 // Written by deploy/secure/make-certs.sh --router: zenohd 1.10.2 as the
-// cluster's router, with mutual TLS and a deny-by-default access-control
+// cluster's router, with mutual TLS ($proto) and a deny-by-default access-control
 // list. Rerun the script to add workers; start with:
 //   zenohd -c THIS_FILE          (deploy/router/install.sh installs zenohd)
 // No REST plugin: HTTP would bypass the certificates and the ACL.
 {
   mode: "router",
-  listen: { endpoints: ["tls/0.0.0.0:$port"] },
+  listen: { endpoints: ["$proto/0.0.0.0:$port"] },
   scouting: { multicast: { enabled: false } },
   timestamping: { enabled: { router: true, peer: false, client: false } },
 JSON
@@ -211,7 +220,7 @@ JSON
 {
   mode: "router",
   listen: { endpoints: [] },
-  connect: { endpoints: ["tls/$connect_host:$port"] },
+  connect: { endpoints: ["$proto/$connect_host:$port"] },
   scouting: { multicast: { enabled: false } },
 JSON
         tls_link connect coordinator
@@ -221,11 +230,11 @@ else
     {
         cat <<JSON
 // Written by deploy/secure/make-certs.sh: the coordinator as a zenoh router
-// with mutual TLS and a deny-by-default access-control list. Rerun the
+// with mutual TLS ($proto) and a deny-by-default access-control list. Rerun the
 // script to add workers; start with: cambrain coordinator --config THIS_FILE
 {
   mode: "router",
-  listen: { endpoints: ["tls/0.0.0.0:$port"] },
+  listen: { endpoints: ["$proto/0.0.0.0:$port"] },
   scouting: { multicast: { enabled: false } },
 JSON
         tls_link listen coordinator
@@ -238,10 +247,10 @@ client() {
     local name=$1
     cat > "$out/$name.json5" <<JSON
 // Written by deploy/secure/make-certs.sh: a client of the coordinator over
-// mutual TLS, as $name.
+// mutual TLS ($proto), as $name.
 {
   mode: "client",
-  connect: { endpoints: ["tls/$connect_host:$port"] },
+  connect: { endpoints: ["$proto/$connect_host:$port"] },
   scouting: { multicast: { enabled: false } },
   transport: {
     link: {

@@ -938,8 +938,6 @@ async fn wildcard_queries_return_every_status_and_artifact_under_its_own_key() {
     assert_eq!(keys, want);
 }
 
-/// A zenoh client session over mutual TLS from a configuration file that
-/// `deploy/secure/make-certs.sh` wrote, connecting to `ep`.
 /// Certificates and configs from `deploy/secure/make-certs.sh ARGS` in
 /// `dir/certs`; `None` (the test says SKIPPED) without openssl.
 fn make_certs(dir: &Path, test: &str, args: &[&str]) -> Option<PathBuf> {
@@ -1003,16 +1001,20 @@ async fn over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_now
     secured_run_refuses_forgeries(
         "over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_nowhere",
         "e2e-tls",
+        "tls",
         None,
     )
     .await;
 }
 
+/// The secured cluster as `make-certs.sh --router` writes it by default:
+/// zenohd holds the listener and the ACL, everyone speaks QUIC.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn through_zenohd_with_mutual_tls_and_its_acl_a_run_completes_and_forged_messages_go_nowhere() {
-    const TEST: &str = "through_zenohd_with_mutual_tls_and_its_acl_a_run_completes_and_forged_messages_go_nowhere";
+async fn through_zenohd_over_quic_with_mutual_tls_and_its_acl_a_run_completes_and_forged_messages_go_nowhere() {
+    const TEST: &str =
+        "through_zenohd_over_quic_with_mutual_tls_and_its_acl_a_run_completes_and_forged_messages_go_nowhere";
     let Some(zenohd) = zenohd_or_skip(TEST) else { return };
-    secured_run_refuses_forgeries(TEST, "e2e-tls-zenohd", Some(&zenohd)).await;
+    secured_run_refuses_forgeries(TEST, "e2e-quic-zenohd", "quic", Some(&zenohd)).await;
 }
 
 /// A run over mutual TLS with the ACL of `deploy/secure/make-certs.sh`:
@@ -1020,12 +1022,13 @@ async fn through_zenohd_with_mutual_tls_and_its_acl_a_run_completes_and_forged_m
 /// that holds the listener and the ACL (`make-certs.sh --router`). It must
 /// finish with the unsecured summary while worker s1's and an observer's
 /// identities try to publish what they may not; nothing forged arrives.
-async fn secured_run_refuses_forgeries(test: &str, name: &str, zenohd: Option<&Path>) {
+/// `transport` is `make-certs.sh --transport`: quic or tls.
+async fn secured_run_refuses_forgeries(test: &str, name: &str, transport: &str, zenohd: Option<&Path>) {
     let dir = scratch(name);
     let port = free_port();
     let port_arg = port.to_string();
     let mut args: Vec<&str> = "--worker s1 --worker s2 --observer obs --port".split(' ').collect();
-    args.push(&port_arg);
+    args.extend([port_arg.as_str(), "--transport", transport]);
     if zenohd.is_some() {
         args.push("--router");
     }
@@ -1036,7 +1039,7 @@ async fn secured_run_refuses_forgeries(test: &str, name: &str, zenohd: Option<&P
     let exp = experiment(&dir, 40);
     let want = tokio::task::block_in_place(|| reference(&dir, &exp));
     let out = dir.join("run");
-    let ep = format!("tls/127.0.0.1:{port}");
+    let ep = format!("{transport}/127.0.0.1:{port}");
     let cfg = |n: &str| certs.join(format!("{n}.json5"));
     let mut children = Vec::new();
     if let Some(zenohd) = zenohd {
@@ -1531,18 +1534,24 @@ fn across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unch
 #[test]
 fn over_quic_with_mutual_tls_and_the_acl_a_run_completes() {
     let dir = scratch("e2e-quic");
+    let port = free_port().to_string();
+    // No --transport: QUIC is make-certs.sh's default.
     let Some(certs) = make_certs(
         &dir,
         "over_quic_with_mutual_tls_and_the_acl_a_run_completes",
-        &["--worker", "q1"],
+        &["--worker", "q1", "--port", &port],
     ) else {
         return;
     };
+    let coordinator = std::fs::read_to_string(certs.join("coordinator.json5")).unwrap();
+    assert!(
+        coordinator.contains(&format!("\"quic/0.0.0.0:{port}\"")),
+        "{coordinator}"
+    );
     let exp = experiment(&dir, 6);
     let want = reference(&dir, &exp);
     let out = dir.join("run");
-    // The same certificates and ACL as over TLS; only the endpoints change.
-    let ep = format!("quic/127.0.0.1:{}", free_port());
+    let ep = format!("quic/127.0.0.1:{port}");
     let mut children = start_secured(&certs, &ep, &exp, &out, "q1", false);
     assert!(
         wait_exit(&mut children[0], Duration::from_secs(240)),
@@ -1814,11 +1823,11 @@ fn workers_now(out: &Path) -> f64 {
 }
 
 #[test]
-#[ignore = "flaky: through zenohd with TLS and its ACL, worker tokens flap (dozens of deletes and re-declarations in a run, none without TLS and the ACL) and about one run in three stalls for ever; run by hand with --ignored"]
-fn across_three_hosts_through_zenohd_with_mutual_tls_a_cut_link_leaves_the_summary_unchanged() {
-    const TEST: &str = "across_three_hosts_through_zenohd_with_mutual_tls_a_cut_link_leaves_the_summary_unchanged";
+fn across_three_hosts_through_zenohd_over_quic_with_mutual_tls_a_cut_link_leaves_the_summary_unchanged() {
+    const TEST: &str =
+        "across_three_hosts_through_zenohd_over_quic_with_mutual_tls_a_cut_link_leaves_the_summary_unchanged";
     let Some(zenohd) = zenohd_or_skip(TEST) else { return };
-    let dir = scratch("e2e-zenohd-tls");
+    let dir = scratch("e2e-zenohd-quic");
     // Long enough that the run outlasts the cut and the rejoin.
     let exp = experiment(&dir, 200);
     let want = reference(&dir, &exp);
@@ -1838,7 +1847,7 @@ fn across_three_hosts_through_zenohd_with_mutual_tls_a_cut_link_leaves_the_summa
     let mut router = hosts.spawn_program(0, &zenohd, &["-c", &cfg("router")], &dir.join("zenohd.log"));
     let mut workers: Vec<Child> = (1..=2)
         .map(|h| {
-            let to = format!("tls/{}:{port}", hosts.coordinator_ip(h));
+            let to = format!("quic/{}:{port}", hosts.coordinator_ip(h));
             let (id, config) = (format!("h{h}"), cfg(&format!("worker-h{h}")));
             let args = [
                 "worker",
@@ -1889,7 +1898,7 @@ fn across_three_hosts_through_zenohd_with_mutual_tls_a_cut_link_leaves_the_summa
         .args(["netns", "exec", &hosts.names[2]])
         .arg(cambrain_bin())
         .args(["status", "--config", &cfg("observer-me"), "--connect"])
-        .arg(format!("tls/{ip_b}:{port}"))
+        .arg(format!("quic/{ip_b}:{port}"))
         .args(["--run", "e2e-11"])
         .output()
         .unwrap();

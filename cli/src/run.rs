@@ -658,15 +658,26 @@ pub fn coordinator(args: Coordinator) -> Result<()> {
         args.listen.clone()
     };
     let cfg = args.zenoh.session(&listen, &args.connect).build(Role::Coordinator)?;
-    let on: Vec<String> = cfg
-        .get_json("listen/endpoints")
+    let read = |key: &str| -> Vec<String> {
+        cfg.get_json(key)
+            .ok()
+            .and_then(|j| serde_json::from_str(&j).ok())
+            .unwrap_or_default()
+    };
+    let mode: String = cfg
+        .get_json("mode")
         .ok()
         .and_then(|j| serde_json::from_str(&j).ok())
         .unwrap_or_default();
+    // A client coordinator (behind zenohd) listens nowhere: say whom it reaches.
+    let whereabouts = if mode == "client" {
+        format!("a client of {}", read("connect/endpoints").join(", "))
+    } else {
+        format!("on {}", read("listen/endpoints").join(", "))
+    };
     eprintln!(
-        "run {}: coordinator on {}, output {}",
+        "run {}: coordinator {whereabouts}, output {}",
         opts.run,
-        on.join(", "),
         opts.out.display()
     );
     let out = opts.out.clone();

@@ -25,8 +25,8 @@
 #   router.pem, router-key.pem          CN=router; valid for the same names
 #   router.json5                        zenohd on quic/0.0.0.0:PORT, mTLS, the
 #                                       ACL, a memory store of the artifacts
-#   coordinator.json5                   a router that connects to zenohd as
-#                                       CN=coordinator and listens nowhere
+#   coordinator.json5                   a client of zenohd as CN=coordinator,
+#                                       listening nowhere
 #
 # The certificate's common name is the identity the ACL checks: a worker may
 # hold its own liveliness token, receive its own batches, fetch tasks and
@@ -214,12 +214,13 @@ JSON
     {
         cat <<JSON
 // Written by deploy/secure/make-certs.sh --router: the coordinator behind
-// zenohd (router.json5), connected to it over mutual TLS as CN=coordinator.
-// It listens nowhere: everyone else connects to zenohd. Start with:
+// zenohd (router.json5), a client of it over mutual TLS as CN=coordinator.
+// It listens nowhere: everyone else connects to zenohd. (A client, not a
+// router: as a router linked to zenohd, a link that dropped and came back
+// at once sometimes left it connected but deaf for good.) Start with:
 //   cambrain coordinator --config THIS_FILE
 {
-  mode: "router",
-  listen: { endpoints: [] },
+  mode: "client",
   connect: { endpoints: ["$proto/$connect_host:$port"] },
   scouting: { multicast: { enabled: false } },
 JSON

@@ -1718,8 +1718,8 @@ fn through_a_standalone_zenohd_a_cut_link_and_a_killed_router_leave_the_summary_
         0,
         &[
             "coordinator",
-            "--listen",
-            &format!("tcp/127.0.0.1:{}", free_port()),
+            "--mode",
+            "client",
             "--connect",
             &here,
             "--experiment",

@@ -2,8 +2,8 @@
 //! observer), built the same way everywhere:
 //!
 //! 1. a configuration file (JSON5) if one is given, else zenoh's defaults;
-//! 2. the role's mode (`router` for a coordinator, `client` otherwise), or
-//!    the one asked for;
+//! 2. the mode asked for (`--mode`), else the file's, else the role's
+//!    (`router` for a coordinator, `client` otherwise);
 //! 3. listen and connect endpoints given on the command line, replacing the
 //!    file's only when some are given (a file's `listen` is used otherwise);
 //! 4. our defaults where the file says nothing: multicast scouting off (it
@@ -81,13 +81,19 @@ impl SessionConfig {
             c.insert_json5(k, v)
                 .map_err(|e| ConfigError(format!("{from}: {k} = {v}: {e}")))
         };
-        let mode = match (&self.mode, role) {
-            (Some(m), _) => m.as_str(),
-            (None, Role::Coordinator) => "router",
-            (None, _) => "client",
+        let from_file = text.as_ref().and_then(|v| v.get("mode")).and_then(|m| m.as_str());
+        let mode = match (&self.mode, from_file, role) {
+            (Some(m), _, _) => m.as_str(),
+            (None, Some(m), _) => m,
+            (None, None, Role::Coordinator) => "router",
+            (None, None, _) => "client",
         };
         if !["router", "peer", "client"].contains(&mode) {
-            return Err(ConfigError(format!("--mode {mode:?}: router, peer or client")));
+            let source = match (&self.mode, &self.file) {
+                (None, Some(f)) => format!("{}: mode", f.display()),
+                _ => "--mode".to_string(),
+            };
+            return Err(ConfigError(format!("{source} {mode:?}: router, peer or client")));
         }
         set(&mut c, "mode", &format!("\"{mode}\""), "--mode")?;
         let list = |v: &[String]| serde_json::to_string(v).expect("strings serialise");
@@ -167,6 +173,40 @@ mod tests {
         let c = s.build(Role::Coordinator).unwrap();
         assert_eq!(get(&c, "listen/endpoints"), serde_json::json!(["tcp/127.0.0.1:7111"]));
         let _ = std::fs::remove_file(f);
+    }
+
+    #[test]
+    fn a_files_mode_is_used_unless_mode_is_given() {
+        // A coordinator behind zenohd, as make-certs.sh --router writes it.
+        let f = file(
+            "mode",
+            "{ mode: \"client\", connect: { endpoints: [\"quic/10.0.0.1:7447\"] } }",
+        );
+        let mut s = SessionConfig {
+            file: Some(f.clone()),
+            ..Default::default()
+        };
+        let c = s.build(Role::Coordinator).unwrap();
+        assert_eq!(get(&c, "mode"), "client");
+        assert_eq!(
+            get(&c, "connect/timeout_ms"),
+            -1,
+            "a client coordinator waits for its router"
+        );
+        s.mode = Some("router".into());
+        assert_eq!(get(&s.build(Role::Coordinator).unwrap(), "mode"), "router");
+        let bad = file("badmode", "{ mode: \"boss\" }");
+        let e = SessionConfig {
+            file: Some(bad.clone()),
+            ..Default::default()
+        }
+        .build(Role::Worker)
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("boss"), "{e}");
+        for f in [f, bad] {
+            let _ = std::fs::remove_file(f);
+        }
     }
 
     #[test]

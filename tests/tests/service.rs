@@ -996,12 +996,13 @@ async fn tls_session(config: &Path, ep: &str) -> zenoh::Result<zenoh::Session> {
     zenoh::open(c).await
 }
 
+/// The coordinator as the router, over QUIC (make-certs.sh's default).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_nowhere() {
+async fn over_quic_with_mutual_tls_and_the_acl_a_run_completes_and_forged_messages_go_nowhere() {
     secured_run_refuses_forgeries(
-        "over_mutual_tls_with_the_acl_a_run_completes_and_forged_messages_go_nowhere",
-        "e2e-tls",
-        "tls",
+        "over_quic_with_mutual_tls_and_the_acl_a_run_completes_and_forged_messages_go_nowhere",
+        "e2e-quic",
+        "quic",
         None,
     )
     .await;
@@ -1028,13 +1029,27 @@ async fn secured_run_refuses_forgeries(test: &str, name: &str, transport: &str, 
     let port = free_port();
     let port_arg = port.to_string();
     let mut args: Vec<&str> = "--worker s1 --worker s2 --observer obs --port".split(' ').collect();
-    args.extend([port_arg.as_str(), "--transport", transport]);
+    args.push(&port_arg);
+    // QUIC without saying so: it is the script's default.
+    if transport != "quic" {
+        args.extend(["--transport", transport]);
+    }
     if zenohd.is_some() {
         args.push("--router");
     }
     let Some(certs) = make_certs(&dir, test, &args) else {
         return;
     };
+    let listener = certs.join(if zenohd.is_some() {
+        "router.json5"
+    } else {
+        "coordinator.json5"
+    });
+    let listener = std::fs::read_to_string(listener).unwrap();
+    assert!(
+        listener.contains(&format!("\"{transport}/0.0.0.0:{port}\"")),
+        "{listener}"
+    );
     // 40 generations a stage: the run must outlast the forging rounds.
     let exp = experiment(&dir, 40);
     let want = tokio::task::block_in_place(|| reference(&dir, &exp));
@@ -1531,34 +1546,37 @@ fn across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unch
     drop(hosts);
 }
 
+/// `make-certs.sh --transport tls`: TLS over TCP, for networks without UDP.
+/// A short run only: zenoh 1.10's TLS link reads and writes one rustls
+/// stream from two threads (zenoh #2557); under long two-way traffic its
+/// links drop and, rarely, a process crashes (deploy/secure/README.md).
 #[test]
-fn over_quic_with_mutual_tls_and_the_acl_a_run_completes() {
-    let dir = scratch("e2e-quic");
+fn over_tls_on_tcp_with_mutual_tls_and_the_acl_a_run_completes() {
+    let dir = scratch("e2e-tls");
     let port = free_port().to_string();
-    // No --transport: QUIC is make-certs.sh's default.
     let Some(certs) = make_certs(
         &dir,
-        "over_quic_with_mutual_tls_and_the_acl_a_run_completes",
-        &["--worker", "q1", "--port", &port],
+        "over_tls_on_tcp_with_mutual_tls_and_the_acl_a_run_completes",
+        &["--worker", "t1", "--port", &port, "--transport", "tls"],
     ) else {
         return;
     };
     let coordinator = std::fs::read_to_string(certs.join("coordinator.json5")).unwrap();
     assert!(
-        coordinator.contains(&format!("\"quic/0.0.0.0:{port}\"")),
+        coordinator.contains(&format!("\"tls/0.0.0.0:{port}\"")),
         "{coordinator}"
     );
     let exp = experiment(&dir, 6);
     let want = reference(&dir, &exp);
     let out = dir.join("run");
-    let ep = format!("quic/127.0.0.1:{port}");
-    let mut children = start_secured(&certs, &ep, &exp, &out, "q1", false);
+    let ep = format!("tls/127.0.0.1:{port}");
+    let mut children = start_secured(&certs, &ep, &exp, &out, "t1", false);
     assert!(
         wait_exit(&mut children[0], Duration::from_secs(240)),
-        "the coordinator over QUIC failed"
+        "the coordinator over TLS failed"
     );
     stop_all(&mut children);
-    assert_eq!(summary(&out), want, "QUIC changed the run");
+    assert_eq!(summary(&out), want, "TLS changed the run");
 }
 
 #[test]

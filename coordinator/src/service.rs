@@ -518,9 +518,15 @@ pub async fn serve(
         let now = st.now();
         for a in st.dispatch.assign(now) {
             let bytes = st.batch_message(&run, a.batch, &a.genomes);
+            // Drop, not Block: anyone who may subscribe to a worker's batch
+            // key and then stops reading would otherwise hold this loop
+            // (and every worker) for zenoh's `wait_before_close`, 5 s, each
+            // time it connects. With Drop only the congested link loses its
+            // copy; a worker's own link congested means the worker is not
+            // reading, and its lease sends the batch elsewhere.
             if let Err(e) = session
                 .put(keys::batch(&run, &a.worker), bytes)
-                .congestion_control(CongestionControl::Block)
+                .congestion_control(CongestionControl::Drop)
                 .await
             {
                 warn!(worker = %a.worker, error = %e, "could not send a batch; its lease will bring it back");

@@ -178,7 +178,8 @@ pub async fn run(
             _ = &mut shutdown => break,
             Some(_) = running.join_next(), if !running.is_empty() => {}
             _ = tick.tick() => {
-                if let Err(e) = session.put(&ready_key, ready.clone()).congestion_control(CongestionControl::Block).await {
+                // Drop (as for results): said again in half a second anyway.
+                if let Err(e) = session.put(&ready_key, ready.clone()).congestion_control(CongestionControl::Drop).await {
                     warn!(error = %e, "could not say ready; will try again");
                 }
             }
@@ -343,9 +344,15 @@ async fn answer(
         worker: id.to_string(),
         fitness,
     };
+    // Drop, not Block: a router forwards a put with its sender's congestion
+    // control, so with Block anyone subscribed to `cambrain/**` who stops
+    // reading would stall the coordinator's routing of every result for
+    // zenoh's `wait_before_close` (5 s) each time it connects. Only the
+    // congested link loses its copy; were it the coordinator's, the
+    // batch's lease sends it again.
     session
         .put(keys::fitness(&batch.run, id), encode(&Message::Results(results)))
-        .congestion_control(CongestionControl::Block)
+        .congestion_control(CongestionControl::Drop)
         .await
         .map_err(|e| format!("publishing results: {e}"))
 }

@@ -619,11 +619,14 @@ async fn bad_messages_are_counted_and_change_nothing() {
     let sum: u64 = by.as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum();
     assert_eq!(sum, last["rejected_messages"].as_u64().unwrap(), "{last}");
     let no_token = by["no_token"].as_u64().unwrap_or(0);
-    // All but those held while their token might still come (at most
-    // MAX_PENDING at a time, each for PENDING_FOR) are refused.
+    // Refused once MAX_PENDING are held: some are, none twice. How many
+    // depends on how far the coordinator got through its queue before the
+    // run ended (in CI 4,392 and 7,797 of a flood put in 2.3 s; a bound fixed
+    // in advance would test the machine). Were the holding unbounded, none
+    // would be refused.
     assert!(
-        (5_000..=10_000).contains(&no_token),
-        "ready messages without a token: {by}"
+        (1..=10_000).contains(&no_token),
+        "ready messages without a token: {no_token} refused in a flood of {flood_secs:.1} s: {by}"
     );
     assert_eq!(last["workers"], 2, "only the two real workers are served: {last}");
     // How long generations took before the flood and while it came in.

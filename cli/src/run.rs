@@ -658,22 +658,20 @@ pub fn coordinator(args: Coordinator) -> Result<()> {
         args.listen.clone()
     };
     let cfg = args.zenoh.session(&listen, &args.connect).build(Role::Coordinator)?;
-    let read = |key: &str| -> Vec<String> {
+    fn read<T: serde::de::DeserializeOwned + Default>(cfg: &zenoh::Config, key: &str) -> T {
         cfg.get_json(key)
             .ok()
             .and_then(|j| serde_json::from_str(&j).ok())
             .unwrap_or_default()
-    };
-    let mode: String = cfg
-        .get_json("mode")
-        .ok()
-        .and_then(|j| serde_json::from_str(&j).ok())
-        .unwrap_or_default();
+    }
     // A client coordinator (behind zenohd) listens nowhere: say whom it reaches.
-    let whereabouts = if mode == "client" {
-        format!("a client of {}", read("connect/endpoints").join(", "))
+    let whereabouts = if read::<String>(&cfg, "mode") == "client" {
+        format!(
+            "a client of {}",
+            read::<Vec<String>>(&cfg, "connect/endpoints").join(", ")
+        )
     } else {
-        format!("on {}", read("listen/endpoints").join(", "))
+        format!("on {}", read::<Vec<String>>(&cfg, "listen/endpoints").join(", "))
     };
     eprintln!(
         "run {}: coordinator {whereabouts}, output {}",

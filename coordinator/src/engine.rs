@@ -237,7 +237,7 @@ impl Engine {
             population: Vec::new(),
             task,
         };
-        e.start_module(0);
+        e.start_module(0, None);
         e
     }
 
@@ -360,10 +360,22 @@ impl Engine {
         })
     }
 
-    fn start_module(&mut self, module: usize) {
-        let dims = self.exp.modules[module].brain.space().expect("validated experiment");
-        let seed = ga::eval_seed(self.exp.spec.seed, stage_key(module, 0), u32::MAX, 0);
-        self.set_population(ga::initial(dims, &self.exp.spec.ga, seed));
+    /// Starts `module` with random genomes, or, when it starts from an
+    /// earlier module (`start_from`, checked when the experiment loaded),
+    /// from `previous`: the population that just finished and its fitness.
+    fn start_module(&mut self, module: usize, previous: Option<&[f64]>) {
+        let spec = &self.exp.spec;
+        let pop = match (&spec.modules[module].start_from, previous) {
+            (Some(_), Some(fitness)) => {
+                ga::carry_over(&self.population, fitness, &spec.ga, spec.seed, stage_key(module, 0))
+            }
+            _ => {
+                let dims = self.exp.modules[module].brain.space().expect("validated experiment");
+                let seed = ga::eval_seed(spec.seed, stage_key(module, 0), u32::MAX, 0);
+                ga::initial(dims, &spec.ga, seed)
+            }
+        };
+        self.set_population(pop);
         self.state.module = module;
         self.state.stage = 0;
         self.state.generation = 0;
@@ -640,7 +652,8 @@ impl Engine {
             g,
             self.exp.modules[m].brain,
             ms.inputs,
-            ms.fitness,
+            // The last stage's: a stage may score with its own.
+            self.exp.modules[m].stages[st].task.fitness,
             self.state.stage_results.clone(),
             &self.population[champion],
         );
@@ -657,7 +670,7 @@ impl Engine {
             },
         );
         if m + 1 < self.exp.modules.len() {
-            self.start_module(m + 1);
+            self.start_module(m + 1, Some(fitness));
             return Advance::Module(report, Box::new(artifact));
         }
         self.state.done = true;

@@ -107,6 +107,11 @@ pub struct StageSpec {
     /// the best of the last generation). Default: twice `trials`, at least 20.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub validation_trials: Option<u32>,
+    /// This stage's fitness, over the module's: an early stage can teach a
+    /// part of the behaviour (Following Light's "wander without hitting
+    /// anything" before it sees a lamp) with the score made for it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fitness: Option<Fitness>,
 }
 
 impl StageSpec {
@@ -135,6 +140,13 @@ pub struct ModuleSpec {
     pub brain: Option<toml::Table>,
     /// Its fitness function.
     pub fitness: Fitness,
+    /// An earlier module whose final population this one starts from (the
+    /// best fifth and mutated copies, as between stages) instead of random
+    /// genomes: incremental evolution across modules, so Following Light can
+    /// begin from robots that already wander without hitting anything. The
+    /// two must have the same brain space and inputs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_from: Option<String>,
     /// Its stages, easiest first.
     #[serde(rename = "stage")]
     pub stages: Vec<StageSpec>,
@@ -241,7 +253,7 @@ impl Experiment {
             why,
         };
         validate(&spec).map_err(|(f, w)| bad(f, w))?;
-        let mut modules = Vec::new();
+        let mut modules: Vec<Module> = Vec::new();
         for (m, ms) in spec.modules.iter().enumerate() {
             let brain = module_brain(&spec.brain, ms.brain.as_ref())
                 .and_then(|b| {
@@ -280,7 +292,7 @@ impl Experiment {
                     worlds: loaded,
                     starts: ss.start.clone(),
                     inputs: ms.inputs,
-                    fitness: ms.fitness,
+                    fitness: ss.fitness.unwrap_or(ms.fitness),
                     steps: ss.steps,
                     trials: ss.trials,
                     noise: ss.noise,
@@ -295,6 +307,21 @@ impl Experiment {
                     target: ss.target,
                     max_generations: ss.max_generations,
                 });
+            }
+            if let Some(from) = &ms.start_from {
+                let field = format!("module[{m}].start_from");
+                let Some(k) = spec.modules[..m].iter().position(|e| &e.name == from) else {
+                    return Err(bad(field, format!("{from:?} is not an earlier module")));
+                };
+                let (a, b) = (modules[k].brain.space(), brain.space());
+                if a != b || spec.modules[k].inputs != ms.inputs {
+                    return Err(bad(
+                        field,
+                        format!(
+                            "{from:?} has another brain space or other inputs, so its genomes do not fit this module"
+                        ),
+                    ));
+                }
             }
             modules.push(Module {
                 name: ms.name.clone(),

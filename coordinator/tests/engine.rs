@@ -469,3 +469,114 @@ fn a_hand_edited_checkpoint_is_refused_or_runs_but_never_panics() {
     }
     assert!(refused > 10 && ran > 0, "{refused} refused, {ran} ran");
 }
+
+/// Two modules on the same brain and inputs, one stage each; the second
+/// starts from the first's final population when `start_from` is set.
+fn chained(start_from: &str) -> Experiment {
+    let stage = r#"
+[[module.stage]]
+name = "arena"
+world = "obstacle-arena.world"
+start = { kind = "random", region = [60, 60, 940, 940] }
+steps = 20
+trials = 1
+target = 0.99
+max_generations = 2
+"#;
+    let text = format!(
+        r#"
+name = "chained"
+seed = 9
+[brain]
+dims = [12, 12, 1]
+[ga]
+population = 8
+[[module]]
+name = "first"
+inputs = "ir"
+fitness = "avoid_obstacle"
+{stage}
+[[module]]
+name = "second"
+inputs = "ir"
+fitness = "avoid_obstacle"
+{start_from}
+{stage}
+"#
+    );
+    Experiment::parse(&text, "chained.toml", None).unwrap()
+}
+
+/// Runs module 0 to its end, every genome scoring its index / 100; returns
+/// its last training generation's genomes and module 1's first.
+fn across_modules(exp: Experiment) -> (Vec<cambrain_brain::Chromosome>, Vec<cambrain_brain::Chromosome>) {
+    let mut e = Engine::new(exp, "r");
+    let mut last = Vec::new();
+    while e.checkpoint().module == 0 {
+        let jobs = e.pending();
+        if jobs[0].generation & VALIDATION_ROUND == 0 {
+            last = jobs.iter().map(|j| j.chromosome.clone()).collect();
+        }
+        feed(&mut e, |j| j.index as f64 / 100.0);
+    }
+    (last, e.pending().into_iter().map(|j| j.chromosome).collect())
+}
+
+#[test]
+fn a_module_that_starts_from_another_begins_with_its_best_genomes() {
+    let (last, next) = across_modules(chained(r#"start_from = "first""#));
+    assert_eq!(next.len(), 8);
+    // The best fifth (2 of 8: genomes 7 and 6), then mutated copies of them.
+    assert_eq!(next[0], last[7]);
+    assert_eq!(next[1], last[6]);
+    assert!(next[2..].iter().all(|c| !last.contains(c)), "the rest are mutants");
+    // Without it the second module starts from random genomes.
+    let (last, next) = across_modules(chained(""));
+    assert!(next.iter().all(|c| !last.contains(c)));
+}
+
+#[test]
+fn start_from_must_name_an_earlier_module_with_the_same_brain() {
+    let text = toml::to_string(&chained("").spec).unwrap();
+    let err = |t: &str| Experiment::parse(t, "chained.toml", None).unwrap_err().to_string();
+    let later = text.replacen("name = \"first\"\n", "name = \"first\"\nstart_from = \"second\"\n", 1);
+    let e = err(&later);
+    assert!(
+        e.contains("module[0].start_from") && e.contains("not an earlier module"),
+        "{e}"
+    );
+    let other = text.replacen(
+        "name = \"second\"\ninputs = \"ir\"\n",
+        "name = \"second\"\ninputs = \"light\"\nstart_from = \"first\"\n",
+        1,
+    );
+    let e = err(&other);
+    assert!(e.contains("module[1].start_from") && e.contains("do not fit"), "{e}");
+}
+
+#[test]
+fn a_stage_can_score_with_its_own_fitness() {
+    let text = toml::to_string(&chained("").spec).unwrap();
+    let over = text.replacen(
+        "name = \"arena\"\n",
+        "name = \"arena\"\nfitness = \"follow_light\"\n",
+        1,
+    );
+    let exp = Experiment::parse(&over, "chained.toml", None).unwrap();
+    assert_eq!(
+        exp.modules[0].stages[0].task.fitness,
+        cambrain_eval::Fitness::FollowLight
+    );
+    assert_eq!(
+        exp.modules[1].stages[0].task.fitness,
+        cambrain_eval::Fitness::AvoidObstacle
+    );
+    let e = Experiment::parse(
+        &text.replacen("name = \"arena\"\n", "name = \"arena\"\nfitness = \"speed\"\n", 1),
+        "chained.toml",
+        None,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("speed"), "{e}");
+}

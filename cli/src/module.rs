@@ -27,6 +27,10 @@ pub enum ModuleKind {
     /// Following Light.
     #[value(alias = "follow_light")]
     FollowLight,
+    /// Following Light that searches straight ahead when it sees no lamp
+    /// (the plain one circles).
+    #[value(alias = "follow_light_straight")]
+    FollowLightStraight,
 }
 
 #[derive(Subcommand, Debug)]
@@ -109,6 +113,12 @@ pub fn run(cmd: Command) -> Result<()> {
                 ModuleInputs::Light,
                 Fitness::FollowLight,
                 "braitenberg follow_light".into(),
+            ),
+            ModuleKind::FollowLightStraight => (
+                Box::new(Braitenberg::FollowLightStraight),
+                ModuleInputs::Light,
+                Fitness::FollowLight,
+                "braitenberg follow_light_straight".into(),
             ),
         },
     };

@@ -114,6 +114,13 @@ pub struct FollowFigures {
     pub collision_rate_before_reach: f64,
 }
 
+impl FollowFigures {
+    /// At least 80 % reach with under 5 % collisions on the way.
+    pub fn ok(&self) -> bool {
+        self.reach_rate >= 0.8 && self.collision_rate_before_reach < 0.05
+    }
+}
+
 /// Survival over every arena and seed.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct SurvivalFigures {
@@ -151,7 +158,7 @@ impl Row {
     }
     /// At least 80 % reach with under 5 % collisions on the way.
     pub fn follow_ok(&self) -> bool {
-        self.follow.reach_rate >= 0.8 && self.follow.collision_rate_before_reach < 0.05
+        self.follow.ok()
     }
 }
 
@@ -211,6 +218,20 @@ impl TestSet {
     }
 }
 
+/// `follow` in the lamp test arenas, from start poses at least
+/// [`AWAY_FROM_LAMP_MM`] from the lamp.
+fn follow_figures(args: &Args, set: &TestSet, follow: &mut dyn Driver) -> Result<FollowFigures> {
+    let away = StartPoses::Random {
+        region: [60.0, 60.0, 940.0, 940.0],
+        away_from_lamp_mm: AWAY_FROM_LAMP_MM,
+    };
+    let m = pooled(follow, &set.lamps, &away, args.trials, args.steps)?;
+    Ok(FollowFigures {
+        reach_rate: m.reach_rate,
+        collision_rate_before_reach: m.collision_rate_before_reach,
+    })
+}
+
 fn measure(
     args: &Args,
     set: &TestSet,
@@ -233,15 +254,7 @@ fn measure(
             },
         ));
     }
-    let away = StartPoses::Random {
-        region: [60.0, 60.0, 940.0, 940.0],
-        away_from_lamp_mm: AWAY_FROM_LAMP_MM,
-    };
-    let m = pooled(follow, &set.lamps, &away, args.trials, args.steps)?;
-    row.follow = FollowFigures {
-        reach_rate: m.reach_rate,
-        collision_rate_before_reach: m.collision_rate_before_reach,
-    };
+    row.follow = follow_figures(args, set, follow)?;
     let mut maes = Vec::new();
     let mut rand = Vec::new();
     for w in &set.survival {
@@ -378,9 +391,12 @@ pub fn run(args: Args) -> Result<()> {
         None,
     )?;
     base.seed = None;
-    let md = markdown(&args, &rows, &base, started.elapsed().as_secs_f64());
+    // A stronger hand-written light-follower, which searches straight ahead
+    // instead of circling (Following Light only).
+    let straight = follow_figures(&args, &set, &mut Braitenberg::FollowLightStraight)?;
+    let md = markdown(&args, &rows, &base, &straight, started.elapsed().as_secs_f64());
     std::fs::write(args.out.join("study.md"), &md)?;
-    std::fs::write(args.out.join("study.csv"), csv(&rows, &base))?;
+    std::fs::write(args.out.join("study.csv"), csv(&rows, &base, &straight))?;
     print!("{md}");
     eprintln!(
         "wrote {} and {}",
@@ -402,7 +418,7 @@ fn avoid_cells(r: &Row) -> String {
         .join(" | ")
 }
 
-fn markdown(args: &Args, rows: &[Row], base: &Row, secs: f64) -> String {
+fn markdown(args: &Args, rows: &[Row], base: &Row, straight: &FollowFigures, secs: f64) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# cambrain study\n");
     let _ = writeln!(
@@ -466,15 +482,23 @@ fn markdown(args: &Args, rows: &[Row], base: &Row, secs: f64) -> String {
         pct(base.follow.collision_rate_before_reach),
         if base.follow_ok() { "yes" } else { "no" }
     );
+    let _ = writeln!(
+        s,
+        "| Braitenberg, searching straight ahead | {} % | {} % | | {} |",
+        pct(straight.reach_rate),
+        pct(straight.collision_rate_before_reach),
+        if straight.ok() { "yes" } else { "no" }
+    );
     let mut reach: Vec<f64> = rows.iter().map(|r| r.follow.reach_rate).collect();
     reach.sort_by(f64::total_cmp);
     let ok = rows.iter().filter(|r| r.follow_ok()).count();
     let _ = writeln!(
         s,
-        "\n{ok} of {} seeds reach the lamp from at least 80 % of start poses with under 5 % collisions on the way; median reach {} % (Braitenberg {} %).\n",
+        "\n{ok} of {} seeds reach the lamp from at least 80 % of start poses with under 5 % collisions on the way; median reach {} % (Braitenberg {} %, searching straight ahead {} %).\n",
         rows.len(),
         pct(reach.get(reach.len() / 2).copied().unwrap_or(0.0)),
-        pct(base.follow.reach_rate)
+        pct(base.follow.reach_rate),
+        pct(straight.reach_rate)
     );
     let p = cambrain_action::Network::paper().params().clone();
     let _ = writeln!(
@@ -511,7 +535,7 @@ fn markdown(args: &Args, rows: &[Row], base: &Row, secs: f64) -> String {
     s
 }
 
-fn csv(rows: &[Row], base: &Row) -> String {
+fn csv(rows: &[Row], base: &Row, straight: &FollowFigures) -> String {
     let mut s = String::from(
         "seed,room_collisions,room_speed,corridor_collisions,corridor_speed,maze_collisions,maze_speed,avoid_ok,follow_reach,follow_collisions_on_way,follow_ok,survival_reached_4690,survival_median_steps,random_reached_4690,random_median_steps,avoid_validation,follow_validation\n",
     );
@@ -539,6 +563,14 @@ fn csv(rows: &[Row], base: &Row) -> String {
             opt(r.validation.1)
         );
     }
+    // The straight-searching light-follower: Following Light columns only.
+    let _ = writeln!(
+        s,
+        "braitenberg_straight,,,,,,,,{},{},{},,,,,,",
+        straight.reach_rate,
+        straight.collision_rate_before_reach,
+        straight.ok()
+    );
     s
 }
 

@@ -70,8 +70,16 @@ pub enum Braitenberg {
     /// The same reflexes, and when no obstacle is near, crossed excitation
     /// from the light sensors (brighter on the left speeds the right wheel):
     /// the robot turns towards the light; with no lamp in sight it wanders in
-    /// wide curves.
+    /// circles about 185 mm in radius (wheels 8 and 6), which a wall or an
+    /// obstacle bends. It searches poorly: driving straight instead reaches
+    /// more lamps (`--example search`, EXPERIMENTS.md section 5), but the
+    /// baseline is kept as it was measured.
     FollowLight,
+    /// Following Light that searches: the same, but with no lamp in sight
+    /// ahead it drives straight at full speed, and it turns on the spot when
+    /// only its rear sensors see a lamp. A stronger baseline, reported beside
+    /// [`Braitenberg::FollowLight`] by `cambrain study`.
+    FollowLightStraight,
 }
 
 /// IR value above which the front reflex turns the robot on the spot.
@@ -93,12 +101,16 @@ impl Braitenberg {
         None
     }
 
-    fn light(s: &SensorReadings) -> (i32, i32) {
+    fn light(s: &SensorReadings, straight: bool) -> (i32, i32) {
         let bright = |r: std::ops::Range<usize>| r.map(|i| 500 - s.light[i] as i32).max().unwrap_or(0).max(0);
         let (bl, br) = (bright(0..3), bright(3..6));
         if bl + br < 40 {
-            // No lamp in sight: wander in wide curves.
-            return (8, 6);
+            if !straight {
+                // No lamp in sight: circle (about 185 mm in radius).
+                return (8, 6);
+            }
+            // A lamp behind: turn to it; none in sight: search straight ahead.
+            return if bright(6..8) >= 40 { (6, -6) } else { (10, 10) };
         }
         // Crossed excitation: light on the left drives the right wheel.
         let turn = ((bl - br) / 40).clamp(-6, 6);
@@ -113,7 +125,41 @@ impl Driver for Braitenberg {
         match (self, Self::avoid(s)) {
             (_, Some(v)) => v,
             (Braitenberg::AvoidObstacle, None) => (8, 8),
-            (Braitenberg::FollowLight, None) => Self::light(s),
+            (Braitenberg::FollowLight, None) => Self::light(s, false),
+            (Braitenberg::FollowLightStraight, None) => Self::light(s, true),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn drive(b: Braitenberg, ir: [u16; 8], light: [u16; 8]) -> (i32, i32) {
+        let mut b = b;
+        b.drive(&SensorReadings { ir, light }, &mut Pcg64Mcg::seed_from_u64(0))
+    }
+
+    #[test]
+    fn the_light_followers_differ_only_where_no_lamp_is_in_sight_ahead() {
+        let dark = [500; 8];
+        assert_eq!(drive(Braitenberg::FollowLight, [0; 8], dark), (8, 6), "circles");
+        assert_eq!(drive(Braitenberg::FollowLightStraight, [0; 8], dark), (10, 10), "straight on");
+        let mut behind = dark;
+        behind[6] = 200;
+        assert_eq!(drive(Braitenberg::FollowLightStraight, [0; 8], behind), (6, -6), "turns to it");
+        // A lamp ahead on the left, or a wall ahead: the same reflexes.
+        let mut left = dark;
+        left[0] = 100;
+        let mut wall = [0; 8];
+        wall[2] = 900;
+        for (ir, light) in [([0; 8], left), (wall, dark)] {
+            assert_eq!(
+                drive(Braitenberg::FollowLight, ir, light),
+                drive(Braitenberg::FollowLightStraight, ir, light)
+            );
+        }
+        assert!(drive(Braitenberg::FollowLightStraight, [0; 8], left).1 > 8, "towards the light on the left");
     }
 }

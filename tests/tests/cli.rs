@@ -568,13 +568,20 @@ fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(out.join("study.md")).unwrap();
-    for needle in ["| 3 |", "| 4 |", "| Braitenberg |", "## Survival"] {
+    for needle in [
+        "| 3 |",
+        "| 4 |",
+        "| Braitenberg |",
+        "| Braitenberg, searching straight ahead |",
+        "## Survival",
+    ] {
         assert!(md.contains(needle), "{needle:?} not in {md}");
     }
     let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines.len(), 4, "a header, two seeds and the baseline: {csv}");
+    assert_eq!(lines.len(), 5, "a header, two seeds and the two baselines: {csv}");
     assert!(lines[1].starts_with("3,") && lines[3].starts_with("braitenberg,"));
+    assert!(lines[4].starts_with("braitenberg_straight,"));
     assert!(lines.iter().all(|l| l.split(',').count() == 17), "{csv}");
     // The study's run of a seed is `cambrain run --seed S`'s, to the byte.
     let run_out = dir.join("run");

@@ -238,6 +238,7 @@ fn measure(
     avoid: &mut dyn Driver,
     follow: &mut dyn Driver,
     modules: Option<(Artifact, Artifact)>,
+    light: Braitenberg,
 ) -> Result<Row> {
     let random = StartPoses::Random {
         region: [60.0, 60.0, 940.0, 940.0],
@@ -258,7 +259,7 @@ fn measure(
     let mut maes = Vec::new();
     let mut rand = Vec::new();
     for w in &set.survival {
-        let l = Loaded::with(w.clone(), modules.clone(), args.survival_steps)?;
+        let l = Loaded::with(w.clone(), modules.clone(), light, args.survival_steps)?;
         for s in 1..=args.survival_seeds {
             maes.push(l.run_default(PolicyKind::Maes, s)?.summary.steps_survived);
             rand.push(l.run_default(PolicyKind::Random, s)?.summary.steps_survived);
@@ -371,6 +372,7 @@ pub fn run(args: Args) -> Result<()> {
             &mut brain(&a)?,
             &mut brain(&f)?,
             Some((a.clone(), f.clone())),
+            Braitenberg::FollowLight,
         )?;
         row.seed = Some(seed);
         let v = |x: &Artifact| x.validation.as_ref().map(|v| v.candidates[0].1);
@@ -389,11 +391,19 @@ pub fn run(args: Args) -> Result<()> {
         &mut Braitenberg::AvoidObstacle,
         &mut Braitenberg::FollowLight,
         None,
+        Braitenberg::FollowLight,
     )?;
     base.seed = None;
     // A stronger hand-written light-follower, which searches straight ahead
-    // instead of circling (Following Light only).
-    let straight = follow_figures(&args, &set, &mut Braitenberg::FollowLightStraight)?;
+    // instead of circling.
+    let straight = measure(
+        &args,
+        &set,
+        &mut Braitenberg::AvoidObstacle,
+        &mut Braitenberg::FollowLightStraight,
+        None,
+        Braitenberg::FollowLightStraight,
+    )?;
     let md = markdown(&args, &rows, &base, &straight, started.elapsed().as_secs_f64());
     std::fs::write(args.out.join("study.md"), &md)?;
     std::fs::write(args.out.join("study.csv"), csv(&rows, &base, &straight))?;
@@ -418,7 +428,7 @@ fn avoid_cells(r: &Row) -> String {
         .join(" | ")
 }
 
-fn markdown(args: &Args, rows: &[Row], base: &Row, straight: &FollowFigures, secs: f64) -> String {
+fn markdown(args: &Args, rows: &[Row], base: &Row, straight: &Row, secs: f64) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# cambrain study\n");
     let _ = writeln!(
@@ -485,9 +495,9 @@ fn markdown(args: &Args, rows: &[Row], base: &Row, straight: &FollowFigures, sec
     let _ = writeln!(
         s,
         "| Braitenberg, searching straight ahead | {} % | {} % | | {} |",
-        pct(straight.reach_rate),
-        pct(straight.collision_rate_before_reach),
-        if straight.ok() { "yes" } else { "no" }
+        pct(straight.follow.reach_rate),
+        pct(straight.follow.collision_rate_before_reach),
+        if straight.follow_ok() { "yes" } else { "no" }
     );
     let mut reach: Vec<f64> = rows.iter().map(|r| r.follow.reach_rate).collect();
     reach.sort_by(f64::total_cmp);
@@ -498,7 +508,7 @@ fn markdown(args: &Args, rows: &[Row], base: &Row, straight: &FollowFigures, sec
         rows.len(),
         pct(reach.get(reach.len() / 2).copied().unwrap_or(0.0)),
         pct(base.follow.reach_rate),
-        pct(straight.reach_rate)
+        pct(straight.follow.reach_rate)
     );
     let p = cambrain_action::Network::paper().params().clone();
     let _ = writeln!(
@@ -511,12 +521,19 @@ fn markdown(args: &Args, rows: &[Row], base: &Row, straight: &FollowFigures, sec
         "| run seed | runs >= {PAPER_STEPS} steps | median steps | random: >= {PAPER_STEPS} | random: median |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|");
-    for r in rows.iter().chain(std::iter::once(base)) {
+    let labelled = rows
+        .iter()
+        .map(|r| (r.seed.map(|x| x.to_string()).unwrap_or_default(), r));
+    let bases = [
+        ("Braitenberg modules".to_string(), base),
+        ("Braitenberg modules, searching straight ahead".to_string(), straight),
+    ];
+    for (label, r) in labelled.chain(bases) {
         let f = &r.survival;
         let _ = writeln!(
             s,
             "| {} | {} % | {:.0} | {} % | {:.0} |",
-            r.seed.map(|x| x.to_string()).unwrap_or("Braitenberg modules".into()),
+            label,
             pct(f.reached_paper),
             f.median_steps,
             pct(f.random_reached_paper),
@@ -535,12 +552,18 @@ fn markdown(args: &Args, rows: &[Row], base: &Row, straight: &FollowFigures, sec
     s
 }
 
-fn csv(rows: &[Row], base: &Row, straight: &FollowFigures) -> String {
+fn csv(rows: &[Row], base: &Row, straight: &Row) -> String {
     let mut s = String::from(
         "seed,room_collisions,room_speed,corridor_collisions,corridor_speed,maze_collisions,maze_speed,avoid_ok,follow_reach,follow_collisions_on_way,follow_ok,survival_reached_4690,survival_median_steps,random_reached_4690,random_median_steps,avoid_validation,follow_validation\n",
     );
-    for r in rows.iter().chain(std::iter::once(base)) {
-        let seed = r.seed.map(|x| x.to_string()).unwrap_or("braitenberg".into());
+    let labelled = rows
+        .iter()
+        .map(|r| (r.seed.map(|x| x.to_string()).unwrap_or_default(), r));
+    let bases = [
+        ("braitenberg".to_string(), base),
+        ("braitenberg_straight".to_string(), straight),
+    ];
+    for (seed, r) in labelled.chain(bases) {
         let av: Vec<String> = r
             .avoid
             .iter()
@@ -563,14 +586,6 @@ fn csv(rows: &[Row], base: &Row, straight: &FollowFigures) -> String {
             opt(r.validation.1)
         );
     }
-    // The straight-searching light-follower: Following Light columns only.
-    let _ = writeln!(
-        s,
-        "braitenberg_straight,,,,,,,,{},{},{},,,,,,",
-        straight.reach_rate,
-        straight.collision_rate_before_reach,
-        straight.ok()
-    );
     s
 }
 

@@ -29,6 +29,9 @@ pub enum Controllers {
     Evolved,
     /// The hand-written Braitenberg baselines instead.
     Braitenberg,
+    /// The same, with the light-follower that searches straight ahead when
+    /// it sees no lamp (the plain one circles).
+    BraitenbergStraight,
 }
 
 /// Where the modules, world and network come from (shared by both commands).
@@ -104,6 +107,8 @@ pub struct Loaded {
     spec: NetworkSpec,
     avoid: Option<Artifact>,
     follow: Option<Artifact>,
+    /// The hand-written light-follower when there are no artifacts.
+    light: Braitenberg,
     cfg: SurvivalConfig,
 }
 
@@ -182,7 +187,7 @@ impl Setup {
         let spec = NetworkSpec::from_toml(&text).with_context(|| format!("in {where_}"))?;
         Network::new(spec.clone()).with_context(|| format!("in {where_}"))?;
         let (avoid, follow) = match (self.controllers, &self.modules) {
-            (Controllers::Braitenberg, _) => (None, None),
+            (Controllers::Braitenberg | Controllers::BraitenbergStraight, _) => (None, None),
             (Controllers::Evolved, Some(dir)) => {
                 let (a, f) = find_modules(dir)?;
                 (Some(a), Some(f))
@@ -197,20 +202,25 @@ impl Setup {
             start: self.start,
             ..SurvivalConfig::default()
         };
+        let light = match self.controllers {
+            Controllers::BraitenbergStraight => Braitenberg::FollowLightStraight,
+            _ => Braitenberg::FollowLight,
+        };
         Ok(Loaded {
             world,
             spec,
             avoid,
             follow,
+            light,
             cfg,
         })
     }
 }
 
 impl Loaded {
-    /// The paper's network in `world` with these modules (both `None`: the
-    /// Braitenberg baselines), capped at `steps`.
-    pub fn with(world: World, modules: Option<(Artifact, Artifact)>, steps: u32) -> Result<Self> {
+    /// The paper's network in `world` with these modules (`None`: the
+    /// Braitenberg baselines, `light` following the light), capped at `steps`.
+    pub fn with(world: World, modules: Option<(Artifact, Artifact)>, light: Braitenberg, steps: u32) -> Result<Self> {
         let spec = NetworkSpec::from_toml(PAPER_NETWORK).context("in the built-in network")?;
         let (avoid, follow) = match modules {
             Some((a, f)) => (Some(a), Some(f)),
@@ -221,6 +231,7 @@ impl Loaded {
             spec,
             avoid,
             follow,
+            light,
             cfg: SurvivalConfig {
                 max_steps: steps,
                 ..SurvivalConfig::default()
@@ -245,7 +256,7 @@ impl Loaded {
             },
             _ => Modules {
                 avoid: Box::new(Braitenberg::AvoidObstacle),
-                follow: Box::new(Braitenberg::FollowLight),
+                follow: Box::new(self.light),
             },
         })
     }

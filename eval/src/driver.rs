@@ -145,10 +145,18 @@ mod tests {
     fn the_light_followers_differ_only_where_no_lamp_is_in_sight_ahead() {
         let dark = [500; 8];
         assert_eq!(drive(Braitenberg::FollowLight, [0; 8], dark), (8, 6), "circles");
-        assert_eq!(drive(Braitenberg::FollowLightStraight, [0; 8], dark), (10, 10), "straight on");
+        assert_eq!(
+            drive(Braitenberg::FollowLightStraight, [0; 8], dark),
+            (10, 10),
+            "straight on"
+        );
         let mut behind = dark;
         behind[6] = 200;
-        assert_eq!(drive(Braitenberg::FollowLightStraight, [0; 8], behind), (6, -6), "turns to it");
+        assert_eq!(
+            drive(Braitenberg::FollowLightStraight, [0; 8], behind),
+            (6, -6),
+            "turns to it"
+        );
         // A lamp ahead on the left, or a wall ahead: the same reflexes.
         let mut left = dark;
         left[0] = 100;
@@ -160,6 +168,9 @@ mod tests {
                 drive(Braitenberg::FollowLightStraight, ir, light)
             );
         }
-        assert!(drive(Braitenberg::FollowLightStraight, [0; 8], left).1 > 8, "towards the light on the left");
+        assert!(
+            drive(Braitenberg::FollowLightStraight, [0; 8], left).1 > 8,
+            "towards the light on the left"
+        );
     }
 }

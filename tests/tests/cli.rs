@@ -574,6 +574,7 @@ fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
         "| Braitenberg |",
         "| Braitenberg, searching straight ahead |",
         "## Survival",
+        "| Braitenberg modules, searching straight ahead |",
     ] {
         assert!(md.contains(needle), "{needle:?} not in {md}");
     }

@@ -521,14 +521,11 @@ fn markdown(args: &Args, rows: &[Row], base: &Row, straight: &Row, secs: f64) ->
         "| run seed | runs >= {PAPER_STEPS} steps | median steps | random: >= {PAPER_STEPS} | random: median |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|");
-    let labelled = rows
-        .iter()
-        .map(|r| (r.seed.map(|x| x.to_string()).unwrap_or_default(), r));
     let bases = [
-        ("Braitenberg modules".to_string(), base),
-        ("Braitenberg modules, searching straight ahead".to_string(), straight),
+        ("Braitenberg modules", base),
+        ("Braitenberg modules, searching straight ahead", straight),
     ];
-    for (label, r) in labelled.chain(bases) {
+    for (label, r) in labelled(rows, bases) {
         let f = &r.survival;
         let _ = writeln!(
             s,
@@ -552,18 +549,19 @@ fn markdown(args: &Args, rows: &[Row], base: &Row, straight: &Row, secs: f64) ->
     s
 }
 
+/// The seeds' rows, each named by its seed, then the baselines' under their names.
+fn labelled<'a>(rows: &'a [Row], bases: [(&str, &'a Row); 2]) -> impl Iterator<Item = (String, &'a Row)> {
+    let seeds = rows
+        .iter()
+        .map(|r| (r.seed.map(|x| x.to_string()).unwrap_or_default(), r));
+    seeds.chain(bases.map(|(name, r)| (name.to_string(), r)))
+}
+
 fn csv(rows: &[Row], base: &Row, straight: &Row) -> String {
     let mut s = String::from(
         "seed,room_collisions,room_speed,corridor_collisions,corridor_speed,maze_collisions,maze_speed,avoid_ok,follow_reach,follow_collisions_on_way,follow_ok,survival_reached_4690,survival_median_steps,random_reached_4690,random_median_steps,avoid_validation,follow_validation\n",
     );
-    let labelled = rows
-        .iter()
-        .map(|r| (r.seed.map(|x| x.to_string()).unwrap_or_default(), r));
-    let bases = [
-        ("braitenberg".to_string(), base),
-        ("braitenberg_straight".to_string(), straight),
-    ];
-    for (seed, r) in labelled.chain(bases) {
+    for (seed, r) in labelled(rows, [("braitenberg", base), ("braitenberg_straight", straight)]) {
         let av: Vec<String> = r
             .avoid
             .iter()

@@ -140,8 +140,8 @@ pub struct ModuleSpec {
     pub brain: Option<toml::Table>,
     /// Its fitness function.
     pub fitness: Fitness,
-    /// An earlier module whose final population this one starts from (the
-    /// best fifth and mutated copies, as between stages) instead of random
+    /// The module just before this one, whose final population this one
+    /// starts from (the best fifth and mutated copies, as between stages) instead of random
     /// genomes: incremental evolution across modules, so Following Light can
     /// begin from robots that already wander without hitting anything. The
     /// two must have the same brain space and inputs.
@@ -310,9 +310,20 @@ impl Experiment {
             }
             if let Some(from) = &ms.start_from {
                 let field = format!("module[{m}].start_from");
+                // The engine carries the population that has just finished,
+                // so only the module just before this one can be named.
                 let Some(k) = spec.modules[..m].iter().position(|e| &e.name == from) else {
                     return Err(bad(field, format!("{from:?} is not an earlier module")));
                 };
+                if k + 1 != m {
+                    return Err(bad(
+                        field,
+                        format!(
+                            "{from:?} is not the module just before this one ({:?}): a module can start only from the population that has just finished",
+                            spec.modules[m - 1].name
+                        ),
+                    ));
+                }
                 let (a, b) = (modules[k].brain.space(), brain.space());
                 if a != b || spec.modules[k].inputs != ms.inputs {
                     return Err(bad(

@@ -552,6 +552,18 @@ fn start_from_must_name_an_earlier_module_with_the_same_brain() {
     );
     let e = err(&other);
     assert!(e.contains("module[1].start_from") && e.contains("do not fit"), "{e}");
+    // A third module may start from the second, not skip it to the first.
+    let third = |from: &str| {
+        let mut spec = chained(r#"start_from = "first""#).spec;
+        let mut m = spec.modules[1].clone();
+        m.name = "third".into();
+        m.start_from = Some(from.into());
+        spec.modules.push(m);
+        toml::to_string(&spec).unwrap()
+    };
+    assert!(Experiment::parse(&third("second"), "chained.toml", None).is_ok());
+    let e = err(&third("first"));
+    assert!(e.contains("module[2].start_from") && e.contains("just before"), "{e}");
 }
 
 #[test]
@@ -579,4 +591,33 @@ fn a_stage_can_score_with_its_own_fitness() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("speed"), "{e}");
+}
+
+#[test]
+fn a_module_started_from_another_gives_the_same_summary_for_1_and_3_evaluators_and_after_restarts() {
+    let exp = || chained(r#"start_from = "first""#);
+    let reference = summary_of(run_local(&mut Engine::new(exp(), "r"), 1, |_, _| {}).unwrap());
+    assert_eq!(
+        reference,
+        summary_of(run_local(&mut Engine::new(exp(), "r"), 3, |_, _| {}).unwrap())
+    );
+    // Every checkpoint, those on either side of the module change included.
+    let mut saved = Vec::new();
+    let _ = run_local(&mut Engine::new(exp(), "r"), 2, |eng, _| {
+        saved.push(serde_json::to_string(eng.checkpoint()).unwrap());
+    });
+    assert!(saved.len() >= 4, "{} checkpoints", saved.len());
+    for (k, text) in saved.iter().enumerate() {
+        let cp: Checkpoint = serde_json::from_str(text).unwrap();
+        if cp.done {
+            continue; // the last: the run is over, nothing to resume
+        }
+        let mut resumed = Engine::restore(exp(), cp).unwrap();
+        let summary = summary_of(run_local(&mut resumed, 1, |_, _| {}).unwrap());
+        assert_eq!(summary, reference, "restart from checkpoint {k}");
+    }
+    assert_ne!(
+        reference,
+        summary_of(run_local(&mut Engine::new(chained(""), "r"), 1, |_, _| {}).unwrap())
+    );
 }

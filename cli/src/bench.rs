@@ -12,10 +12,10 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use cambrain_brain::oracle::initial_activations;
 use cambrain_brain::{grow, BrainConfig, Chromosome, Dims, FastNet, IoLayout, Network, OracleNet, SignalParams};
-use cambrain_coordinator::dispatch::DispatchParams;
-use cambrain_coordinator::engine::Engine;
-use cambrain_coordinator::experiment::Experiment;
 use cambrain_coordinator::service::ServiceOptions;
+use cambrain_core::dispatch::DispatchParams;
+use cambrain_core::engine::Engine;
+use cambrain_core::experiment::Experiment;
 use cambrain_eval::arenas::{default_avoid_task, obstacle_arena};
 use cambrain_eval::{evaluate_with, Options};
 use cambrain_khepera::{Object, ObjectKind, Pose, Robot, World};
@@ -191,6 +191,7 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
             spot_check: 0.0,
             ..DispatchParams::default()
         },
+        limits: Default::default(),
     };
     let marks = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     let m = marks.clone();

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use cambrain_coordinator::experiment::{Arenas, Experiment};
+use cambrain_core::experiment::{Arenas, Experiment};
 use clap::Subcommand;
 
 #[derive(Subcommand, Debug)]

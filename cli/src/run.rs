@@ -3,10 +3,10 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use cambrain_coordinator::dispatch::DispatchParams;
-use cambrain_coordinator::engine::Engine;
-use cambrain_coordinator::experiment::Experiment;
 use cambrain_coordinator::service::{self, ServiceOptions};
+use cambrain_core::dispatch::DispatchParams;
+use cambrain_core::engine::Engine;
+use cambrain_core::experiment::Experiment;
 use cambrain_protocol::report::Progress;
 use cambrain_worker::session::{Role, SessionConfig};
 use cambrain_worker::WorkerOptions;
@@ -342,7 +342,15 @@ fn prepare(args: &RunArgs) -> Result<(Engine, ServiceOptions)> {
         spot_check: args.spot_check,
         ..DispatchParams::default()
     };
-    Ok((engine, ServiceOptions { run, out, dispatch }))
+    Ok((
+        engine,
+        ServiceOptions {
+            run,
+            out,
+            dispatch,
+            limits: Default::default(),
+        },
+    ))
 }
 
 fn progress_line(p: &Progress) -> String {
@@ -455,7 +463,7 @@ async fn coordinate_with(
     engine: Engine,
     opts: ServiceOptions,
     on_progress: impl FnMut(&Progress),
-) -> Result<cambrain_coordinator::engine::Summary> {
+) -> Result<cambrain_core::engine::Summary> {
     let listen: Vec<String> = cfg
         .get_json("listen/endpoints")
         .ok()
@@ -470,13 +478,13 @@ async fn serve_on(
     engine: Engine,
     opts: ServiceOptions,
     on_progress: impl FnMut(&Progress),
-) -> Result<cambrain_coordinator::engine::Summary> {
+) -> Result<cambrain_core::engine::Summary> {
     let summary = service::serve(session.clone(), engine, opts, on_progress).await;
     let _ = session.close().await;
     Ok(summary?)
 }
 
-fn print_summary(out: &Path, summary: &cambrain_coordinator::engine::Summary) -> Result<()> {
+fn print_summary(out: &Path, summary: &cambrain_core::engine::Summary) -> Result<()> {
     // How each champion was chosen, from its artifact.
     for (name, m) in &summary.modules {
         let path = out
@@ -510,7 +518,7 @@ pub fn in_process(
     n: usize,
     null_eval: bool,
     on_progress: impl FnMut(&Progress) + Send,
-) -> Result<cambrain_coordinator::engine::Summary> {
+) -> Result<cambrain_core::engine::Summary> {
     let run_id = opts.run.clone();
     let rt = runtime()?;
     let result = rt.block_on(async move {
@@ -583,7 +591,7 @@ pub fn coordinator_only(
     engine: Engine,
     opts: ServiceOptions,
     on_progress: impl FnMut(&Progress),
-) -> Result<cambrain_coordinator::engine::Summary> {
+) -> Result<cambrain_core::engine::Summary> {
     block_on(coordinate_with(
         SessionConfig::endpoints(Role::Coordinator, &[listen]).build(Role::Coordinator)?,
         engine,

@@ -12,9 +12,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
-use cambrain_coordinator::engine::{Advance, Engine};
-use cambrain_coordinator::experiment::Experiment;
-use cambrain_coordinator::local::run_local;
+use cambrain_core::engine::{Advance, Engine};
+use cambrain_core::experiment::Experiment;
+use cambrain_core::local::run_local;
 use cambrain_eval::artifact::Artifact;
 use cambrain_eval::generate::{generate, survival_with_corner, ArenaKind};
 use cambrain_eval::{run_trials, BrainDriver, Braitenberg, Driver, Fitness, Metrics, ModuleInputs, StartPoses, Task};
@@ -319,7 +319,7 @@ fn evolve(args: &Args, seed: u64, dir: &Path) -> Result<(Artifact, Artifact)> {
         };
         let line = cambrain_protocol::report::Progress {
             elapsed_s: Some(started.elapsed().as_secs_f64()),
-            ..cambrain_coordinator::service::progress_of(&e.checkpoint().run, e.experiment(), r)
+            ..cambrain_core::coordinator::progress_of(&e.checkpoint().run, e.experiment(), r)
         };
         let _ = writeln!(log, "{}", line.to_json());
         if let Advance::Module(_, a) | Advance::Finished(_, a, _) = adv {

@@ -8,25 +8,22 @@
 //! (temporary file, fsync, rename), `progress.jsonl`, `artifacts/*.json`,
 //! `summary.json` at the end.
 
-use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use cambrain_eval::spec::TaskSpec;
-use cambrain_eval::EVALUATOR_VERSION;
+use cambrain_core::coordinator::{Coordinator, Effect, Event, Limits, Options};
+use cambrain_core::dispatch::DispatchParams;
+use cambrain_core::engine::{Checkpoint, Engine, Summary};
+use cambrain_protocol::keys;
 use cambrain_protocol::report::Progress;
-use cambrain_protocol::{decode, encode, hex, keys, round_order, Batch, Genome, Message};
 use thiserror::Error;
 use tokio::time::Instant;
-use tracing::{debug, error, info, warn};
+use tracing::{info, warn};
 use zenoh::bytes::Encoding;
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
 use zenoh::Session;
-
-use crate::dispatch::{CheckFailure, Dispatch, DispatchParams, Outcome};
-use crate::engine::{Advance, Checkpoint, Engine, Job, Summary};
 
 /// What can stop the coordinator.
 #[derive(Debug, Error)]
@@ -57,6 +54,8 @@ pub struct ServiceOptions {
     pub out: PathBuf,
     /// Batching and leases.
     pub dispatch: DispatchParams,
+    /// Bounds on worker tables.
+    pub limits: Limits,
 }
 
 /// The checkpoint file in an output folder.
@@ -152,114 +151,11 @@ pub fn read_checkpoint(out: &Path) -> Result<Checkpoint, ServiceError> {
     }
 }
 
-struct Generation {
-    jobs: BTreeMap<u32, Job>,
-    task_hash: [u8; 32],
-    started: Instant,
-}
-
-struct State {
-    engine: Engine,
-    dispatch: Dispatch,
-    generation: Generation,
-    tasks: BTreeMap<[u8; 32], Vec<u8>>,
-    artifacts: BTreeMap<String, String>,
-    /// Workers holding a liveliness token (at most [`MAX_WORKERS`]).
-    alive: BTreeSet<String>,
-    /// Ready messages of workers whose token has not been seen yet (it may
-    /// travel slower than the message): capacity and arrival, served when
-    /// the token comes, forgotten after [`PENDING_FOR`]; at most
-    /// [`MAX_PENDING`].
-    pending: BTreeMap<String, (usize, Instant)>,
-    latest: Progress,
-    /// Messages refused by the service itself (before dispatch), by reason.
-    rejected: BTreeMap<&'static str, u64>,
-    clock: Instant,
-    /// Seconds the run had taken before this process took it over (from
-    /// the last line of `progress.jsonl`, on resume).
-    elapsed_before: f64,
-}
-
-impl State {
-    fn reject(&mut self, reason: &'static str) {
-        *self.rejected.entry(reason).or_default() += 1;
-    }
-
-    /// Whether `(stage, generation)` on a result is the round being run.
-    fn is_current_round(&self, stage: u32, generation: u32) -> bool {
-        let cp = self.engine.checkpoint();
-        (stage, generation) == (crate::experiment::stage_key(cp.module, cp.stage), self.engine.round())
-    }
-
-    /// Every refusal so far, by reason (the service's and dispatch's).
-    fn rejections(&self) -> BTreeMap<String, u64> {
-        let mut all: BTreeMap<String, u64> = BTreeMap::new();
-        for (k, v) in self.rejected.iter().chain(&self.dispatch.rejected) {
-            *all.entry(k.to_string()).or_default() += v;
-        }
-        all
-    }
-
-    fn now(&self) -> u64 {
-        self.clock.elapsed().as_millis() as u64
-    }
-
-    fn begin_generation(&mut self) {
-        let jobs: BTreeMap<u32, Job> = self.engine.pending().into_iter().map(|j| (j.index as u32, j)).collect();
-        let spec = TaskSpec::of(self.engine.brain(), self.engine.task());
-        let hash = spec.hash();
-        // Keep the task of this round and of the one before (a straggler
-        // may still fetch it); generated arenas make a new task every few
-        // generations, and old ones are of no use.
-        let previous = self.generation.task_hash;
-        self.tasks.retain(|h, _| *h == previous || *h == hash);
-        self.tasks.entry(hash).or_insert_with(|| spec.to_bytes());
-        let cp = self.engine.checkpoint();
-        let key = crate::experiment::stage_key(cp.module, cp.stage);
-        let indices: Vec<u32> = jobs.keys().copied().collect();
-        self.dispatch.start_with(key, self.engine.round(), &indices);
-        self.generation = Generation {
-            jobs,
-            task_hash: hash,
-            started: Instant::now(),
-        };
-    }
-
-    fn batch_message(&self, run: &str, batch: u64, genomes: &[u32]) -> Vec<u8> {
-        let cp = self.engine.checkpoint();
-        let genomes = genomes
-            .iter()
-            .map(|i| {
-                let j = &self.generation.jobs[i];
-                Genome {
-                    index: *i,
-                    seed: j.seed,
-                    segments: j.chromosome.segments().to_vec(),
-                }
-            })
-            .collect();
-        encode(&Message::Batch(Batch {
-            run: run.to_string(),
-            batch,
-            stage: crate::experiment::stage_key(cp.module, cp.stage),
-            generation: self.engine.round(),
-            evaluator: EVALUATOR_VERSION.into(),
-            task: self.generation.task_hash,
-            genomes,
-        }))
-    }
-}
-
-/// The most workers the coordinator serves at once; more liveliness tokens
-/// are ignored (and counted), so a flood of tokens cannot grow its tables.
-pub const MAX_WORKERS: usize = 4096;
-/// The most ready messages held for workers whose token has not arrived.
-pub const MAX_PENDING: usize = 256;
-/// How long such a message is held (workers say ready every 0.5 s).
-pub const PENDING_FOR: Duration = Duration::from_secs(5);
-
 /// Runs `engine` to the end over `session`, calling `on_progress` after every
 /// generation; returns the summary.
+///
+/// Every decision is the core's ([`Coordinator`]); this loop turns samples
+/// into its events and carries out the effects it returns.
 pub async fn serve(
     session: Session,
     engine: Engine,
@@ -267,12 +163,26 @@ pub async fn serve(
     mut on_progress: impl FnMut(&Progress),
 ) -> Result<Summary, ServiceError> {
     let run = opts.run.clone();
-    if let Some(summary) = engine.summary() {
-        // Resumed from the checkpoint of a finished run: nothing to evolve;
-        // write the summary again (it may be the file that was lost).
-        info!(run = %run, "the run is already finished");
-        let json = serde_json::to_vec_pretty(&summary).expect("summaries serialise");
-        write_atomic(&opts.out.join("summary.json"), &json)?;
+    let clock = Instant::now();
+    let now = || clock.elapsed().as_millis() as u64;
+    let mut core = Coordinator::new(
+        engine,
+        Options {
+            run: run.clone(),
+            dispatch: DispatchParams {
+                check_key: check_key(opts.dispatch.check_key),
+                ..opts.dispatch
+            },
+            first_batch: first_batch_id(),
+            elapsed_before: elapsed_so_far(&opts.out),
+            limits: opts.limits,
+        },
+    );
+    for (module, json) in load_artifacts(&opts.out) {
+        core.add_artifact(&module, json);
+    }
+    let first = core.start(now());
+    if let Some(summary) = carry_out(&session, &opts, first, &mut on_progress, None).await? {
         return Ok(summary);
     }
     let live = session
@@ -309,178 +219,45 @@ pub async fn serve(
         .declare_token(keys::coordinator(&run))
         .await
         .map_err(z)?;
-    let mut st = State {
-        engine,
-        dispatch: Dispatch::starting_at(
-            DispatchParams {
-                check_key: check_key(opts.dispatch.check_key),
-                ..opts.dispatch
-            },
-            first_batch_id(),
-        ),
-        generation: Generation {
-            jobs: BTreeMap::new(),
-            task_hash: [0; 32],
-            started: Instant::now(),
-        },
-        tasks: BTreeMap::new(),
-        artifacts: BTreeMap::new(),
-        alive: BTreeSet::new(),
-        pending: BTreeMap::new(),
-        latest: Progress {
-            run: run.clone(),
-            ..Progress::default()
-        },
-        rejected: BTreeMap::new(),
-        clock: Instant::now(),
-        elapsed_before: elapsed_so_far(&opts.out),
-    };
-    load_artifacts(&opts.out, &mut st.artifacts);
-    st.begin_generation();
     let mut tick = tokio::time::interval(Duration::from_millis(100));
     let mut seen = look_at_tokens(session.clone());
+    // Spot-check truths, evaluated on blocking threads off this loop.
+    let (truth_tx, mut truths) = tokio::sync::mpsc::unbounded_channel::<Event>();
     info!(run = %run, out = %opts.out.display(), "coordinator started");
     loop {
-        tokio::select! {
-            Some(ids) = seen.recv() => {
-                // A worker that says it is ready and whose token is there,
-                // though the subscriber never reported it: served.
-                for id in ids {
-                    if st.alive.contains(&id) || st.alive.len() >= MAX_WORKERS {
-                        continue;
-                    }
-                    if let Some((capacity, _)) = st.pending.remove(&id) {
-                        info!(worker = %id, "a worker's token found by query, not by the subscriber; serving it");
-                        st.dispatch.worker_ready(&id, capacity);
-                        st.alive.insert(id);
-                    }
-                }
-            }
+        let event = tokio::select! {
+            Some(ids) = seen.recv() => Event::TokensFound(ids),
+            Some(e) = truths.recv() => e,
             s = live.recv_async() => {
                 let Ok(s) = s else { break };
-                let id = s.key_expr().as_str().rsplit('/').next().unwrap_or_default().to_string();
-                match s.kind() {
-                    SampleKind::Put if st.alive.len() >= MAX_WORKERS && !st.alive.contains(&id) => {
-                        warn!(worker = %id, max = MAX_WORKERS, reason = "too_many_workers", "a worker token beyond the worker table's bound; ignored");
-                        st.reject("too_many_workers");
-                    }
-                    SampleKind::Put => {
-                        debug!(worker = %id, "worker token");
-                        if let Some((capacity, _)) = st.pending.remove(&id) {
-                            st.dispatch.worker_ready(&id, capacity);
-                        }
-                        st.alive.insert(id);
-                    }
-                    SampleKind::Delete => {
-                        info!(worker = %id, "worker gone: its batches go back to the queue");
-                        st.alive.remove(&id);
-                        st.pending.remove(&id);
-                        st.dispatch.worker_left(&id);
-                    }
-                }
+                Event::Token { worker: last_segment(s.key_expr()), present: s.kind() == SampleKind::Put }
             }
             s = ready.recv_async() => {
                 let Ok(s) = s else { break };
-                let sender = s.key_expr().as_str().rsplit('/').next().unwrap_or_default().to_string();
-                match decode(&s.payload().to_bytes()) {
-                    Ok(Message::Ready(r)) if r.evaluator == EVALUATOR_VERSION => {
-                        if keys::check_id("worker", &r.worker).is_err() {
-                            warn!(worker = ?r.worker, reason = "bad_worker_id", "a ready message with an unusable worker id; dropped");
-                            st.reject("bad_worker_id");
-                        } else if r.worker != sender {
-                            warn!(key = %s.key_expr(), claimed = %r.worker, reason = "impersonation",
-                                "a ready message whose payload names another worker than its key; dropped");
-                            st.reject("impersonation");
-                        } else if st.alive.contains(&r.worker) {
-                            st.dispatch.worker_ready(&r.worker, r.capacity as usize);
-                        } else if st.pending.len() < MAX_PENDING || st.pending.contains_key(&r.worker) {
-                            // Served once its liveliness token arrives.
-                            if !st.pending.contains_key(&r.worker) {
-                                debug!(worker = %r.worker, "ready before its token: held");
-                            }
-                            st.pending.insert(r.worker, (r.capacity as usize, Instant::now()));
-                        } else {
-                            debug!(worker = %r.worker, reason = "no_token", "a ready message from a worker without a liveliness token; dropped");
-                            st.reject("no_token");
-                        }
-                    }
-                    Ok(Message::Ready(r)) => {
-                        error!(worker = %r.worker, theirs = %r.evaluator, ours = EVALUATOR_VERSION,
-                            "refusing a worker with another evaluator version: run the same cambrain version everywhere");
-                        st.reject("wrong_evaluator");
-                    }
-                    Ok(_) => { warn!(key = %s.key_expr(), reason = "wrong_kind", "not a ready message on a ready key; dropped"); st.reject("wrong_kind"); }
-                    Err(e) => { warn!(key = %s.key_expr(), error = %e, reason = "malformed", "malformed ready message; dropped"); st.reject("malformed"); }
-                }
+                Event::Ready { sender: last_segment(s.key_expr()), payload: s.payload().to_bytes().into_owned() }
             }
             s = fitness.recv_async() => {
                 let Ok(s) = s else { break };
-                // Who sent it is what its key says (`.../fitness/<worker>`),
-                // and the payload must say the same.
-                let sender = s.key_expr().as_str().rsplit('/').next().unwrap_or_default().to_string();
-                match decode(&s.payload().to_bytes()) {
-                    Ok(Message::Results(r)) if r.run == run && r.worker != sender => {
-                        warn!(key = %s.key_expr(), claimed = %r.worker, reason = "impersonation",
-                            "a result whose payload names another worker than its key; dropped");
-                        st.reject("impersonation");
-                    }
-                    Ok(Message::Results(r)) if r.run == run && !st.is_current_round(r.stage, r.generation) => {
-                        // An earlier round's late copy is normal; a round
-                        // not yet started is made up.
-                        let cp = st.engine.checkpoint();
-                        let now = round_order(crate::experiment::stage_key(cp.module, cp.stage), st.engine.round());
-                        if round_order(r.stage, r.generation) < now {
-                            debug!(worker = %r.worker, batch = r.batch, "a result of an earlier round; dropped");
-                        } else {
-                            warn!(worker = %r.worker, batch = r.batch, stage = r.stage, generation = r.generation,
-                                reason = "future_round", "a result for a round not yet sent; dropped");
-                            st.reject("future_round");
-                        }
-                    }
-                    Ok(Message::Results(r)) if r.run == run => {
-                        match st.dispatch.complete(&r.worker, r.batch, &r.fitness) {
-                            Outcome::Accepted => {
-                                let cp = st.engine.checkpoint();
-                                let (m, stage, g) = (cp.module, cp.stage, st.engine.round());
-                                for &(i, f) in &r.fitness {
-                                    st.engine.record(m, stage, g, i as usize, f);
-                                }
-                            }
-                            Outcome::Stale | Outcome::Duplicate => {
-                                debug!(worker = %r.worker, batch = r.batch, "late copy of a finished batch; dropped");
-                            }
-                            Outcome::CheckPassed => debug!(worker = %r.worker, batch = r.batch, "spot check agreed"),
-                            Outcome::CheckFailed(f) => settle_check(&mut st, f),
-                            Outcome::Excluded => debug!(worker = %r.worker, "result from an excluded worker; dropped"),
-                            Outcome::NotSent => warn!(worker = %r.worker, batch = r.batch, reason = "not sent to it",
-                                "a result for a batch this worker was never sent; dropped"),
-                            other => warn!(worker = %r.worker, batch = r.batch, outcome = ?other, "result dropped"),
-                        }
-                    }
-                    Ok(Message::Results(r)) => {
-                        warn!(key = %s.key_expr(), theirs = %r.run, reason = "other_run", "a result of another run on this run's key; dropped");
-                        st.reject("other_run");
-                    }
-                    Ok(_) => { warn!(key = %s.key_expr(), reason = "wrong_kind", "not a result on a fitness key; dropped"); st.reject("wrong_kind"); }
-                    Err(e) => { warn!(key = %s.key_expr(), error = %e, reason = "malformed", "malformed result; dropped"); st.reject("malformed"); }
-                }
+                Event::Results { sender: last_segment(s.key_expr()), payload: s.payload().to_bytes().into_owned() }
             }
             q = task_q.recv_async() => {
                 let Ok(q) = q else { break };
-                let want = q.key_expr().as_str().rsplit('/').next().unwrap_or_default().to_string();
+                let want = last_segment(q.key_expr());
                 // Tasks go to workers that name one; a wildcard query (an
                 // observer's `cambrain/**`) gets no tasks and no error.
-                match st.tasks.iter().find(|(h, _)| hex(h) == want) {
-                    Some((_, bytes)) => { let _ = q.reply(q.key_expr().clone(), bytes.clone()).encoding(Encoding::APPLICATION_JSON).await; }
+                match core.task(&want) {
+                    Some(bytes) => { let _ = q.reply(q.key_expr().clone(), bytes.to_vec()).encoding(Encoding::APPLICATION_JSON).await; }
                     None if q.key_expr().as_str().contains('*') => {}
                     None => { let _ = q.reply_err(format!("no task {want}")).await; }
                 }
+                continue;
             }
             q = status_q.recv_async() => {
                 let Ok(q) = q else { break };
                 // On its own key, whatever the query's (`cambrain/*/status`,
                 // `cambrain/**`), so the asker learns the run.
-                let _ = q.reply(keys::status(&run), st.latest.to_json()).encoding(Encoding::APPLICATION_JSON).await;
+                let _ = q.reply(keys::status(&run), core.status().to_json()).encoding(Encoding::APPLICATION_JSON).await;
+                continue;
             }
             q = artifact_q.recv_async() => {
                 let Ok(q) = q else { break };
@@ -488,7 +265,7 @@ pub async fn serve(
                 // own key; an error only when a module named outright is not
                 // finished.
                 let mut any = false;
-                for (module, json) in &st.artifacts {
+                for (module, json) in core.artifacts() {
                     let key = keys::artifact(&run, module);
                     let covered = zenoh::key_expr::KeyExpr::new(key.as_str()).is_ok_and(|k| q.key_expr().intersects(&k));
                     if covered {
@@ -501,39 +278,103 @@ pub async fn serve(
                     let module = asked.rsplit('/').next().unwrap_or_default();
                     let _ = q.reply_err(format!("no finished module {module:?} in run {run}")).await;
                 }
+                continue;
             }
-            _ = tick.tick() => {
-                st.pending.retain(|_, (_, at)| at.elapsed() < PENDING_FOR);
-                let now = st.now();
-                for b in st.dispatch.tick(now) {
-                    warn!(batch = b, "lease expired: sending the batch again");
-                }
-            }
-        }
-        if st.engine.generation_complete() && st.dispatch.settled() {
-            if let Some(summary) = finish_generation(&session, &mut st, &opts, &mut on_progress).await? {
-                return Ok(summary);
-            }
-        }
-        let now = st.now();
-        for a in st.dispatch.assign(now) {
-            let bytes = st.batch_message(&run, a.batch, &a.genomes);
-            // Drop, not Block: anyone who may subscribe to a worker's batch
-            // key and then stops reading would otherwise hold this loop
-            // (and every worker) for zenoh's `wait_before_close`, 5 s, each
-            // time it connects. With Drop only the congested link loses its
-            // copy; a worker's own link congested means the worker is not
-            // reading, and its lease sends the batch elsewhere.
-            if let Err(e) = session
-                .put(keys::batch(&run, &a.worker), bytes)
-                .congestion_control(CongestionControl::Drop)
-                .await
-            {
-                warn!(worker = %a.worker, error = %e, "could not send a batch; its lease will bring it back");
-            }
+            _ = tick.tick() => Event::Tick,
+        };
+        let effects = core.handle(event, now());
+        if let Some(summary) = carry_out(&session, &opts, effects, &mut on_progress, Some(&truth_tx)).await? {
+            return Ok(summary);
         }
     }
     Err(ServiceError::Zenoh("the session closed before the run finished".into()))
+}
+
+/// Carries out the core's effects, in order; the summary once the run is
+/// over. A file that cannot be written stops the run (the checkpoint before
+/// it is intact).
+async fn carry_out(
+    session: &Session,
+    opts: &ServiceOptions,
+    effects: Vec<Effect>,
+    on_progress: &mut impl FnMut(&Progress),
+    truths: Option<&tokio::sync::mpsc::UnboundedSender<Event>>,
+) -> Result<Option<Summary>, ServiceError> {
+    for effect in effects {
+        match effect {
+            Effect::SendBatch { worker, bytes } => {
+                // Drop, not Block: anyone who may subscribe to a worker's
+                // batch key and then stops reading would otherwise hold this
+                // loop (and every worker) for zenoh's `wait_before_close`,
+                // 5 s, each time it connects. With Drop only the congested
+                // link loses its copy; a worker's own link congested means
+                // the worker is not reading, and its lease sends the batch
+                // elsewhere.
+                if let Err(e) = session
+                    .put(keys::batch(&opts.run, &worker), bytes)
+                    .congestion_control(CongestionControl::Drop)
+                    .await
+                {
+                    warn!(worker = %worker, error = %e, "could not send a batch; its lease will bring it back");
+                }
+            }
+            Effect::Evaluate(d) => {
+                let Some(tx) = truths.cloned() else { continue };
+                tokio::task::spawn_blocking(move || {
+                    let truth = cambrain_eval::evaluate(&d.brain, &d.chromosome, &d.task, d.seed)
+                        .map(|e| e.fitness)
+                        .map_err(|e| e.to_string());
+                    let _ = tx.send(Event::CheckTruth { check: d.check, truth });
+                });
+            }
+            Effect::SaveArtifact(a) => {
+                let path = a.save(&opts.out.join("artifacts")).map_err(|e| ServiceError::File {
+                    file: opts.out.display().to_string(),
+                    why: e.to_string(),
+                })?;
+                info!(module = %a.module, path = %path.display(), "module finished");
+                let _ = session
+                    .put(keys::artifact(&opts.run, &a.module), a.to_json())
+                    .encoding(Encoding::APPLICATION_JSON)
+                    .await;
+            }
+            Effect::PublishArtifact { module, json } => {
+                let _ = session
+                    .put(keys::artifact(&opts.run, &module), json)
+                    .encoding(Encoding::APPLICATION_JSON)
+                    .await;
+            }
+            Effect::WriteCheckpoint(cp) => write_checkpoint(&opts.out, &cp)?,
+            Effect::Progress(p) => {
+                let line = p.to_json();
+                let _ = session
+                    .put(keys::progress(&opts.run), line.clone())
+                    .encoding(Encoding::APPLICATION_JSON)
+                    .congestion_control(CongestionControl::Drop)
+                    .await;
+                let log = opts.out.join("progress.jsonl");
+                let appended = std::fs::OpenOptions::new()
+                    .create(true)
+                    .append(true)
+                    .open(&log)
+                    .and_then(|mut f| writeln!(f, "{line}"));
+                if let Err(e) = appended {
+                    warn!(file = %log.display(), error = %e, "could not append progress");
+                }
+                on_progress(&p);
+            }
+            Effect::Finished(s) => {
+                let json = serde_json::to_vec_pretty(&*s).expect("summaries serialise");
+                write_atomic(&opts.out.join("summary.json"), &json)?;
+                return Ok(Some(*s));
+            }
+        }
+    }
+    Ok(None)
+}
+
+fn last_segment(key: &zenoh::key_expr::KeyExpr<'_>) -> String {
+    key.as_str().rsplit('/').next().unwrap_or_default().to_string()
 }
 
 /// Every worker token there is, asked for once a second; the ids go to the
@@ -566,7 +407,7 @@ fn look_at_tokens(session: Session) -> tokio::sync::mpsc::Receiver<Vec<String>> 
             let mut ids = Vec::new();
             while let Ok(reply) = replies.recv_async().await {
                 if let Ok(sample) = reply.result() {
-                    if ids.len() < MAX_WORKERS {
+                    if ids.len() < Limits::default().max_workers {
                         ids.push(
                             sample
                                 .key_expr()
@@ -585,35 +426,6 @@ fn look_at_tokens(session: Session) -> tokio::sync::mpsc::Receiver<Vec<String>> 
         }
     });
     rx
-}
-
-/// Two workers disagree on a genome: the coordinator evaluates it itself
-/// (the same evaluator, so the truth to the bit), and whoever reported
-/// something else is excluded; what they reported this generation is redone.
-fn settle_check(st: &mut State, f: CheckFailure) {
-    let Some(job) = st.generation.jobs.get(&f.genome) else {
-        return;
-    };
-    let brain = st.engine.brain();
-    let truth = match cambrain_eval::evaluate(brain, &job.chromosome, st.engine.task(), job.seed) {
-        Ok(e) => e.fitness,
-        Err(e) => {
-            error!(genome = f.genome, error = %e, "cannot settle a spot check: the coordinator's own evaluation failed");
-            return;
-        }
-    };
-    error!(genome = f.genome, first_worker = %f.first.0, first_value = f.first.1, second_worker = %f.second.0,
-        second_value = f.second.1, coordinator_value = truth, "spot check failed: two workers disagree");
-    let res = st.dispatch.resolve(f.check, truth);
-    let cp = st.engine.checkpoint();
-    let (m, stage, g) = (cp.module, cp.stage, st.engine.round());
-    for &i in &res.redo {
-        st.engine.forget(m, stage, g, i as usize);
-    }
-    for w in &res.excluded {
-        error!(worker = %w, genomes_redone = res.redo.len(),
-            "worker excluded from the run: it reported fitness that the coordinator's own evaluation contradicts");
-    }
 }
 
 /// The spot-check key: `given` unless it is all zeros, else 32 bytes from
@@ -659,146 +471,21 @@ fn elapsed_so_far(out: &Path) -> f64 {
         .unwrap_or(0.0)
 }
 
-fn load_artifacts(out: &Path, into: &mut BTreeMap<String, String>) {
+/// The finished modules in `<out>/artifacts`: name and JSON.
+fn load_artifacts(out: &Path) -> Vec<(String, String)> {
     let Ok(dir) = std::fs::read_dir(out.join("artifacts")) else {
-        return;
+        return Vec::new();
     };
-    for e in dir.flatten() {
-        if let Ok(a) = cambrain_eval::artifact::Artifact::load(&e.path()) {
-            into.insert(a.module.clone(), a.to_json());
-        }
-    }
-}
-
-async fn finish_generation(
-    session: &Session,
-    st: &mut State,
-    opts: &ServiceOptions,
-    on_progress: &mut impl FnMut(&Progress),
-) -> Result<Option<Summary>, ServiceError> {
-    let secs = st.generation.started.elapsed().as_secs_f64().max(1e-6);
-    let n = st.generation.jobs.len() as f64;
-    let t0 = Instant::now();
-    let adv = st.engine.advance();
-    let bred = t0.elapsed();
-    let (report, artifact, summary) = match adv {
-        Advance::Generation(r) => (r, None, None),
-        Advance::Module(r, a) => (r, Some(a), None),
-        Advance::Finished(r, a, s) => (r, Some(a), Some(s)),
-    };
-    if let Some(a) = &artifact {
-        let path = a.save(&opts.out.join("artifacts")).map_err(|e| ServiceError::File {
-            file: opts.out.display().to_string(),
-            why: e.to_string(),
-        })?;
-        info!(module = %a.module, path = %path.display(), "module finished");
-        let json = a.to_json();
-        let _ = session
-            .put(keys::artifact(&opts.run, &a.module), json.clone())
-            .encoding(Encoding::APPLICATION_JSON)
-            .await;
-        st.artifacts.insert(a.module.clone(), json);
-    }
-    write_checkpoint(&opts.out, st.engine.checkpoint())?;
-    debug!(
-        breed_ms = bred.as_secs_f64() * 1e3,
-        checkpoint_ms = (t0.elapsed() - bred).as_secs_f64() * 1e3,
-        generation_ms = secs * 1e3,
-        "generation closed"
-    );
-    st.latest = Progress {
-        evaluations_per_s: n / secs,
-        workers: st.alive.iter().filter(|w| !st.dispatch.excluded().contains(*w)).count() as u32,
-        spot_check_failures: st.dispatch.checks_failed as u32,
-        rejected_messages: st.rejections().values().sum(),
-        rejected_by_reason: st.rejections(),
-        elapsed_s: Some(st.elapsed_before + st.clock.elapsed().as_secs_f64()),
-        ..progress_of(&opts.run, st.engine.experiment(), &report)
-    };
-    let line = st.latest.to_json();
-    let _ = session
-        .put(keys::progress(&opts.run), line.clone())
-        .encoding(Encoding::APPLICATION_JSON)
-        .congestion_control(CongestionControl::Drop)
-        .await;
-    let log = opts.out.join("progress.jsonl");
-    let appended = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&log)
-        .and_then(|mut f| writeln!(f, "{line}"));
-    if let Err(e) = appended {
-        warn!(file = %log.display(), error = %e, "could not append progress");
-    }
-    on_progress(&st.latest);
-    if let Some(s) = summary {
-        // A router storage (deploy/router) that restarted mid-run holds only
-        // the modules published since: publish the earlier ones once more,
-        // so that it has every module when this process is gone.
-        let last = artifact.as_ref().map(|a| a.module.as_str());
-        for (module, json) in st.artifacts.iter().filter(|(m, _)| Some(m.as_str()) != last) {
-            let _ = session
-                .put(keys::artifact(&opts.run, module), json.clone())
-                .encoding(Encoding::APPLICATION_JSON)
-                .await;
-        }
-        let json = serde_json::to_vec_pretty(&s).expect("summaries serialise");
-        write_atomic(&opts.out.join("summary.json"), &json)?;
-        return Ok(Some(s));
-    }
-    st.begin_generation();
-    Ok(None)
-}
-
-/// The progress line of a generation's report: what the report and the
-/// experiment say (the rates, worker counts and time are left at zero).
-pub fn progress_of(
-    run: &str,
-    exp: &crate::experiment::Experiment,
-    report: &crate::engine::GenerationReport,
-) -> Progress {
-    Progress {
-        run: run.to_string(),
-        module: report.module.clone(),
-        stage: report.stage as u32,
-        stage_name: report.stage_name.clone(),
-        generation: report.generation,
-        best: report.best,
-        mean: report.mean,
-        worst: report.worst,
-        std: report.std,
-        target: report.target,
-        evaluations: report.evaluations,
-        schedule_position: schedule_position(exp, report),
-        schedule_length: exp
-            .modules
-            .iter()
-            .flat_map(|m| &m.stages)
-            .map(|s| s.max_generations)
-            .sum(),
-        validation: report.validation,
-        ..Progress::default()
-    }
-}
-
-/// Generation caps of the stages before `r`'s, plus `r`'s generation + 1.
-fn schedule_position(exp: &crate::experiment::Experiment, r: &crate::engine::GenerationReport) -> u32 {
-    let mut pos = 0;
-    for m in &exp.modules {
-        for (k, s) in m.stages.iter().enumerate() {
-            if m.name == r.module && k == r.stage {
-                return pos + r.generation + 1;
-            }
-            pos += s.max_generations;
-        }
-    }
-    pos
+    dir.flatten()
+        .filter_map(|e| cambrain_eval::artifact::Artifact::load(&e.path()).ok())
+        .map(|a| (a.module.clone(), a.to_json()))
+        .collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::Experiment;
+    use cambrain_core::experiment::Experiment;
 
     fn scratch(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("cambrain-service-{}-{name}", std::process::id()));

@@ -51,15 +51,63 @@ pub fn hex_bytes(bytes: &[u8]) -> String {
     s
 }
 
-/// Set in [`Batch::generation`] for a validation round: the best candidates
+/// Set in [`Round::generation`] for a validation round: the best candidates
 /// of generation `g` re-evaluated on validation arenas are round
 /// `g | VALIDATION_ROUND`; it comes after generation `g` and before `g + 1`.
 pub const VALIDATION_ROUND: u32 = 1 << 31;
 
-/// The order of rounds within a run: later rounds give larger values.
-pub fn round_order(stage: u32, generation: u32) -> u64 {
-    let g = (generation & !VALIDATION_ROUND) as u64;
-    (stage as u64) << 33 | g << 1 | (generation >> 31) as u64
+/// One round of a run: a generation (or a validation round) of one stage of
+/// one module. The one generation id on the wire, in the coordinator and in
+/// its random streams. Rounds order as the run makes them: by module, then
+/// stage, then generation, a validation round right after its generation.
+///
+/// On the wire it is the two `u32`s `stage`, `generation` (postcard writes a
+/// struct as its fields), as before it had a type.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Round {
+    /// `module << 16 | stage`.
+    pub stage: u32,
+    /// The generation within the stage, `| VALIDATION_ROUND` in a validation
+    /// round.
+    pub generation: u32,
+}
+
+impl Round {
+    /// Generation `generation` of stage `stage` of module `module`.
+    pub fn of(module: usize, stage: usize, generation: u32) -> Self {
+        Self {
+            stage: (module as u32) << 16 | stage as u32,
+            generation,
+        }
+    }
+
+    /// The module index.
+    pub fn module(self) -> usize {
+        (self.stage >> 16) as usize
+    }
+
+    /// Whether this is a validation round.
+    pub fn is_validation(self) -> bool {
+        self.generation & VALIDATION_ROUND != 0
+    }
+
+    /// The round's place in the run: later rounds give larger values.
+    pub fn order(self) -> u64 {
+        let g = (self.generation & !VALIDATION_ROUND) as u64;
+        (self.stage as u64) << 33 | g << 1 | (self.generation >> 31) as u64
+    }
+}
+
+impl PartialOrd for Round {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Round {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.order().cmp(&other.order())
+    }
 }
 
 /// Worker -> coordinator: "my batch subscriber is declared; send me work".
@@ -91,10 +139,8 @@ pub struct Batch {
     pub run: String,
     /// The batch id, unique within the run.
     pub batch: u64,
-    /// Stage and generation the genomes belong to.
-    pub stage: u32,
-    /// Generation within the stage.
-    pub generation: u32,
+    /// The round the genomes belong to.
+    pub round: Round,
     /// The evaluator version the run uses.
     pub evaluator: String,
     /// Content hash of the task (fetched once and cached by the worker).
@@ -110,10 +156,8 @@ pub struct Results {
     pub run: String,
     /// The batch answered.
     pub batch: u64,
-    /// Stage of the batch.
-    pub stage: u32,
-    /// Generation of the batch.
-    pub generation: u32,
+    /// The round of the batch.
+    pub round: Round,
     /// The worker that evaluated it.
     pub worker: String,
     /// `(genome index, fitness)`, in batch order.
@@ -198,9 +242,22 @@ mod tests {
             (0, 2),
             (1, 0),
         ];
-        for w in order.windows(2) {
-            assert!(round_order(w[0].0, w[0].1) < round_order(w[1].0, w[1].1), "{w:?}");
+        let rounds: Vec<Round> = order
+            .iter()
+            .map(|&(stage, generation)| Round { stage, generation })
+            .collect();
+        for w in rounds.windows(2) {
+            assert!(w[0] < w[1], "{w:?}");
         }
+        assert_eq!(
+            Round::of(1, 2, 3),
+            Round {
+                stage: 1 << 16 | 2,
+                generation: 3
+            }
+        );
+        assert_eq!(Round::of(1, 2, 3).module(), 1);
+        assert!(Round::of(0, 0, VALIDATION_ROUND).is_validation());
     }
 
     #[test]

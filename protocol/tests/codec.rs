@@ -1,6 +1,6 @@
 //! Contract: every message survives a round trip; no bytes make decode panic.
 
-use cambrain_protocol::{decode, encode, Batch, DecodeError, Genome, Message, Ready, Results};
+use cambrain_protocol::{decode, encode, Batch, DecodeError, Genome, Message, Ready, Results, Round};
 use proptest::prelude::*;
 
 fn genome() -> impl Strategy<Value = Genome> {
@@ -32,8 +32,7 @@ fn message() -> impl Strategy<Value = Message> {
             .prop_map(|(run, batch, stage, generation, task, genomes)| Message::Batch(Batch {
                 run,
                 batch,
-                stage,
-                generation,
+                round: Round { stage, generation },
                 evaluator: "cambrain-eval/1".into(),
                 task,
                 genomes
@@ -47,8 +46,7 @@ fn message() -> impl Strategy<Value = Message> {
             .prop_map(|(run, batch, generation, fitness)| Message::Results(Results {
                 run,
                 batch,
-                stage: 1,
-                generation,
+                round: Round { stage: 1, generation },
                 worker: "w".into(),
                 fitness
             })),

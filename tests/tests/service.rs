@@ -310,8 +310,7 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_summary() {
             let r = cambrain_protocol::Results {
                 run: b.run.clone(),
                 batch: b.batch,
-                stage: b.stage,
-                generation: b.generation,
+                round: b.round,
                 worker: to.clone(),
                 fitness: b.genomes.iter().map(|g| (g.index, 1.0)).collect(),
             };
@@ -415,8 +414,7 @@ fn forged_result(run: &str, batch: u64, stage: u32, worker: &str) -> Vec<u8> {
     cambrain_protocol::encode(&cambrain_protocol::Message::Results(cambrain_protocol::Results {
         run: run.into(),
         batch,
-        stage,
-        generation: 0,
+        round: cambrain_protocol::Round { stage, generation: 0 },
         worker: worker.into(),
         fitness: vec![(0, 1.0)],
     }))
@@ -470,8 +468,7 @@ async fn answer_every_batch(ep: String) {
             encode(&Message::Results(Results {
                 run: b.run.clone(),
                 batch: b.batch,
-                stage: b.stage,
-                generation: b.generation,
+                round: b.round,
                 worker: worker.to_string(),
                 fitness: b.genomes.iter().map(|g| (g.index, value)).collect(),
             }))
@@ -544,8 +541,10 @@ async fn bad_messages_are_counted_and_change_nothing() {
         encode(&Message::Batch(cambrain_protocol::Batch {
             run: "e2e-11".into(),
             batch: 1 << 50 | k,
-            stage: u32::MAX,
-            generation: u32::MAX,
+            round: cambrain_protocol::Round {
+                stage: u32::MAX,
+                generation: u32::MAX,
+            },
             evaluator: cambrain_eval::EVALUATOR_VERSION.into(),
             task: [7; 32],
             genomes: (0..genomes as u32)

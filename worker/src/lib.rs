@@ -221,7 +221,7 @@ pub async fn run(
                 // on), so it is dropped instead of evaluated. A batch counts
                 // as newest only once its task came from the coordinator, so
                 // a forged batch naming a later round cannot flush the queue.
-                let key = cambrain_protocol::round_order(batch.stage, batch.generation);
+                let key = batch.round.order();
                 let (session, cache, stats, id) = (session.clone(), cache.clone(), stats.clone(), opts.id.clone());
                 let (lie_by, null_eval, pool, latest) = (opts.lie_by, opts.null_eval, pool.clone(), latest.clone());
                 let limits = opts.limits;
@@ -339,8 +339,7 @@ async fn answer(
     let results = Results {
         run: batch.run.clone(),
         batch: batch.batch,
-        stage: batch.stage,
-        generation: batch.generation,
+        round: batch.round,
         worker: id.to_string(),
         fitness,
     };

@@ -2,12 +2,12 @@
 //! Avoiding Obstacle task and prints best and mean fitness per generation,
 //! then the champion's collision rate and speed in a KSim world.
 //!
-//! `cargo run --release -p cambrain-coordinator --example probe -- [POP] [GENS] [SEED] [WORLD]`
+//! `cargo run --release -p cambrain-core --example probe -- [POP] [GENS] [SEED] [WORLD]`
 
 use std::sync::Arc;
 
 use cambrain_brain::BrainConfig;
-use cambrain_coordinator::ga::{self, GaParams};
+use cambrain_core::ga::{self, GaParams};
 use cambrain_eval::arenas::default_avoid_task;
 use cambrain_eval::{evaluate, evaluate_traced, StartPoses, Task};
 use cambrain_khepera::worldfile;

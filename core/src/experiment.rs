@@ -346,7 +346,7 @@ impl Experiment {
 
 /// The key of `(module, stage)` in random streams and on the wire.
 pub fn stage_key(module: usize, stage: usize) -> u32 {
-    (module as u32) << 16 | stage as u32
+    cambrain_protocol::Round::of(module, stage, 0).stage
 }
 
 /// The arenas of a generated family for `epoch` (training), or the fixed

@@ -2,9 +2,9 @@
 //! whatever the number of evaluators, the order results arrive in, or a
 //! restart from a checkpoint.
 
-use cambrain_coordinator::engine::{Advance, Checkpoint, Engine, Summary, VALIDATION_ROUND};
-use cambrain_coordinator::experiment::Experiment;
-use cambrain_coordinator::local::run_local;
+use cambrain_core::engine::{Advance, Checkpoint, Engine, Summary, VALIDATION_ROUND};
+use cambrain_core::experiment::Experiment;
+use cambrain_core::local::run_local;
 use cambrain_eval::evaluate;
 
 /// Two small modules of two stages each, on a 12x12 brain: seconds, not minutes.
@@ -193,7 +193,7 @@ max_generations = 5
 }
 
 /// Feeds every pending job of the current round `f(job)` and advances.
-fn feed(e: &mut Engine, f: impl Fn(&cambrain_coordinator::engine::Job) -> f64) -> Advance {
+fn feed(e: &mut Engine, f: impl Fn(&cambrain_core::engine::Job) -> f64) -> Advance {
     for j in e.pending() {
         assert!(e.record(j.module, j.stage, j.generation, j.index, f(&j)));
     }
@@ -308,7 +308,7 @@ fn the_champion_is_the_best_on_validation_not_on_training() {
     let population: Vec<_> = {
         let cp = e.checkpoint();
         match &cp.phase {
-            cambrain_coordinator::engine::Phase::Validate { candidates, .. } => candidates.clone(),
+            cambrain_core::engine::Phase::Validate { candidates, .. } => candidates.clone(),
             other => panic!("not validating: {other:?}"),
         }
     };

@@ -25,6 +25,8 @@
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 
+use cambrain_protocol::Round;
+
 /// Dispatch settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DispatchParams {
@@ -137,11 +139,10 @@ struct Worker {
 #[derive(Clone, Debug, Default)]
 pub struct Dispatch {
     params: DispatchParams,
-    generation: Option<(u32, u32)>,
+    generation: Option<Round>,
     batches: BTreeMap<u64, Vec<u32>>,
     queue: VecDeque<u64>,
     done: BTreeSet<u64>,
-    fitness: BTreeMap<u32, f64>,
     workers: BTreeMap<String, Worker>,
     next_id: u64,
     /// The first batch id of the current generation.
@@ -199,20 +200,19 @@ impl Dispatch {
         *self.rejected.entry(reason).or_default() += 1;
     }
 
-    /// Starts `(stage, generation)` with genomes `0..count`. Batch ids keep
-    /// counting across generations, so a late result of an old generation is
+    /// Starts `round` with genomes `0..count`. Batch ids keep counting
+    /// across generations, so a late result of an old generation is
     /// recognised as unknown.
-    pub fn start_generation(&mut self, stage: u32, generation: u32, count: usize) {
-        self.start_with(stage, generation, &(0..count as u32).collect::<Vec<_>>());
+    pub fn start_generation(&mut self, round: Round, count: usize) {
+        self.start_with(round, &(0..count as u32).collect::<Vec<_>>());
     }
 
     /// As [`Dispatch::start_generation`], with the genome indices still to do.
-    pub fn start_with(&mut self, stage: u32, generation: u32, genomes: &[u32]) {
-        self.generation = Some((stage, generation));
+    pub fn start_with(&mut self, round: Round, genomes: &[u32]) {
+        self.generation = Some(round);
         self.batches.clear();
         self.queue.clear();
         self.done.clear();
-        self.fitness.clear();
         self.accepted_from.clear();
         self.sent_to.clear();
         self.checks.clear();
@@ -344,11 +344,11 @@ impl Dispatch {
         if f <= 0.0 {
             return false;
         }
-        let (stage, generation) = self.generation.unwrap_or((0, 0));
+        let round = self.generation.unwrap_or_default();
         let mut h = Sha256::new();
         h.update(self.params.check_key);
-        h.update(stage.to_le_bytes());
-        h.update(generation.to_le_bytes());
+        h.update(round.stage.to_le_bytes());
+        h.update(round.generation.to_le_bytes());
         h.update(index.to_le_bytes());
         let d = h.finalize();
         let z = u64::from_le_bytes(d[..8].try_into().expect("8 bytes"));
@@ -446,8 +446,9 @@ impl Dispatch {
         for w in self.workers.values_mut() {
             w.holding.remove(&batch);
         }
+        // The values themselves are the caller's to record (the engine holds
+        // fitness); a check keeps the one value it compares against.
         for &(i, f) in fitness {
-            self.fitness.insert(i, f);
             if self.checked(i) {
                 let id = self.next_id;
                 self.next_id += 1;
@@ -505,10 +506,7 @@ impl Dispatch {
             for b in theirs.into_iter().rev() {
                 self.accepted_from.remove(&b);
                 self.done.remove(&b);
-                for &i in &self.batches[&b] {
-                    self.fitness.remove(&i);
-                    res.redo.push(i);
-                }
+                res.redo.extend(&self.batches[&b]);
                 self.requeue_front(b);
             }
             // Checks of its values are moot now.
@@ -575,9 +573,13 @@ impl Dispatch {
         self.generation.is_some() && self.done.len() == self.batches.len()
     }
 
-    /// The fitness of every genome, in index order, once [`Dispatch::finished`].
-    pub fn fitness(&self) -> Option<Vec<f64>> {
-        self.finished().then(|| self.fitness.values().copied().collect())
+    /// Drops a check that cannot be settled (the coordinator's own
+    /// evaluation failed): counted as skipped, and the generation goes on.
+    pub fn skip_check(&mut self, check: u64) {
+        if self.checks.remove(&check).is_some() {
+            self.check_queue.retain(|b| *b != check);
+            self.checks_skipped += 1;
+        }
     }
 }
 
@@ -590,9 +592,21 @@ mod tests {
     }
 
     fn run_all(d: &mut Dispatch, now: u64) {
+        run_into(d, now, &mut BTreeMap::new());
+    }
+
+    /// As `run_all`, recording accepted values in `got` (as the engine
+    /// would).
+    fn run_into(d: &mut Dispatch, now: u64, got: &mut BTreeMap<u32, f64>) {
         for a in d.assign(now) {
-            assert_eq!(d.complete(&a.worker, a.batch, &fit(&a.genomes)), Outcome::Accepted);
+            let vals = fit(&a.genomes);
+            assert_eq!(d.complete(&a.worker, a.batch, &vals), Outcome::Accepted);
+            got.extend(vals);
         }
+    }
+
+    fn values(got: &BTreeMap<u32, f64>) -> Vec<f64> {
+        got.values().copied().collect()
     }
 
     #[test]
@@ -601,7 +615,13 @@ mod tests {
             batch_size: 2,
             ..Default::default()
         });
-        d.start_generation(0, 0, 10);
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 0,
+            },
+            10,
+        );
         d.worker_ready("a", 2);
         d.worker_ready("b", 1);
         let first = d.assign(0);
@@ -619,7 +639,13 @@ mod tests {
             batch_size: 2,
             ..Default::default()
         });
-        d.start_generation(0, 0, 4);
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 0,
+            },
+            4,
+        );
         d.worker_ready("a", 1);
         d.worker_ready("b", 1);
         let sent = d.assign(0);
@@ -644,10 +670,17 @@ mod tests {
             d.complete("a", 1 << 40, &[(0, f64::NAN)]),
             Outcome::Mismatch(_)
         ));
-        run_all(&mut d, 1);
+        let mut got = BTreeMap::new();
+        run_into(&mut d, 1, &mut got);
         assert!(d.finished());
-        assert_eq!(d.fitness().unwrap(), vec![0.0, 0.1, 0.2, 0.3]);
-        d.start_generation(0, 1, 2);
+        assert_eq!(values(&got), vec![0.0, 0.1, 0.2, 0.3]);
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 1,
+            },
+            2,
+        );
         assert!(matches!(d.complete("a", to_a.batch, &nan), Outcome::Mismatch(_)));
         let out = d.assign(2);
         assert!(!out.is_empty() && out.iter().all(|a| a.batch != to_a.batch), "{out:?}");
@@ -660,13 +693,17 @@ mod tests {
             ..Default::default()
         });
         d.worker_ready("a", 4);
-        d.start_generation(0, 0, 10);
-        run_all(&mut d, 0);
-        assert!(d.finished());
-        assert_eq!(
-            d.fitness().unwrap(),
-            (0..10).map(|i| i as f64 / 10.0).collect::<Vec<_>>()
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 0,
+            },
+            10,
         );
+        let mut got = BTreeMap::new();
+        run_into(&mut d, 0, &mut got);
+        assert!(d.finished());
+        assert_eq!(values(&got), (0..10).map(|i| i as f64 / 10.0).collect::<Vec<_>>());
     }
 
     #[test]
@@ -675,7 +712,13 @@ mod tests {
             batch_size: 2,
             ..Default::default()
         });
-        d.start_generation(0, 0, 8);
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 0,
+            },
+            8,
+        );
         d.worker_ready("a", 2);
         d.worker_ready("b", 2);
         let sent = d.assign(0);
@@ -704,7 +747,13 @@ mod tests {
             max_copies: 1,
             ..Default::default()
         });
-        d.start_generation(0, 0, 5);
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 0,
+            },
+            5,
+        );
         d.worker_ready("slow", 1);
         let a = d.assign(0).remove(0);
         assert!(d.tick(99).is_empty());
@@ -721,7 +770,13 @@ mod tests {
             batch_size: 2,
             ..Default::default()
         });
-        d.start_generation(0, 0, 4);
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 0,
+            },
+            4,
+        );
         d.worker_ready("a", 1);
         d.worker_ready("b", 1);
         let sent = d.assign(0);
@@ -759,7 +814,13 @@ mod tests {
                 check_key: [key; 32],
                 ..Default::default()
             });
-            d.start_generation(0, 7, 1000);
+            d.start_generation(
+                Round {
+                    stage: 0,
+                    generation: 7,
+                },
+                1000,
+            );
             (0..1000u32).filter(|&i| d.checked(i)).collect::<Vec<_>>()
         };
         let (a, b) = (chosen(1), chosen(2));
@@ -783,13 +844,25 @@ mod tests {
         };
         let mut before = Dispatch::starting_at(params, 5 << 32);
         before.worker_ready("a", 2);
-        before.start_generation(0, 3, 4);
+        before.start_generation(
+            Round {
+                stage: 0,
+                generation: 3,
+            },
+            4,
+        );
         let old = before.assign(0);
         // The process dies; its successor restarts generation 3 with ids from
         // a later second.
         let mut after = Dispatch::starting_at(params, 6 << 32);
         after.worker_ready("a", 2);
-        after.start_generation(0, 3, 4);
+        after.start_generation(
+            Round {
+                stage: 0,
+                generation: 3,
+            },
+            4,
+        );
         let new = after.assign(0);
         assert!(new.iter().all(|n| old.iter().all(|o| o.batch < n.batch)));
         // The straggler, with made-up fitness, is dropped as stale.
@@ -799,10 +872,7 @@ mod tests {
         for n in &new {
             assert_eq!(after.complete("a", n.batch, &fit(&n.genomes)), Outcome::Accepted);
         }
-        assert!(
-            after.fitness().unwrap().iter().all(|&f| f != 1.0),
-            "no straggler value recorded"
-        );
+        assert!(after.finished(), "the new batches alone finish the generation");
     }
 
     #[test]
@@ -812,9 +882,21 @@ mod tests {
             ..Default::default()
         });
         d.worker_ready("a", 2);
-        d.start_generation(0, 0, 4);
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 0,
+            },
+            4,
+        );
         let old = d.assign(0);
-        d.start_generation(0, 1, 4);
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 1,
+            },
+            4,
+        );
         // A result of the previous generation's batch is stale now (dropped,
         // not counted as an error); an id never made is unknown.
         assert_eq!(d.complete("a", old[0].batch, &fit(&old[0].genomes)), Outcome::Stale);
@@ -846,7 +928,13 @@ mod tests {
         let mut d = checking(1.0);
         d.worker_ready("a", 1);
         d.worker_ready("b", 1);
-        d.start_generation(0, 0, 4);
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 0,
+            },
+            4,
+        );
         let mut checks = 0;
         for round in 0..20 {
             for x in d.assign(round) {
@@ -868,10 +956,16 @@ mod tests {
         let mut d = checking(1.0);
         d.worker_ready("honest", 1);
         d.worker_ready("liar", 1);
-        d.start_generation(0, 0, 4);
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 0,
+            },
+            4,
+        );
         let lie = |g: &[u32]| -> Vec<(u32, f64)> { g.iter().map(|&i| (i, i as f64 / 10.0 + 0.5)).collect() };
         let mut failures = Vec::new();
-        let mut redo = Vec::new();
+        let mut got = BTreeMap::new();
         for round in 0..50 {
             for x in d.assign(round) {
                 let vals = if x.worker == "liar" {
@@ -892,10 +986,13 @@ mod tests {
                         assert_eq!(liar_side.1, f.genome as f64 / 10.0 + 0.5);
                         assert_eq!(honest_side.1, f.genome as f64 / 10.0);
                         let r = d.resolve(f.check, f.genome as f64 / 10.0);
-                        redo.extend(r.redo);
+                        for i in &r.redo {
+                            got.remove(i);
+                        }
                         failures.push(r.excluded);
                     }
-                    Outcome::Accepted | Outcome::CheckPassed | Outcome::Excluded => {}
+                    Outcome::Accepted => got.extend(vals),
+                    Outcome::CheckPassed | Outcome::Excluded => {}
                     other => panic!("{other:?}"),
                 }
             }
@@ -910,9 +1007,8 @@ mod tests {
         assert_eq!(d.workers(), 1, "an excluded worker stays out");
         assert!(d.settled(), "{d:?}");
         // Every fitness is the honest one: the liar's accepted values were redone.
-        assert_eq!(d.fitness().unwrap(), vec![0.0, 0.1, 0.2, 0.3]);
+        assert_eq!(values(&got), vec![0.0, 0.1, 0.2, 0.3]);
         assert!(d.checks_failed >= 1);
-        let _ = redo;
         assert_eq!(d.complete("liar", 0, &fit(&[0, 1])), Outcome::Excluded);
     }
 
@@ -920,7 +1016,13 @@ mod tests {
     fn checks_with_no_second_worker_are_skipped_and_counted() {
         let mut d = checking(1.0);
         d.worker_ready("alone", 2);
-        d.start_generation(0, 0, 4);
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 0,
+            },
+            4,
+        );
         run_all(&mut d, 0);
         assert!(d.assign(1).is_empty(), "never its own check");
         assert!(d.settled());
@@ -930,13 +1032,31 @@ mod tests {
     #[test]
     fn the_checked_genomes_are_a_fraction_chosen_by_index_not_by_timing() {
         let mut d = checking(0.25);
-        d.start_generation(3, 7, 400);
+        d.start_generation(
+            Round {
+                stage: 3,
+                generation: 7,
+            },
+            400,
+        );
         let a: Vec<u32> = (0..400).filter(|&i| d.checked(i)).collect();
         assert!((60..=140).contains(&a.len()), "{} of 400", a.len());
         let mut e = checking(0.25);
-        e.start_generation(3, 7, 400);
+        e.start_generation(
+            Round {
+                stage: 3,
+                generation: 7,
+            },
+            400,
+        );
         assert_eq!(a, (0..400).filter(|&i| e.checked(i)).collect::<Vec<_>>());
-        e.start_generation(3, 8, 400);
+        e.start_generation(
+            Round {
+                stage: 3,
+                generation: 8,
+            },
+            400,
+        );
         assert_ne!(
             a,
             (0..400).filter(|&i| e.checked(i)).collect::<Vec<_>>(),

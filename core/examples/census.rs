@@ -1,7 +1,7 @@
 //! Evolvability census: how many random genomes move the robot at all, and
 //! how fast, under a few brain settings (straight corridor, no jitter).
 //!
-//! `cargo run --release -p cambrain-coordinator --example census -- [N]`
+//! `cargo run --release -p cambrain-core --example census -- [N]`
 
 use std::sync::Arc;
 

@@ -3,14 +3,14 @@
 //! threads (no zenoh). Prints best and mean per generation, then the
 //! champion's collision rate and speed in held-out KSim worlds.
 //!
-//! `cargo run --release -p cambrain-coordinator --example schedule -- [POP] [GENS_PER_STAGE] [SEED]`
+//! `cargo run --release -p cambrain-core --example schedule -- [POP] [GENS_PER_STAGE] [SEED]`
 //! Environment: `PROBE_T` (neuron threshold), `PROBE_OT` (output neuron threshold),
 //! `PROBE_DIMS` (X,Y,Z), `PROBE_DENSITY` (seed density), `PROBE_TARGET` (stage target fitness).
 
 use std::sync::Arc;
 
 use cambrain_brain::{BrainConfig, Chromosome};
-use cambrain_coordinator::ga::{self, GaParams};
+use cambrain_core::ga::{self, GaParams};
 use cambrain_eval::arenas;
 use cambrain_eval::{evaluate, evaluate_traced, Fitness, ModuleInputs, StartPoses, Task};
 use cambrain_khepera::{worldfile, World};

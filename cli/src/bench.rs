@@ -39,6 +39,9 @@ pub struct Args {
     /// Leave out the dispatch section (it runs the service: about a minute).
     #[arg(long)]
     no_dispatch: bool,
+    /// Measure only null evaluations with 64 workers (for profiling).
+    #[arg(long, hide = true)]
+    null64_only: bool,
 }
 
 /// Runs `f` (which does `unit` units of work per call) until `budget` has
@@ -147,18 +150,16 @@ fn threads_ratio(budget: Duration) -> f64 {
 /// A one-module, one-stage experiment of `pop` genomes for `gens`
 /// generations (the target is out of reach, so every generation runs).
 fn bench_experiment(pop: usize, gens: u32, steps: u32, trials: u32) -> Experiment {
-    let mut e = Experiment::default_experiment();
-    e.spec.name = "bench".into();
-    e.spec.ga.population = pop;
-    e.spec.modules.truncate(1);
-    e.modules.truncate(1);
-    e.spec.modules[0].stages.truncate(1);
-    e.modules[0].stages.truncate(1);
-    let ss = &mut e.spec.modules[0].stages[0];
-    (ss.max_generations, ss.target, ss.steps, ss.trials) = (gens, 2.0, steps, trials);
-    let st = &mut e.modules[0].stages[0];
-    (st.max_generations, st.target, st.task.steps, st.task.trials) = (gens, 2.0, steps, trials);
-    e
+    Experiment::default_experiment()
+        .with_spec(|e| {
+            e.name = "bench".into();
+            e.ga.population = pop;
+            e.modules.truncate(1);
+            e.modules[0].stages.truncate(1);
+            let ss = &mut e.modules[0].stages[0];
+            (ss.max_generations, ss.target, ss.steps, ss.trials) = (gens, 2.0, steps, trials);
+        })
+        .expect("the bench experiment is valid")
 }
 
 /// Runs a bench experiment through the whole service path (an embedded
@@ -178,7 +179,7 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
     let count = match workers {
         Workers::InProcess { n, .. } | Workers::Processes { n } => n,
     };
-    let run = format!("bench-{count}-{}", exp.spec.ga.population);
+    let run = format!("bench-{count}-{}", exp.spec().ga.population);
     let out = std::env::temp_dir().join(format!("cambrain-bench-{}-{run}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let opts = ServiceOptions {
@@ -295,6 +296,15 @@ fn dispatch(say: &dyn Fn(&str), small: bool) -> Result<Vec<(&'static str, f64)>>
 
 pub fn run(args: Args) -> Result<()> {
     let budget = Duration::from_secs_f64(args.seconds.clamp(0.05, 60.0));
+    if args.null64_only {
+        let (secs, n) = service_rate(
+            bench_experiment(4096, 6, 10, 1),
+            Workers::InProcess { n: 64, null_eval: true },
+            16,
+        )?;
+        println!("{}", json!({ "null_evals_per_s_64_workers": n as f64 / secs }));
+        return Ok(());
+    }
     if args.evals_only {
         println!("{}", json!({ "evaluations_per_s": eval_rate(budget, true) }));
         return Ok(());

@@ -21,18 +21,18 @@ pub enum Command {
 pub fn run(cmd: Command) -> Result<()> {
     let Command::Check { file } = cmd;
     let e = Experiment::load(&file)?;
-    let g = &e.spec.ga;
+    let g = &e.spec().ga;
     println!(
         "{}: experiment {:?}, seed {}; population {} in {} island(s), {} candidates validated",
         file.display(),
-        e.spec.name,
-        e.spec.seed,
+        e.spec().name,
+        e.spec().seed,
         g.population,
         g.islands.max(1),
         g.validate_top.max(1)
     );
     let mut most = 0u64;
-    for m in &e.modules {
+    for m in e.modules() {
         println!("module {} ({:?} space)", m.name, m.brain.dims);
         for (k, s) in m.stages.iter().enumerate() {
             let arenas = match &s.arenas {

@@ -279,25 +279,6 @@ fn runtime() -> Result<tokio::runtime::Runtime> {
         .context("starting the async runtime")
 }
 
-pub fn quick(mut e: Experiment) -> Experiment {
-    e.spec.ga.population = 12;
-    e.spec.ga.elitism = e.spec.ga.elitism.min(2);
-    for (m, ms) in e.spec.modules.iter_mut().enumerate() {
-        for (s, ss) in ms.stages.iter_mut().enumerate() {
-            ss.max_generations = ss.max_generations.min(2);
-            ss.steps = ss.steps.min(120);
-            ss.trials = 1;
-            ss.validation_trials = Some(2);
-            let st = &mut e.modules[m].stages[s];
-            st.max_generations = ss.max_generations;
-            st.task.steps = ss.steps;
-            st.task.trials = 1;
-            st.validation_trials = 2;
-        }
-    }
-    e
-}
-
 /// The experiment, engine and options a run starts from.
 fn prepare(args: &RunArgs) -> Result<(Engine, ServiceOptions)> {
     let mut exp = match &args.experiment {
@@ -305,13 +286,13 @@ fn prepare(args: &RunArgs) -> Result<(Engine, ServiceOptions)> {
         None => Experiment::default_experiment(),
     };
     if let Some(s) = args.seed {
-        exp.spec.seed = s;
+        exp = exp.with_seed(s);
     }
     if args.preset == Preset::Quick {
-        exp = quick(exp);
+        exp = exp.quick();
     }
     let suffix = if args.preset == Preset::Quick { "-quick" } else { "" };
-    let run = format!("{}{suffix}-{}", exp.spec.name, exp.spec.seed);
+    let run = format!("{}{suffix}-{}", exp.spec().name, exp.spec().seed);
     let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(&run));
     let cp = service::checkpoint_path(&out);
     let engine = if args.resume {
@@ -528,6 +509,10 @@ pub fn in_process(
             .map_err(|e| listen_error(std::slice::from_ref(&listen), &e))?;
         let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
         let mut workers = Vec::new();
+        // One task cache for every worker session here: each task is built
+        // (its worlds parsed and their clearance maps drawn) once, not n
+        // times.
+        let tasks = cambrain_worker::TaskCache::default();
         for k in 0..n {
             let endpoint = listen.clone();
             let mut stop = stop_rx.clone();
@@ -538,6 +523,7 @@ pub fn in_process(
                 lie_by: None,
                 null_eval,
                 limits: cambrain_worker::Limits::default(),
+                tasks: tasks.clone(),
             };
             workers.push(tokio::spawn(async move {
                 let cfg = SessionConfig::endpoints(Role::Worker, &[endpoint]).build(Role::Worker)?;
@@ -626,7 +612,7 @@ pub fn run(args: Run) -> Result<()> {
     let router = args.zenoh.session(std::slice::from_ref(&listen), &[]);
     let n = args.workers.unwrap_or_else(cores).max(1);
     let out = opts.out.clone();
-    let seed = engine.experiment().spec.seed;
+    let seed = engine.experiment().spec().seed;
     eprintln!(
         "run {}: coordinator on {listen}, {n} workers, output {}",
         opts.run,
@@ -768,6 +754,7 @@ pub fn worker(args: Worker) -> Result<()> {
                         max_work: args.max_work,
                         ..cambrain_worker::Limits::default()
                     },
+                    tasks: Default::default(),
                 },
                 stop,
             )

@@ -301,12 +301,12 @@ fn evolve(args: &Args, seed: u64, dir: &Path) -> Result<(Artifact, Artifact)> {
         Some(p) => Experiment::load(p)?,
         None => Experiment::default_experiment(),
     };
-    exp.spec.seed = seed;
+    exp = exp.with_seed(seed);
     if args.preset == Preset::Quick {
-        exp = crate::run::quick(exp);
+        exp = exp.quick();
     }
     let suffix = if args.preset == Preset::Quick { "-quick" } else { "" };
-    let run = format!("{}{suffix}-{seed}", exp.spec.name);
+    let run = format!("{}{suffix}-{seed}", exp.spec().name);
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let threads = args.threads.unwrap_or_else(crate::run::cores).max(1);
     let started = std::time::Instant::now();

@@ -19,7 +19,7 @@ use cambrain_protocol::keys;
 use cambrain_protocol::report::Progress;
 use thiserror::Error;
 use tokio::time::Instant;
-use tracing::{info, warn};
+use tracing::{debug, info, warn};
 use zenoh::bytes::Encoding;
 use zenoh::qos::CongestionControl;
 use zenoh::sample::SampleKind;
@@ -282,9 +282,24 @@ pub async fn serve(
             }
             _ = tick.tick() => Event::Tick,
         };
+        let t0 = Instant::now();
         let effects = core.handle(event, now());
+        let decided = t0.elapsed();
+        let closed = effects.iter().any(|e| matches!(e, Effect::WriteCheckpoint(_)));
+        let sent = effects.iter().filter(|e| matches!(e, Effect::SendBatch { .. })).count();
         if let Some(summary) = carry_out(&session, &opts, effects, &mut on_progress, Some(&truth_tx)).await? {
             return Ok(summary);
+        }
+        if closed {
+            // Where a generation's change-over goes: the core's decision
+            // (breeding the next generation among it), then the files and
+            // the first batches of the next.
+            debug!(
+                decide_ms = decided.as_secs_f64() * 1e3,
+                carry_out_ms = (t0.elapsed() - decided).as_secs_f64() * 1e3,
+                batches_sent = sent,
+                "generation closed"
+            );
         }
     }
     Err(ServiceError::Zenoh("the session closed before the run finished".into()))
@@ -344,7 +359,11 @@ async fn carry_out(
                     .encoding(Encoding::APPLICATION_JSON)
                     .await;
             }
-            Effect::WriteCheckpoint(cp) => write_checkpoint(&opts.out, &cp)?,
+            Effect::WriteCheckpoint(cp) => {
+                let t = Instant::now();
+                write_checkpoint(&opts.out, &cp)?;
+                debug!(checkpoint_ms = t.elapsed().as_secs_f64() * 1e3, "checkpoint written");
+            }
             Effect::Progress(p) => {
                 let line = p.to_json();
                 let _ = session

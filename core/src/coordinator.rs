@@ -287,12 +287,21 @@ impl Coordinator {
             }
             Event::CheckTruth { check, truth } => self.on_truth(check, truth),
         }
-        if self.engine.generation_complete() && self.dispatch.settled() {
-            self.finish_generation(now, &mut out);
+        // Dispatch first: its check is O(1) until the last batch is in;
+        // the engine's looks at every genome.
+        let mut closing = Vec::new();
+        if self.dispatch.settled() && self.engine.generation_complete() {
+            self.finish_generation(now, &mut closing);
             if self.finished {
+                out.append(&mut closing);
                 return out;
             }
         }
+        // The next generation's first batches go out before the closed
+        // generation's checkpoint and progress: the workers evaluate while
+        // the coordinator writes its files. A crash before the checkpoint
+        // is written resumes from the one before, whose generation is run
+        // again under new batch ids, so nothing changes but the time.
         for a in self.dispatch.assign(now) {
             let bytes = self.batch_message(a.batch, &a.genomes);
             out.push(Effect::SendBatch {
@@ -300,6 +309,7 @@ impl Coordinator {
                 bytes,
             });
         }
+        out.append(&mut closing);
         out
     }
 
@@ -644,7 +654,7 @@ pub fn progress_of(run: &str, exp: &Experiment, report: &GenerationReport) -> Pr
         evaluations: report.evaluations,
         schedule_position: schedule_position(exp, report),
         schedule_length: exp
-            .modules
+            .modules()
             .iter()
             .flat_map(|m| &m.stages)
             .map(|s| s.max_generations)
@@ -657,7 +667,7 @@ pub fn progress_of(run: &str, exp: &Experiment, report: &GenerationReport) -> Pr
 /// Generation caps of the stages before `r`'s, plus `r`'s generation + 1.
 fn schedule_position(exp: &Experiment, r: &GenerationReport) -> u32 {
     let mut pos = 0;
-    for m in &exp.modules {
+    for m in exp.modules() {
         for (k, s) in m.stages.iter().enumerate() {
             if m.name == r.module && k == r.stage {
                 return pos + r.generation + 1;

@@ -278,17 +278,22 @@ impl Dispatch {
     /// in flight elsewhere, oldest first, up to `max_copies` each.
     pub fn assign(&mut self, now: u64) -> Vec<Assignment> {
         let mut out = Vec::new();
-        let ids: Vec<String> = self.workers.keys().cloned().collect();
+        // Only workers with free credit (after a result, usually one).
+        let ids: Vec<String> = self
+            .workers
+            .iter()
+            .filter(|(_, w)| w.holding.len() < w.capacity)
+            .map(|(id, _)| id.clone())
+            .collect();
+        if ids.is_empty() {
+            return out;
+        }
         // Copies in flight per batch, kept up to date as batches go out: the
         // search for a straggler looks at the batches in flight only. (It
         // used to count holders of every batch for every idle worker, which
-        // with 64 workers cost more than the rest of the coordinator.)
-        let mut flight: BTreeMap<u64, usize> = BTreeMap::new();
-        for w in self.workers.values() {
-            for b in w.holding.keys() {
-                *flight.entry(*b).or_default() += 1;
-            }
-        }
+        // with 64 workers cost more than the rest of the coordinator.) Built
+        // only once the queue runs dry.
+        let mut flight: Option<BTreeMap<u64, usize>> = None;
         let mut progress = true;
         while progress {
             progress = false;
@@ -304,14 +309,28 @@ impl Dispatch {
                     Some(c) => Some(c),
                     None => match self.queue.pop_front() {
                         Some(b) => Some(b),
-                        None => self.straggler_for(id, &flight),
+                        None => {
+                            let workers = &self.workers;
+                            let f = flight.get_or_insert_with(|| {
+                                let mut f = BTreeMap::new();
+                                for w in workers.values() {
+                                    for b in w.holding.keys() {
+                                        *f.entry(*b).or_default() += 1;
+                                    }
+                                }
+                                f
+                            });
+                            self.straggler_for(id, f)
+                        }
                     },
                 };
                 if let Some(b) = pick {
                     let w = self.workers.get_mut(id).expect("listed above");
                     w.holding.insert(b, now + self.params.lease_ms);
                     self.sent_to.entry(b).or_default().insert(id.clone());
-                    *flight.entry(b).or_default() += 1;
+                    if let Some(f) = flight.as_mut() {
+                        *f.entry(b).or_default() += 1;
+                    }
                     let genomes = match self.checks.get(&b) {
                         Some(c) => vec![c.genome],
                         None => self.batches[&b].clone(),

@@ -196,7 +196,9 @@ pub struct Engine {
 
 /// SHA-256 of the experiment's settings (its spec as JSON), hex.
 fn settings_hash(exp: &Experiment) -> String {
-    hex(&Sha256::digest(serde_json::to_vec(&exp.spec).expect("specs serialise")))
+    hex(&Sha256::digest(
+        serde_json::to_vec(&exp.spec()).expect("specs serialise"),
+    ))
 }
 
 fn hex(bytes: &[u8]) -> String {
@@ -214,11 +216,11 @@ fn unhex(s: &str) -> Option<Vec<u8>> {
 impl Engine {
     /// A fresh run of `exp` named `run`.
     pub fn new(exp: Experiment, run: &str) -> Self {
-        let task = exp.modules[0].stages[0].task.clone();
+        let task = exp.modules()[0].stages[0].task.clone();
         let mut e = Self {
             state: Checkpoint {
-                experiment: exp.spec.name.clone(),
-                seed: Some(exp.spec.seed),
+                experiment: exp.spec().name.clone(),
+                seed: Some(exp.spec().seed),
                 settings: Some(settings_hash(&exp)),
                 run: run.to_string(),
                 module: 0,
@@ -244,16 +246,17 @@ impl Engine {
     /// Continues a run from `cp`, refusing one written by another
     /// experiment, seed or set of settings.
     pub fn restore(exp: Experiment, cp: Checkpoint) -> Result<Self, String> {
-        if cp.experiment != exp.spec.name {
+        if cp.experiment != exp.spec().name {
             return Err(format!(
                 "the checkpoint is of experiment {:?}, not {:?}",
-                cp.experiment, exp.spec.name
+                cp.experiment,
+                exp.spec().name
             ));
         }
-        if let Some(seed) = cp.seed.filter(|&s| s != exp.spec.seed) {
+        if let Some(seed) = cp.seed.filter(|&s| s != exp.spec().seed) {
             return Err(format!(
                 "the checkpoint is of run seed {seed}, not {}: resume with --seed {seed}",
-                exp.spec.seed
+                exp.spec().seed
             ));
         }
         let now = settings_hash(&exp);
@@ -265,7 +268,7 @@ impl Engine {
             ));
         }
         let module = exp
-            .modules
+            .modules()
             .get(cp.module)
             .ok_or("the checkpoint names a module the experiment lacks")?;
         let dims = module.brain.space().map_err(|e| e.to_string())?;
@@ -282,11 +285,11 @@ impl Engine {
             .get(cp.stage)
             .ok_or("the checkpoint names a stage the module lacks")?;
         if !cp.done {
-            if population.len() != exp.spec.ga.population {
+            if population.len() != exp.spec().ga.population {
                 return Err(format!(
                     "the checkpoint holds {} genomes, the experiment's population is {}",
                     population.len(),
-                    exp.spec.ga.population
+                    exp.spec().ga.population
                 ));
             }
             if cp.generation >= stage.max_generations {
@@ -364,13 +367,13 @@ impl Engine {
     /// earlier module (`start_from`, checked when the experiment loaded),
     /// from `previous`: the population that just finished and its fitness.
     fn start_module(&mut self, module: usize, previous: Option<&[f64]>) {
-        let spec = &self.exp.spec;
+        let spec = &self.exp.spec();
         let pop = match (&spec.modules[module].start_from, previous) {
             (Some(_), Some(fitness)) => {
                 ga::carry_over(&self.population, fitness, &spec.ga, spec.seed, stage_key(module, 0))
             }
             _ => {
-                let dims = self.exp.modules[module].brain.space().expect("validated experiment");
+                let dims = self.exp.modules()[module].brain.space().expect("validated experiment");
                 let seed = ga::eval_seed(spec.seed, stage_key(module, 0), u32::MAX, 0);
                 ga::initial(dims, &spec.ga, seed)
             }
@@ -395,12 +398,12 @@ impl Engine {
     /// validation arenas and trials (validation).
     fn round_task(&self) -> Task {
         let (m, st, g) = (self.state.module, self.state.stage, self.state.generation);
-        let stage = &self.exp.modules[m].stages[st];
+        let stage = &self.exp.modules()[m].stages[st];
         let mut task = stage.task.clone();
         match &self.state.phase {
             Phase::Train => {
                 if let Arenas::Generated(f) = &stage.arenas {
-                    task.worlds = family_arenas(self.exp.spec.seed, m, st, f, Some(g / f.every));
+                    task.worlds = family_arenas(self.exp.spec().seed, m, st, f, Some(g / f.every));
                 }
             }
             Phase::Validate { .. } => {
@@ -408,7 +411,7 @@ impl Engine {
                 // From the run's seed as it is now (a command line may have
                 // changed the file's).
                 if let Arenas::Generated(f) = &stage.arenas {
-                    task.worlds = family_arenas(self.exp.spec.seed, m, st, f, None);
+                    task.worlds = family_arenas(self.exp.spec().seed, m, st, f, None);
                 }
             }
         }
@@ -433,11 +436,11 @@ impl Engine {
         // poses and noise (common random numbers).
         let (seed, genomes): (u64, Vec<usize>) = match &self.state.phase {
             Phase::Train => (
-                ga::eval_seed(self.exp.spec.seed, key, self.state.generation, 0),
+                ga::eval_seed(self.exp.spec().seed, key, self.state.generation, 0),
                 (0..self.population.len()).collect(),
             ),
             Phase::Validate { candidates, .. } => (
-                ga::eval_seed(self.exp.spec.seed, key, VALIDATION_SEED_GENERATION, 0),
+                ga::eval_seed(self.exp.spec().seed, key, VALIDATION_SEED_GENERATION, 0),
                 candidates.clone(),
             ),
         };
@@ -459,7 +462,7 @@ impl Engine {
 
     /// The CA and I/O settings of the current module.
     pub fn brain(&self) -> &BrainConfig {
-        &self.exp.modules[self.state.module].brain
+        &self.exp.modules()[self.state.module].brain
     }
 
     /// The evaluation task of the current round.
@@ -533,9 +536,9 @@ impl Engine {
             h.update(f.to_bits().to_le_bytes());
         }
         self.state.history = hex(&h.finalize());
-        let stage = &self.exp.modules[m].stages[st];
+        let stage = &self.exp.modules()[m].stages[st];
         let (target, capped) = (stage.target, g + 1 >= stage.max_generations);
-        let last_stage = st + 1 == self.exp.modules[m].stages.len();
+        let last_stage = st + 1 == self.exp.modules()[m].stages.len();
         let validation_trials = stage.validation_trials;
         match std::mem::take(&mut self.state.phase) {
             Phase::Train => {
@@ -544,7 +547,7 @@ impl Engine {
                 if validation_trials > 0 && (reached || (capped && last_stage)) {
                     // Re-evaluate before believing the target, or to choose
                     // the champion.
-                    let candidates = ga::candidates(&values, &self.exp.spec.ga);
+                    let candidates = ga::candidates(&values, &self.exp.spec().ga);
                     self.state.fitness = vec![None; candidates.len()];
                     self.state.phase = Phase::Validate {
                         candidates,
@@ -586,15 +589,15 @@ impl Engine {
         let n = fitness.len() as f64;
         let mean = fitness.iter().sum::<f64>() / n;
         GenerationReport {
-            module: self.exp.modules[m].name.clone(),
+            module: self.exp.modules()[m].name.clone(),
             stage: st,
-            stage_name: self.exp.modules[m].stages[st].name.clone(),
+            stage_name: self.exp.modules()[m].stages[st].name.clone(),
             generation: self.state.generation,
             best: fitness.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             mean,
             worst: Some(fitness.iter().copied().fold(f64::INFINITY, f64::min)),
             std: Some((fitness.iter().map(|f| (f - mean) * (f - mean)).sum::<f64>() / n).sqrt()),
-            target: Some(self.exp.modules[m].stages[st].target),
+            target: Some(self.exp.modules()[m].stages[st].target),
             evaluations: self.state.evaluations,
             validation,
         }
@@ -606,8 +609,8 @@ impl Engine {
         let next = ga::next_generation(
             &self.population,
             fitness,
-            &self.exp.spec.ga,
-            self.exp.spec.seed,
+            &self.exp.spec().ga,
+            self.exp.spec().seed,
             stage_key(m, st),
             g,
         );
@@ -626,16 +629,16 @@ impl Engine {
         validation: Option<Validation>,
     ) -> Advance {
         let (m, st, g) = (self.state.module, self.state.stage, self.state.generation);
-        let stage = &self.exp.modules[m].stages[st];
+        let stage = &self.exp.modules()[m].stages[st];
         self.state.stage_results.push(StageResult {
             stage: stage.name.clone(),
             best: report.best,
             generations: g + 1,
             validation: report.validation,
         });
-        let params = self.exp.spec.ga;
-        let seed = self.exp.spec.seed;
-        if st + 1 < self.exp.modules[m].stages.len() {
+        let params = self.exp.spec().ga;
+        let seed = self.exp.spec().seed;
+        if st + 1 < self.exp.modules()[m].stages.len() {
             let next = ga::carry_over(&self.population, fitness, &params, seed, stage_key(m, st + 1));
             self.set_population(next);
             self.state.stage += 1;
@@ -643,17 +646,17 @@ impl Engine {
             self.task = self.round_task();
             return Advance::Generation(report);
         }
-        let spec = &self.exp.spec;
+        let spec = &self.exp.spec();
         let ms = &spec.modules[m];
         let mut artifact = Artifact::new(
             &ms.name,
             &self.state.run,
             spec.seed,
             g,
-            self.exp.modules[m].brain,
+            self.exp.modules()[m].brain,
             ms.inputs,
             // The last stage's: a stage may score with its own.
-            self.exp.modules[m].stages[st].task.fitness,
+            self.exp.modules()[m].stages[st].task.fitness,
             self.state.stage_results.clone(),
             &self.population[champion],
         );
@@ -669,7 +672,7 @@ impl Engine {
                 fitness: score,
             },
         );
-        if m + 1 < self.exp.modules.len() {
+        if m + 1 < self.exp.modules().len() {
             self.start_module(m + 1, Some(fitness));
             return Advance::Module(report, Box::new(artifact));
         }

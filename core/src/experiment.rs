@@ -210,13 +210,19 @@ pub struct Module {
     pub stages: Vec<Stage>,
 }
 
-/// An experiment ready to run.
+/// An experiment ready to run: its spec, the one thing that defines it,
+/// and the modules built from it (worlds loaded, brains merged, tasks
+/// checked). The modules are never edited on their own: a changed
+/// experiment is a new spec, built again ([`Experiment::with_spec`]), so
+/// the two cannot disagree.
 #[derive(Clone, Debug)]
 pub struct Experiment {
-    /// What the file says.
-    pub spec: ExperimentSpec,
-    /// Its modules with their worlds loaded.
-    pub modules: Vec<Module>,
+    spec: ExperimentSpec,
+    modules: Vec<Module>,
+    /// The file it came from (for errors), and the folder its world files
+    /// are looked up in.
+    file: String,
+    dir: Option<PathBuf>,
 }
 
 fn valid_name(s: &str) -> bool {
@@ -247,6 +253,53 @@ impl Experiment {
             file: file.to_string(),
             message: e.to_string(),
         })?;
+        Self::from_spec(spec, file, dir)
+    }
+
+    /// What the file says (with any preset or seed applied).
+    pub fn spec(&self) -> &ExperimentSpec {
+        &self.spec
+    }
+
+    /// The modules, built from the spec.
+    pub fn modules(&self) -> &[Module] {
+        &self.modules
+    }
+
+    /// The same experiment with its spec changed by `edit`, checked and
+    /// built again (world files are looked up where the original's were).
+    pub fn with_spec(&self, edit: impl FnOnce(&mut ExperimentSpec)) -> Result<Self, ExperimentError> {
+        let mut spec = self.spec.clone();
+        edit(&mut spec);
+        Self::from_spec(spec, &self.file, self.dir.as_deref())
+    }
+
+    /// The same experiment under run seed `seed`.
+    pub fn with_seed(&self, seed: u64) -> Self {
+        self.with_spec(|s| s.seed = seed)
+            .expect("the seed does not make a valid experiment invalid")
+    }
+
+    /// The `quick` preset: a population of 12, at most 2 generations a
+    /// stage, at most 120 steps, 1 trial and 2 validation trials: the whole
+    /// pipeline in seconds, to try things (not a result).
+    pub fn quick(&self) -> Self {
+        self.with_spec(|e| {
+            e.ga.population = 12;
+            e.ga.elitism = e.ga.elitism.min(2);
+            for ss in e.modules.iter_mut().flat_map(|m| m.stages.iter_mut()) {
+                ss.max_generations = ss.max_generations.min(2);
+                ss.steps = ss.steps.min(120);
+                ss.trials = 1;
+                ss.validation_trials = Some(2);
+            }
+        })
+        .expect("the quick preset keeps a valid experiment valid")
+    }
+
+    /// Checks `spec` and builds its modules; `file` names it in errors,
+    /// `dir` is where its world files may be.
+    pub fn from_spec(spec: ExperimentSpec, file: &str, dir: Option<&Path>) -> Result<Self, ExperimentError> {
         let bad = |field: String, why: String| ExperimentError::Invalid {
             file: file.to_string(),
             field,
@@ -340,7 +393,12 @@ impl Experiment {
                 stages,
             });
         }
-        Ok(Self { spec, modules })
+        Ok(Self {
+            spec,
+            modules,
+            file: file.to_string(),
+            dir: dir.map(Path::to_path_buf),
+        })
     }
 }
 

@@ -145,8 +145,7 @@ fn stale_results_and_foreign_checkpoints_are_refused() {
         e.record(j.module, j.stage, j.generation, j.index, 0.1),
         "the slot is still open"
     );
-    let mut other = quick(5);
-    other.spec.name = "other".into();
+    let other = quick(5).with_spec(|s| s.name = "other".into()).unwrap();
     assert!(Engine::restore(other, e.checkpoint().clone())
         .unwrap_err()
         .contains("quick"));
@@ -364,8 +363,7 @@ fn a_checkpoint_is_refused_under_another_seed_or_other_settings() {
         err.contains("seed 5") && err.contains("not 6") && err.contains("--seed 5"),
         "{err}"
     );
-    let mut other = quick(5);
-    other.spec.ga.population = 9;
+    let other = quick(5).with_spec(|s| s.ga.population = 9).unwrap();
     let err = Engine::restore(other, cp.clone()).unwrap_err();
     assert!(err.contains("other settings"), "{err}");
     assert!(Engine::restore(quick(5), cp.clone()).is_ok());
@@ -537,7 +535,7 @@ fn a_module_that_starts_from_another_begins_with_its_best_genomes() {
 
 #[test]
 fn start_from_must_name_an_earlier_module_with_the_same_brain() {
-    let text = toml::to_string(&chained("").spec).unwrap();
+    let text = toml::to_string(chained("").spec()).unwrap();
     let err = |t: &str| Experiment::parse(t, "chained.toml", None).unwrap_err().to_string();
     let later = text.replacen("name = \"first\"\n", "name = \"first\"\nstart_from = \"second\"\n", 1);
     let e = err(&later);
@@ -554,7 +552,7 @@ fn start_from_must_name_an_earlier_module_with_the_same_brain() {
     assert!(e.contains("module[1].start_from") && e.contains("do not fit"), "{e}");
     // A third module may start from the second, not skip it to the first.
     let third = |from: &str| {
-        let mut spec = chained(r#"start_from = "first""#).spec;
+        let mut spec = chained(r#"start_from = "first""#).spec().clone();
         let mut m = spec.modules[1].clone();
         m.name = "third".into();
         m.start_from = Some(from.into());
@@ -568,7 +566,7 @@ fn start_from_must_name_an_earlier_module_with_the_same_brain() {
 
 #[test]
 fn a_stage_can_score_with_its_own_fitness() {
-    let text = toml::to_string(&chained("").spec).unwrap();
+    let text = toml::to_string(chained("").spec()).unwrap();
     let over = text.replacen(
         "name = \"arena\"\n",
         "name = \"arena\"\nfitness = \"follow_light\"\n",
@@ -576,11 +574,11 @@ fn a_stage_can_score_with_its_own_fitness() {
     );
     let exp = Experiment::parse(&over, "chained.toml", None).unwrap();
     assert_eq!(
-        exp.modules[0].stages[0].task.fitness,
+        exp.modules()[0].stages[0].task.fitness,
         cambrain_eval::Fitness::FollowLight
     );
     assert_eq!(
-        exp.modules[1].stages[0].task.fitness,
+        exp.modules()[1].stages[0].task.fitness,
         cambrain_eval::Fitness::AvoidObstacle
     );
     let e = Experiment::parse(

@@ -67,6 +67,10 @@ pub struct WorkerOptions {
     pub null_eval: bool,
     /// What one batch may cost this worker.
     pub limits: Limits,
+    /// Built tasks, by content hash. Worker sessions in one process (as
+    /// `cambrain run` has them) share one, so a task is built once per
+    /// process, not once per worker; a worker process has its own.
+    pub tasks: TaskCache,
 }
 
 /// What a worker accepts: anything over these is refused with a log line
@@ -131,7 +135,10 @@ pub struct WorkerStats {
     pub rejected: u64,
 }
 
-type Cache = Arc<Mutex<HashMap<Hash, Arc<(BrainConfig, Task)>>>>;
+/// Built tasks by content hash (at most `MAX_CACHED_TASKS`), shareable by
+/// worker sessions of one process.
+pub type TaskCache = Arc<Mutex<HashMap<Hash, Arc<(BrainConfig, Task)>>>>;
+type Cache = TaskCache;
 
 /// Tasks a worker keeps built at once.
 const MAX_CACHED_TASKS: usize = 8;
@@ -162,7 +169,7 @@ pub async fn run(
         evaluator: EVALUATOR_VERSION.into(),
     }));
     let ready_key = keys::ready(&opts.run, &opts.id);
-    let cache: Cache = Arc::default();
+    let cache: Cache = opts.tasks.clone();
     let pool = Arc::new(Semaphore::new(threads));
     let stats = Arc::new(Mutex::new(WorkerStats::default()));
     let mut tick = tokio::time::interval(READY_EVERY);

@@ -39,9 +39,11 @@ pub struct Args {
     /// Leave out the dispatch section (it runs the service: about a minute).
     #[arg(long)]
     no_dispatch: bool,
-    /// Measure only null evaluations with 64 workers (for profiling).
+    /// Measure one dispatch figure alone, for profiling: `null64` (null
+    /// evaluations with 64 workers) or `two-workers` (1 then 2 worker
+    /// processes, real evaluator, one round).
     #[arg(long, hide = true)]
-    null64_only: bool,
+    only: Option<String>,
 }
 
 /// Runs `f` (which does `unit` units of work per call) until `budget` has
@@ -197,11 +199,11 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
     let marks = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     let m = marks.clone();
     let mark = move |p: &Progress| m.lock().expect("marks").push((Instant::now(), p.evaluations));
-    let listen = crate::run::free_endpoint()?;
+    let listen = cambrain_coordinator::cluster::free_endpoint()?;
     let engine = Engine::new(exp, &run);
     match workers {
         Workers::InProcess { n, null_eval } => {
-            crate::run::in_process(
+            cambrain_coordinator::cluster::in_process(
                 engine,
                 opts,
                 cambrain_worker::session::SessionConfig::endpoints(
@@ -226,7 +228,7 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
                     .spawn()?;
                 children.push(child);
             }
-            let result = crate::run::coordinator_only(listen, engine, opts, mark);
+            let result = cambrain_coordinator::cluster::coordinator_only(listen, engine, opts, mark);
             for mut c in children {
                 let _ = c.kill();
                 let _ = c.wait();
@@ -296,14 +298,28 @@ fn dispatch(say: &dyn Fn(&str), small: bool) -> Result<Vec<(&'static str, f64)>>
 
 pub fn run(args: Args) -> Result<()> {
     let budget = Duration::from_secs_f64(args.seconds.clamp(0.05, 60.0));
-    if args.null64_only {
-        let (secs, n) = service_rate(
-            bench_experiment(4096, 6, 10, 1),
-            Workers::InProcess { n: 64, null_eval: true },
-            16,
-        )?;
-        println!("{}", json!({ "null_evals_per_s_64_workers": n as f64 / secs }));
-        return Ok(());
+    match args.only.as_deref() {
+        Some("null64") => {
+            let (secs, n) = service_rate(
+                bench_experiment(4096, 6, 10, 1),
+                Workers::InProcess { n: 64, null_eval: true },
+                16,
+            )?;
+            println!("{}", json!({ "null_evals_per_s_64_workers": n as f64 / secs }));
+            return Ok(());
+        }
+        Some("two-workers") => {
+            let real = || bench_experiment(200, 6, 800, 2);
+            let (s1, n1) = service_rate(real(), Workers::Processes { n: 1 }, 2)?;
+            let (s2, n2) = service_rate(real(), Workers::Processes { n: 2 }, 2)?;
+            println!(
+                "{}",
+                json!({ "speedup_2_workers": (n2 as f64 / s2) / (n1 as f64 / s1) })
+            );
+            return Ok(());
+        }
+        Some(other) => anyhow::bail!("--only {other:?}: use null64 or two-workers"),
+        None => {}
     }
     if args.evals_only {
         println!("{}", json!({ "evaluations_per_s": eval_rate(budget, true) }));

@@ -150,9 +150,9 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // zenoh's messages name its source files: leave those out.
-            eprintln!("error: {}", run::zenoh_message(&e));
+            eprintln!("error: {}", cambrain_coordinator::cluster::zenoh_message(&e));
             for cause in e.chain().skip(1) {
-                eprintln!("  caused by: {}", run::zenoh_message(&cause));
+                eprintln!("  caused by: {}", cambrain_coordinator::cluster::zenoh_message(&cause));
             }
             ExitCode::FAILURE
         }

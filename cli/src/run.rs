@@ -3,6 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use cambrain_coordinator::cluster::{self, zenoh_message};
+use cambrain_coordinator::observe;
 use cambrain_coordinator::service::{self, ServiceOptions};
 use cambrain_core::dispatch::DispatchParams;
 use cambrain_core::engine::Engine;
@@ -180,36 +182,6 @@ fn endpoint(s: &str) -> Result<String, String> {
     }
 }
 
-/// A zenoh error as people read it: without the source file locations
-/// zenoh appends (` at /path/to/file.rs:61.`).
-pub fn zenoh_message(e: &dyn std::fmt::Display) -> String {
-    let mut s = e.to_string();
-    while let Some(at) = s.find(" at /") {
-        let rest = &s[at..];
-        let Some(rs) = rest.find(".rs:") else { break };
-        let digits = rest[rs + 4..].chars().take_while(char::is_ascii_digit).count();
-        let mut end = at + rs + 4 + digits;
-        if s[end..].starts_with('.') {
-            end += 1;
-        }
-        s.replace_range(at..end, "");
-    }
-    s
-}
-
-/// Why a router session could not open on `listen`, and what to try.
-fn listen_error(listen: &[String], e: &dyn std::fmt::Display) -> anyhow::Error {
-    let msg = zenoh_message(e);
-    let hint = if msg.contains("in use") {
-        "another process listens there (a coordinator still running?): stop it, or choose another port with --listen"
-    } else if msg.contains("assign requested address") || msg.contains("Cannot assign") {
-        "that address is not one of this machine's: use tcp/0.0.0.0:PORT for every interface, or one of `ip -br addr`"
-    } else {
-        "check the endpoint (tcp/HOST:PORT) and, with --config, the file's listen section"
-    };
-    anyhow::anyhow!("cannot listen on {}: {msg}\n  try: {hint}", listen.join(", "))
-}
-
 /// Opens a client session to `connect`, saying every 5 s while nothing
 /// answers, and giving up after `limit` (if one is given) with what to try.
 async fn open_client(
@@ -273,10 +245,7 @@ fn block_on<T>(f: impl std::future::Future<Output = Result<T>>) -> Result<T> {
 }
 
 fn runtime() -> Result<tokio::runtime::Runtime> {
-    tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .build()
-        .context("starting the async runtime")
+    Ok(cluster::runtime()?)
 }
 
 /// The experiment, engine and options a run starts from.
@@ -434,37 +403,6 @@ impl ProgressView {
     }
 }
 
-fn free_port() -> Result<u16> {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").context("finding a free loopback port")?;
-    Ok(l.local_addr()?.port())
-}
-
-async fn coordinate_with(
-    cfg: zenoh::Config,
-    engine: Engine,
-    opts: ServiceOptions,
-    on_progress: impl FnMut(&Progress),
-) -> Result<cambrain_core::engine::Summary> {
-    let listen: Vec<String> = cfg
-        .get_json("listen/endpoints")
-        .ok()
-        .and_then(|j| serde_json::from_str(&j).ok())
-        .unwrap_or_default();
-    let session = zenoh::open(cfg).await.map_err(|e| listen_error(&listen, &e))?;
-    serve_on(session, engine, opts, on_progress).await
-}
-
-async fn serve_on(
-    session: zenoh::Session,
-    engine: Engine,
-    opts: ServiceOptions,
-    on_progress: impl FnMut(&Progress),
-) -> Result<cambrain_core::engine::Summary> {
-    let summary = service::serve(session.clone(), engine, opts, on_progress).await;
-    let _ = session.close().await;
-    Ok(summary?)
-}
-
 fn print_summary(out: &Path, summary: &cambrain_core::engine::Summary) -> Result<()> {
     // How each champion was chosen, from its artifact.
     for (name, m) in &summary.modules {
@@ -489,108 +427,6 @@ fn print_summary(out: &Path, summary: &cambrain_core::engine::Summary) -> Result
     Ok(())
 }
 
-/// A coordinator listening on `listen` and `n` worker sessions connected to
-/// it over zenoh, all in this process; returns the run's summary.
-pub fn in_process(
-    engine: Engine,
-    opts: ServiceOptions,
-    router: SessionConfig,
-    listen: String,
-    n: usize,
-    null_eval: bool,
-    on_progress: impl FnMut(&Progress) + Send,
-) -> Result<cambrain_core::engine::Summary> {
-    let run_id = opts.run.clone();
-    let rt = runtime()?;
-    let result = rt.block_on(async move {
-        // The router first, so the workers connect at their first attempt.
-        let router = zenoh::open(router.build(Role::Coordinator)?)
-            .await
-            .map_err(|e| listen_error(std::slice::from_ref(&listen), &e))?;
-        let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
-        let mut workers = Vec::new();
-        // One task cache for every worker session here: each task is built
-        // (its worlds parsed and their clearance maps drawn) once, not n
-        // times.
-        let tasks = cambrain_worker::TaskCache::default();
-        for k in 0..n {
-            let endpoint = listen.clone();
-            let mut stop = stop_rx.clone();
-            let opts = WorkerOptions {
-                id: format!("w{k}-{}", std::process::id()),
-                run: run_id.clone(),
-                threads: 1,
-                lie_by: None,
-                null_eval,
-                limits: cambrain_worker::Limits::default(),
-                tasks: tasks.clone(),
-            };
-            workers.push(tokio::spawn(async move {
-                let cfg = SessionConfig::endpoints(Role::Worker, &[endpoint]).build(Role::Worker)?;
-                // A short run can finish before every session has connected:
-                // stop waiting for the router then.
-                let mut gave_up = stop.clone();
-                let session = tokio::select! {
-                    s = zenoh::open(cfg) => s.map_err(|e| anyhow::anyhow!("worker session: {e}"))?,
-                    _ = gave_up.wait_for(|s| *s) => return anyhow::Ok(cambrain_worker::WorkerStats::default()),
-                };
-                let stats = cambrain_worker::run(session.clone(), opts, async move {
-                    let _ = stop.wait_for(|s| *s).await;
-                })
-                .await?;
-                let _ = session.close().await;
-                anyhow::Ok(stats)
-            }));
-        }
-        let result = service::serve(router.clone(), engine, opts, on_progress).await;
-        // Tell the workers first, while the router is still up for their
-        // last messages; then give them all together a few seconds, so one
-        // that is stuck (still connecting, say) does not hold the run's end.
-        let _ = stop_tx.send(true);
-        let aborts: Vec<_> = workers.iter().map(|w| w.abort_handle()).collect();
-        let all = async {
-            for w in workers {
-                match w.await {
-                    Ok(Ok(_)) => {}
-                    Ok(Err(e)) => tracing::warn!(error = %e, "a worker stopped with an error"),
-                    Err(e) => tracing::warn!(error = %e, "a worker task failed"),
-                }
-            }
-        };
-        if tokio::time::timeout(std::time::Duration::from_secs(5), all)
-            .await
-            .is_err()
-        {
-            tracing::warn!("workers did not stop within 5 s; leaving them");
-            aborts.iter().for_each(|a| a.abort());
-        }
-        let _ = router.close().await;
-        Ok(result?)
-    });
-    rt.shutdown_timeout(std::time::Duration::from_secs(2));
-    result
-}
-
-/// A coordinator alone, listening on `listen`, until its run is finished.
-pub fn coordinator_only(
-    listen: String,
-    engine: Engine,
-    opts: ServiceOptions,
-    on_progress: impl FnMut(&Progress),
-) -> Result<cambrain_core::engine::Summary> {
-    block_on(coordinate_with(
-        SessionConfig::endpoints(Role::Coordinator, &[listen]).build(Role::Coordinator)?,
-        engine,
-        opts,
-        on_progress,
-    ))
-}
-
-/// A free loopback TCP endpoint.
-pub fn free_endpoint() -> Result<String> {
-    Ok(format!("tcp/127.0.0.1:{}", free_port()?))
-}
-
 pub fn run(args: Run) -> Result<()> {
     let (engine, opts) = prepare(&args.run)?;
     // The in-process workers connect where the router listens.
@@ -607,7 +443,7 @@ pub fn run(args: Run) -> Result<()> {
     };
     let listen = match args.listen.or(from_file) {
         Some(l) => l,
-        None => free_endpoint()?,
+        None => cluster::free_endpoint()?,
     };
     let router = args.zenoh.session(std::slice::from_ref(&listen), &[]);
     let n = args.workers.unwrap_or_else(cores).max(1);
@@ -619,7 +455,7 @@ pub fn run(args: Run) -> Result<()> {
         out.display()
     );
     let mut view = ProgressView::new();
-    let summary = in_process(engine, opts, router, listen, n, false, |p: &Progress| view.update(p));
+    let summary = cluster::in_process(engine, opts, router, listen, n, false, |p: &Progress| view.update(p));
     view.finish();
     let summary = summary?;
     print_summary(&out, &summary)?;
@@ -674,7 +510,7 @@ pub fn coordinator(args: Coordinator) -> Result<()> {
     );
     let out = opts.out.clone();
     let mut view = ProgressView::new();
-    let summary = block_on(coordinate_with(cfg, engine, opts, |p: &Progress| view.update(p)));
+    let summary = block_on(async { Ok(cluster::serve_with(cfg, engine, opts, |p: &Progress| view.update(p)).await?) });
     view.finish();
     let summary = summary?;
     print_summary(&out, &summary)?;
@@ -713,7 +549,7 @@ pub fn worker(args: Worker) -> Result<()> {
             let run = match &args.run {
                 Some(r) => r.clone(),
                 None => tokio::select! {
-                    r = find_run(&session) => r?,
+                    r = observe::find_run(&session, |w: &str| eprintln!("{w}")) => r?,
                     _ = stopped() => break,
                 },
             };
@@ -799,66 +635,6 @@ async fn shutdown_signal() {
     }
 }
 
-/// Waits for a coordinator's liveliness token and returns its run id,
-/// saying every 5 s that it is still waiting and which routers it reaches.
-///
-/// Two ways to hear of a coordinator, so that a missed one is made up by
-/// the other: a liveliness subscriber (with history) hears a token the
-/// moment the router learns of it, and a liveliness query every 0.5 s asks
-/// for the tokens the router holds.
-async fn find_run(session: &zenoh::Session) -> Result<String> {
-    const COORDINATORS: &str = "cambrain/*/coordinator";
-    let run_of = |sample: &zenoh::sample::Sample| {
-        (sample.kind() == zenoh::sample::SampleKind::Put)
-            .then(|| sample.key_expr().as_str().split('/').nth(1).map(str::to_string))
-            .flatten()
-    };
-    let started = std::time::Instant::now();
-    let arrivals = session
-        .liveliness()
-        .declare_subscriber(COORDINATORS)
-        .history(true)
-        .await
-        .map_err(|e| anyhow::anyhow!("{}", zenoh_message(&e)))?;
-    for attempt in 1u64.. {
-        let replies = session
-            .liveliness()
-            .get(COORDINATORS)
-            .await
-            .map_err(|e| anyhow::anyhow!("{}", zenoh_message(&e)))?;
-        while let Ok(reply) = replies.recv_async().await {
-            if let Some(run) = reply.result().ok().and_then(run_of) {
-                return Ok(run);
-            }
-        }
-        if attempt % 10 == 0 {
-            let routers: Vec<String> = session.info().routers_zid().await.map(|z| z.to_string()).collect();
-            let via = if routers.is_empty() {
-                "no router reached yet".to_string()
-            } else {
-                format!("connected to router {}", routers.join(", "))
-            };
-            eprintln!(
-                "{via}, waiting for a coordinator to start a run ({:.0} s so far)",
-                started.elapsed().as_secs_f64()
-            );
-        }
-        let pause = tokio::time::sleep(std::time::Duration::from_millis(500));
-        tokio::pin!(pause);
-        loop {
-            tokio::select! {
-                _ = &mut pause => break,
-                s = arrivals.recv_async() => {
-                    if let Some(run) = s.ok().as_ref().and_then(run_of) {
-                        return Ok(run);
-                    }
-                }
-            }
-        }
-    }
-    unreachable!("the loop only ends by returning")
-}
-
 /// `cambrain status` and `cambrain watch`: a running coordinator's progress.
 #[derive(ClapArgs, Debug)]
 pub struct Observe {
@@ -883,7 +659,7 @@ async fn observer(args: &Observe) -> Result<(zenoh::Session, String)> {
     let session = open_client(cfg, &connect, "observer", Some(std::time::Duration::from_secs(10))).await?;
     let run = match &args.run {
         Some(r) => r.clone(),
-        None => tokio::time::timeout(std::time::Duration::from_secs(10), find_run(&session))
+        None => tokio::time::timeout(std::time::Duration::from_secs(10), observe::find_run(&session, |w: &str| eprintln!("{w}")))
             .await
             .map_err(|_| {
                 anyhow::anyhow!(
@@ -899,7 +675,7 @@ async fn observer(args: &Observe) -> Result<(zenoh::Session, String)> {
 pub fn status(args: Observe) -> Result<()> {
     block_on(async move {
         let (session, run) = observer(&args).await?;
-        match first_reply(&session, &cambrain_protocol::keys::status(&run)).await? {
+        match observe::first_reply(&session, &cambrain_protocol::keys::status(&run)).await? {
             Some(Ok(text)) => {
                 println!("{text}");
                 let _ = session.close().await;
@@ -909,39 +685,6 @@ pub fn status(args: Observe) -> Result<()> {
             None => bail!("the coordinator of run {run} did not answer within 10 s"),
         }
     })
-}
-
-/// The first reply to a query of `key`: a value's text, or an error
-/// reply's. A query answered by nobody is asked again, every 0.2 s for up
-/// to 10 s: a session that has only just opened may not have heard of the
-/// queryable yet, and zenoh sends a query only towards queryables it knows
-/// (seen through zenohd: `cambrain status` right after connecting got no
-/// reply). `None` if nobody answered.
-async fn first_reply(session: &zenoh::Session, key: &str) -> Result<Option<Result<String, String>>> {
-    let text = |b: &zenoh::bytes::ZBytes| String::from_utf8_lossy(&b.to_bytes()).into_owned();
-    let until = std::time::Instant::now() + std::time::Duration::from_secs(10);
-    loop {
-        let left = until.saturating_duration_since(std::time::Instant::now());
-        let replies = session
-            .get(key)
-            .timeout(left.max(std::time::Duration::from_millis(100)))
-            .await
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
-        let mut error = None;
-        while let Ok(reply) = replies.recv_async().await {
-            match reply.result() {
-                Ok(sample) => return Ok(Some(Ok(text(sample.payload())))),
-                Err(e) => error = error.or(Some(text(e.payload()))),
-            }
-        }
-        if let Some(e) = error {
-            return Ok(Some(Err(e)));
-        }
-        if std::time::Instant::now() >= until {
-            return Ok(None);
-        }
-        tokio::time::sleep(std::time::Duration::from_millis(200)).await;
-    }
 }
 
 /// Follows a running coordinator's progress, a line per generation, until
@@ -1069,7 +812,7 @@ pub fn artifacts(cmd: Artifacts) -> Result<()> {
             ..
         } if !connect.is_empty() || zenoh.config.is_some() => block_on(async move {
             let (session, run) = observer(&Observe { connect, run, zenoh }).await?;
-            let text = match first_reply(&session, &cambrain_protocol::keys::artifact(&run, &module)).await? {
+            let text = match observe::first_reply(&session, &cambrain_protocol::keys::artifact(&run, &module)).await? {
                 Some(Ok(text)) => text,
                 Some(Err(e)) => bail!("{e}"),
                 None => bail!("nobody answered for module {module} of run {run} within 10 s (neither its coordinator nor a router's storage)"),

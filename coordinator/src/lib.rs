@@ -4,6 +4,10 @@
 //! struct with no I/O; [`service`] declares the zenoh subscribers and
 //! queryables, turns what arrives into the core's events, and carries out
 //! the effects it returns (puts, files, a spot check's evaluation on a
-//! blocking thread).
+//! blocking thread). [`cluster`] starts whole runs: a coordinator with
+//! worker sessions in this process, or a coordinator alone; [`observe`]
+//! finds a run and asks its coordinator.
 
+pub mod cluster;
+pub mod observe;
 pub mod service;

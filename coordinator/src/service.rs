@@ -39,6 +39,20 @@ pub enum ServiceError {
         /// What went wrong.
         why: String,
     },
+    /// The coordinator's router session could not listen.
+    #[error("cannot listen on {endpoints}: {why}\n  try: {hint}")]
+    Listen {
+        /// The endpoints asked for.
+        endpoints: String,
+        /// zenoh's reason.
+        why: String,
+        /// What to try.
+        hint: &'static str,
+    },
+    /// The process could not start what a run needs (its async runtime, a
+    /// free port).
+    #[error("{0}")]
+    Runtime(String),
 }
 
 fn z(e: impl std::fmt::Display) -> ServiceError {

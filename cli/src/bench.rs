@@ -300,8 +300,12 @@ pub fn run(args: Args) -> Result<()> {
     let budget = Duration::from_secs_f64(args.seconds.clamp(0.05, 60.0));
     match args.only.as_deref() {
         Some("null64") => {
+            let gens = std::env::var("CAMBRAIN_BENCH_GENS")
+                .ok()
+                .and_then(|g| g.parse().ok())
+                .unwrap_or(6);
             let (secs, n) = service_rate(
-                bench_experiment(4096, 6, 10, 1),
+                bench_experiment(4096, gens, 10, 1),
                 Workers::InProcess { n: 64, null_eval: true },
                 16,
             )?;

@@ -196,7 +196,8 @@ pub async fn serve(
         core.add_artifact(&module, json);
     }
     let first = core.start(now());
-    if let Some(summary) = carry_out(&session, &opts, first, &mut on_progress, None).await? {
+    let mut writing = Writing::default();
+    if let Some(summary) = carry_out(&session, &opts, first, &mut on_progress, None, &mut writing).await? {
         return Ok(summary);
     }
     let live = session
@@ -295,13 +296,28 @@ pub async fn serve(
                 continue;
             }
             _ = tick.tick() => Event::Tick,
+            done = async { writing.job.as_mut().expect("guarded").await }, if writing.job.is_some() => {
+                writing.job = None;
+                written(done)?;
+                settle(&session, &opts, &mut on_progress, &mut writing).await?;
+                continue;
+            }
         };
         let t0 = Instant::now();
         let effects = core.handle(event, now());
         let decided = t0.elapsed();
         let closed = effects.iter().any(|e| matches!(e, Effect::WriteCheckpoint(_)));
         let sent = effects.iter().filter(|e| matches!(e, Effect::SendBatch { .. })).count();
-        if let Some(summary) = carry_out(&session, &opts, effects, &mut on_progress, Some(&truth_tx)).await? {
+        if let Some(summary) = carry_out(
+            &session,
+            &opts,
+            effects,
+            &mut on_progress,
+            Some(&truth_tx),
+            &mut writing,
+        )
+        .await?
+        {
             return Ok(summary);
         }
         if closed {
@@ -328,6 +344,7 @@ async fn carry_out(
     effects: Vec<Effect>,
     on_progress: &mut impl FnMut(&Progress),
     truths: Option<&tokio::sync::mpsc::UnboundedSender<Event>>,
+    writing: &mut Writing,
 ) -> Result<Option<Summary>, ServiceError> {
     for effect in effects {
         match effect {
@@ -367,36 +384,25 @@ async fn carry_out(
                     .encoding(Encoding::APPLICATION_JSON)
                     .await;
             }
-            Effect::PublishArtifact { module, json } => {
-                let _ = session
-                    .put(keys::artifact(&opts.run, &module), json)
-                    .encoding(Encoding::APPLICATION_JSON)
-                    .await;
-            }
             Effect::WriteCheckpoint(cp) => {
-                let t = Instant::now();
-                write_checkpoint(&opts.out, &cp)?;
-                debug!(checkpoint_ms = t.elapsed().as_secs_f64() * 1e3, "checkpoint written");
+                // One checkpoint at a time, in order.
+                settle(session, opts, on_progress, writing).await?;
+                let out = opts.out.clone();
+                writing.job = Some(tokio::task::spawn_blocking(move || {
+                    let t = std::time::Instant::now();
+                    write_checkpoint(&out, &cp)?;
+                    debug!(checkpoint_ms = t.elapsed().as_secs_f64() * 1e3, "checkpoint written");
+                    Ok(())
+                }));
             }
-            Effect::Progress(p) => {
-                let line = p.to_json();
-                let _ = session
-                    .put(keys::progress(&opts.run), line.clone())
-                    .encoding(Encoding::APPLICATION_JSON)
-                    .congestion_control(CongestionControl::Drop)
-                    .await;
-                let log = opts.out.join("progress.jsonl");
-                let appended = std::fs::OpenOptions::new()
-                    .create(true)
-                    .append(true)
-                    .open(&log)
-                    .and_then(|mut f| writeln!(f, "{line}"));
-                if let Err(e) = appended {
-                    warn!(file = %log.display(), error = %e, "could not append progress");
-                }
-                on_progress(&p);
+            // A progress line says a generation is closed: it waits for the
+            // checkpoint that makes it so.
+            e @ (Effect::Progress(_) | Effect::PublishArtifact { .. }) if writing.job.is_some() => {
+                writing.after.push(e)
             }
+            e @ (Effect::Progress(_) | Effect::PublishArtifact { .. }) => publish(session, opts, on_progress, e).await,
             Effect::Finished(s) => {
+                settle(session, opts, on_progress, writing).await?;
                 let json = serde_json::to_vec_pretty(&*s).expect("summaries serialise");
                 write_atomic(&opts.out.join("summary.json"), &json)?;
                 return Ok(Some(*s));
@@ -404,6 +410,69 @@ async fn carry_out(
         }
     }
     Ok(None)
+}
+
+/// A checkpoint being written on a blocking thread (the event loop goes on
+/// meanwhile: the next generation's batches are already out), and the
+/// effects that wait for it.
+#[derive(Default)]
+struct Writing {
+    job: Option<tokio::task::JoinHandle<Result<(), ServiceError>>>,
+    after: Vec<Effect>,
+}
+
+/// Waits for the checkpoint being written, if any, then carries out what
+/// waited for it. A checkpoint that could not be written stops the run.
+async fn settle(
+    session: &Session,
+    opts: &ServiceOptions,
+    on_progress: &mut impl FnMut(&Progress),
+    writing: &mut Writing,
+) -> Result<(), ServiceError> {
+    if let Some(job) = writing.job.take() {
+        written(job.await)?;
+    }
+    for e in std::mem::take(&mut writing.after) {
+        publish(session, opts, on_progress, e).await;
+    }
+    Ok(())
+}
+
+/// A checkpoint writer's outcome as the run's.
+fn written(r: Result<Result<(), ServiceError>, tokio::task::JoinError>) -> Result<(), ServiceError> {
+    r.map_err(|e| ServiceError::Runtime(format!("the checkpoint writer failed: {e}")))?
+}
+
+/// A progress line (put, appended to `progress.jsonl`, told to the
+/// caller) or an artifact put once more.
+async fn publish(session: &Session, opts: &ServiceOptions, on_progress: &mut impl FnMut(&Progress), effect: Effect) {
+    match effect {
+        Effect::PublishArtifact { module, json } => {
+            let _ = session
+                .put(keys::artifact(&opts.run, &module), json)
+                .encoding(Encoding::APPLICATION_JSON)
+                .await;
+        }
+        Effect::Progress(p) => {
+            let line = p.to_json();
+            let _ = session
+                .put(keys::progress(&opts.run), line.clone())
+                .encoding(Encoding::APPLICATION_JSON)
+                .congestion_control(CongestionControl::Drop)
+                .await;
+            let log = opts.out.join("progress.jsonl");
+            let appended = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(&log)
+                .and_then(|mut f| writeln!(f, "{line}"));
+            if let Err(e) = appended {
+                warn!(file = %log.display(), error = %e, "could not append progress");
+            }
+            on_progress(&p);
+        }
+        _ => unreachable!("only progress and artifact puts are published"),
+    }
 }
 
 fn last_segment(key: &zenoh::key_expr::KeyExpr<'_>) -> String {

@@ -1118,6 +1118,63 @@ max_generations = 2
     }
 
     #[test]
+    fn the_next_generations_batches_go_out_before_the_closed_ones_files() {
+        let exp = tiny(8);
+        let mut core = coordinator(&exp, 0.0);
+        core.start(0);
+        core.handle(
+            Event::Token {
+                worker: "a".into(),
+                present: true,
+            },
+            0,
+        );
+        let mut sent: VecDeque<Batch> = VecDeque::new();
+        let mut take = |effects: &[Effect], sent: &mut VecDeque<Batch>| {
+            for e in effects {
+                if let Effect::SendBatch { bytes, .. } = e {
+                    let Ok(Message::Batch(b)) = decode(bytes) else { panic!() };
+                    sent.push_back(b);
+                }
+            }
+        };
+        let out = core.handle(
+            Event::Ready {
+                sender: "a".into(),
+                payload: ready("a"),
+            },
+            0,
+        );
+        take(&out, &mut sent);
+        let closing = loop {
+            let b = sent.pop_front().expect("work to do");
+            let payload = results(&b, "a", evaluate_batch(&core, &b));
+            let out = core.handle(
+                Event::Results {
+                    sender: "a".into(),
+                    payload,
+                },
+                1,
+            );
+            take(&out, &mut sent);
+            if out.iter().any(|e| matches!(e, Effect::WriteCheckpoint(_))) {
+                break out;
+            }
+        };
+        let at = |f: fn(&Effect) -> bool| closing.iter().position(f).unwrap();
+        let first_batch = at(|e| matches!(e, Effect::SendBatch { .. }));
+        let checkpoint = at(|e| matches!(e, Effect::WriteCheckpoint(_)));
+        let progress = at(|e| matches!(e, Effect::Progress(_)));
+        assert!(first_batch < checkpoint && checkpoint < progress, "{closing:?}");
+        // The batches sent are of the next round, the checkpoint its start.
+        let Effect::WriteCheckpoint(cp) = &closing[checkpoint] else {
+            unreachable!()
+        };
+        assert_eq!(cp.generation, 1);
+        assert!(sent.iter().all(|b| b.round == Round::of(0, 0, 1)));
+    }
+
+    #[test]
     fn only_workers_with_a_token_are_served_and_the_tables_stay_bounded() {
         let exp = tiny(6);
         let mut core = Coordinator::new(

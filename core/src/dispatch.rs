@@ -288,11 +288,13 @@ impl Dispatch {
         if ids.is_empty() {
             return out;
         }
-        // Copies in flight per batch, kept up to date as batches go out: the
-        // search for a straggler looks at the batches in flight only. (It
-        // used to count holders of every batch for every idle worker, which
-        // with 64 workers cost more than the rest of the coordinator.) Built
-        // only once the queue runs dry.
+        // The batches that may still be copied to an idle worker (in flight,
+        // not done, fewer than `max_copies` copies out), with their copies,
+        // kept up to date as batches go out. Built only once the queue runs
+        // dry; at the end of a generation, with every batch at its copies,
+        // it is empty and idle workers cost nothing. (Counting holders of
+        // every batch for every idle worker once cost more than the rest of
+        // the coordinator with 64 workers.)
         let mut flight: Option<BTreeMap<u64, usize>> = None;
         let mut progress = true;
         while progress {
@@ -310,17 +312,12 @@ impl Dispatch {
                     None => match self.queue.pop_front() {
                         Some(b) => Some(b),
                         None => {
-                            let workers = &self.workers;
-                            let f = flight.get_or_insert_with(|| {
-                                let mut f = BTreeMap::new();
-                                for w in workers.values() {
-                                    for b in w.holding.keys() {
-                                        *f.entry(*b).or_default() += 1;
-                                    }
-                                }
-                                f
-                            });
-                            self.straggler_for(id, f)
+                            let f = flight.get_or_insert_with(|| self.copyable());
+                            if f.is_empty() {
+                                None
+                            } else {
+                                self.straggler_for(id, f)
+                            }
                         }
                     },
                 };
@@ -329,7 +326,12 @@ impl Dispatch {
                     w.holding.insert(b, now + self.params.lease_ms);
                     self.sent_to.entry(b).or_default().insert(id.clone());
                     if let Some(f) = flight.as_mut() {
-                        *f.entry(b).or_default() += 1;
+                        if let Some(n) = f.get_mut(&b) {
+                            *n += 1;
+                            if *n >= self.params.max_copies {
+                                f.remove(&b);
+                            }
+                        }
                     }
                     let genomes = match self.checks.get(&b) {
                         Some(c) => vec![c.genome],
@@ -374,15 +376,25 @@ impl Dispatch {
         (z >> 11) as f64 / (1u64 << 53) as f64 <= f
     }
 
-    /// The oldest batch in flight elsewhere with fewer than `max_copies`
-    /// copies out; `flight` counts the copies of each batch in flight.
-    fn straggler_for(&self, worker: &str, flight: &BTreeMap<u64, usize>) -> Option<u64> {
+    /// The batches of this generation in flight, not done, with fewer than
+    /// `max_copies` copies out: their copies.
+    fn copyable(&self) -> BTreeMap<u64, usize> {
+        let mut f: BTreeMap<u64, usize> = BTreeMap::new();
+        for w in self.workers.values() {
+            for b in w.holding.keys() {
+                if self.batches.contains_key(b) && !self.done.contains(b) {
+                    *f.entry(*b).or_default() += 1;
+                }
+            }
+        }
+        f.retain(|_, n| *n < self.params.max_copies);
+        f
+    }
+
+    /// The oldest batch of `copyable` that `worker` does not hold.
+    fn straggler_for(&self, worker: &str, copyable: &BTreeMap<u64, usize>) -> Option<u64> {
         let holding = &self.workers[worker].holding;
-        flight
-            .iter()
-            .filter(|(b, _)| self.batches.contains_key(b) && !self.done.contains(b) && !holding.contains_key(b))
-            .find(|(_, &n)| n > 0 && n < self.params.max_copies)
-            .map(|(&b, _)| b)
+        copyable.keys().find(|b| !holding.contains_key(b)).copied()
     }
 
     /// Takes the result of `batch` from `worker`: `(genome index, fitness)`.

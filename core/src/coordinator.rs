@@ -1130,7 +1130,7 @@ max_generations = 2
             0,
         );
         let mut sent: VecDeque<Batch> = VecDeque::new();
-        let mut take = |effects: &[Effect], sent: &mut VecDeque<Batch>| {
+        let take = |effects: &[Effect], sent: &mut VecDeque<Batch>| {
             for e in effects {
                 if let Effect::SendBatch { bytes, .. } = e {
                     let Ok(Message::Batch(b)) = decode(bytes) else { panic!() };

@@ -1,5 +1,9 @@
-//! The coordinator over zenoh: the loop that turns messages into engine and
-//! dispatch events, and their decisions into messages and files.
+//! The coordinator over zenoh: the loop that turns samples into the core's
+//! events (`cambrain_core::coordinator::Event`) and its effects into puts
+//! and files. It decides nothing itself. Two effects run off the loop: a
+//! disputed spot check is evaluated on a blocking thread, and the checkpoint
+//! is written on one (one at a time; the progress line, artifact puts and
+//! summary wait for it).
 //!
 //! Keys (see `cambrain_protocol::keys`): it holds the liveliness token of the
 //! run, watches worker tokens, takes `ready` and `fitness` messages, puts

@@ -1269,8 +1269,36 @@ max_generations = 2
     #[test]
     fn a_silent_worker_is_evicted_and_its_batches_go_to_another() {
         let exp = tiny(7);
-        let mut core = coordinator(&exp, 0.0);
+        // Leases that never run out and no straggler copies: a silent
+        // worker's batches can reach another worker only by its eviction.
+        let mut core = Coordinator::new(
+            Engine::new(exp, "r"),
+            Options {
+                run: "r".into(),
+                dispatch: DispatchParams {
+                    batch_size: 2,
+                    lease_ms: u64::MAX / 4,
+                    max_copies: 1,
+                    ..DispatchParams::default()
+                },
+                first_batch: 0,
+                elapsed_before: 0.0,
+                limits: Limits::default(),
+            },
+        );
         core.start(0);
+        let batches = |effects: &[Effect], to: &str| -> Vec<Batch> {
+            effects
+                .iter()
+                .filter_map(|e| match e {
+                    Effect::SendBatch { worker, bytes } if worker == to => match decode(bytes) {
+                        Ok(Message::Batch(b)) => Some(b),
+                        _ => None,
+                    },
+                    _ => None,
+                })
+                .collect()
+        };
         for w in ["quiet", "chatty"] {
             core.handle(
                 Event::Token {
@@ -1280,39 +1308,63 @@ max_generations = 2
                 0,
             );
         }
-        let first = core.handle(
+        let out = core.handle(
             Event::Ready {
                 sender: "quiet".into(),
                 payload: ready("quiet"),
             },
             0,
         );
-        assert!(first
-            .iter()
-            .all(|e| matches!(e, Effect::SendBatch { worker, .. } if worker == "quiet")));
-        assert!(!first.is_empty());
-        // "chatty" says ready every half second, "quiet" never again; both
-        // hold their tokens. No batch is answered (leases are 10 s).
+        let quiets: Vec<u64> = batches(&out, "quiet").iter().map(|b| b.batch).collect();
+        assert_eq!(quiets.len(), 2, "quiet holds two batches");
+        // "chatty" answers everything it gets and says ready every half
+        // second; "quiet" never speaks again, though it keeps its token.
         let silent = Limits::default().silent_ms;
-        let mut to_chatty = 0;
-        let mut t = 0;
-        while t <= silent {
+        let mut inbox: VecDeque<Batch> = batches(
+            &core.handle(
+                Event::Ready {
+                    sender: "chatty".into(),
+                    payload: ready("chatty"),
+                },
+                0,
+            ),
+            "chatty",
+        )
+        .into();
+        let (mut got, mut closed, mut t) = (Vec::new(), false, 0);
+        while t <= silent + 1000 && !closed {
             t += 500;
-            for e in core.handle(
+            let mut out = core.handle(
                 Event::Ready {
                     sender: "chatty".into(),
                     payload: ready("chatty"),
                 },
                 t,
-            ) {
-                if matches!(e, Effect::SendBatch { ref worker, .. } if worker == "chatty") {
-                    to_chatty += 1;
-                }
+            );
+            out.extend(core.handle(Event::Tick, t));
+            while let Some(b) = inbox.pop_front() {
+                got.push(b.batch);
+                let payload = results(&b, "chatty", evaluate_batch(&core, &b));
+                out.extend(core.handle(
+                    Event::Results {
+                        sender: "chatty".into(),
+                        payload,
+                    },
+                    t,
+                ));
             }
-            core.handle(Event::Tick, t);
+            closed = out.iter().any(|e| matches!(e, Effect::Progress(_)));
+            inbox.extend(batches(&out, "chatty"));
+            if t < silent {
+                assert!(!closed, "the generation cannot close while quiet holds its batches");
+            }
         }
+        assert!(closed, "after quiet's eviction the generation closes");
+        assert!(
+            quiets.iter().all(|b| got.contains(b)),
+            "quiet's batches {quiets:?} went to chatty: {got:?}"
+        );
         assert_eq!(core.workers(), 1, "quiet is no longer served");
-        assert!(to_chatty > 0);
         // Speaking again, it is served again.
         core.handle(
             Event::Ready {

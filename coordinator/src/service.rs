@@ -239,7 +239,7 @@ pub async fn serve(
         .await
         .map_err(z)?;
     let mut tick = tokio::time::interval(Duration::from_millis(100));
-    let mut seen = look_at_tokens(session.clone());
+    let mut seen = look_at_tokens(session.clone(), opts.limits.max_workers);
     // Spot-check truths, evaluated on blocking threads off this loop.
     let (truth_tx, mut truths) = tokio::sync::mpsc::unbounded_channel::<Event>();
     info!(run = %run, out = %opts.out.display(), "coordinator started");
@@ -493,7 +493,7 @@ fn last_segment(key: &zenoh::key_expr::KeyExpr<'_>) -> String {
 /// query's answer only admits workers whose ready message is pending, so
 /// a stale answer cannot bring back a worker that has gone: it must still
 /// be saying it is ready.
-fn look_at_tokens(session: Session) -> tokio::sync::mpsc::Receiver<Vec<String>> {
+fn look_at_tokens(session: Session, max_workers: usize) -> tokio::sync::mpsc::Receiver<Vec<String>> {
     let (tx, rx) = tokio::sync::mpsc::channel(1);
     tokio::spawn(async move {
         let mut every = tokio::time::interval(Duration::from_secs(1));
@@ -513,7 +513,7 @@ fn look_at_tokens(session: Session) -> tokio::sync::mpsc::Receiver<Vec<String>> 
             let mut ids = Vec::new();
             while let Ok(reply) = replies.recv_async().await {
                 if let Ok(sample) = reply.result() {
-                    if ids.len() < Limits::default().max_workers {
+                    if ids.len() < max_workers {
                         ids.push(
                             sample
                                 .key_expr()

@@ -163,6 +163,11 @@ pub struct Worker {
     /// the coordinator's spot checks catch and exclude a lying worker.
     #[arg(long, hide = true)]
     lie_by: Option<f64>,
+    /// Testing only: wait this many milliseconds more before answering
+    /// each batch, so that a test run outlasts a network cut whatever the
+    /// machine's speed. The results are the same.
+    #[arg(long, hide = true, default_value_t = 0)]
+    pace_ms: u64,
 }
 
 /// A zenoh endpoint as the flags take it: `PROTOCOL/ADDRESS`, e.g.
@@ -586,6 +591,7 @@ pub fn worker(args: Worker) -> Result<()> {
                     threads,
                     lie_by: args.lie_by,
                     null_eval: false,
+                    pace: std::time::Duration::from_millis(args.pace_ms),
                     limits: cambrain_worker::Limits {
                         max_work: args.max_work,
                         ..cambrain_worker::Limits::default()

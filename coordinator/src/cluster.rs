@@ -141,6 +141,7 @@ pub fn in_process(
                 threads: 1,
                 lie_by: None,
                 null_eval,
+                pace: std::time::Duration::ZERO,
                 limits: cambrain_worker::Limits::default(),
                 tasks: tasks.clone(),
             };

@@ -1389,10 +1389,13 @@ impl Hosts {
         self.spawn_program(h, &cambrain_bin(), args, log)
     }
 
-    /// A one-thread worker `id` on host `h`, connected to `port` on host `c`.
-    fn worker(&self, h: usize, port: &str, id: &str, log: &Path) -> Child {
+    /// A one-thread worker `id` on host `h`, connected to `port` on host `c`,
+    /// with `extra` arguments.
+    fn worker(&self, h: usize, port: &str, id: &str, extra: &[&str], log: &Path) -> Child {
         let to = format!("tcp/{}:{port}", self.coordinator_ip(h));
-        self.spawn(h, &["worker", "--connect", &to, "--threads", "1", "--id", id], log)
+        let mut args = vec!["worker", "--connect", &to, "--threads", "1", "--id", id];
+        args.extend_from_slice(extra);
+        self.spawn(h, &args, log)
     }
 
     /// `PROGRAM ARGS` on host `h`, its stderr to `log`.
@@ -1500,7 +1503,7 @@ fn across_three_hosts_a_cut_link_and_a_killed_coordinator_leave_the_summary_unch
     let port = free_port().to_string();
     let listen = format!("tcp/0.0.0.0:{port}");
     let e = exp.to_str().unwrap();
-    let worker = |h: usize, log: &Path| hosts.worker(h, &port, &format!("host{h}"), log);
+    let worker = |h: usize, log: &Path| hosts.worker(h, &port, &format!("host{h}"), &[], log);
     // 1. A worker's link is cut for 10 s (longer than the 3 s lease).
     let out = dir.join("cut");
     let o = out.to_str().unwrap();
@@ -1713,7 +1716,8 @@ fn through_a_standalone_zenohd_a_cut_link_and_a_killed_router_leave_the_summary_
     const TEST: &str = "through_a_standalone_zenohd_a_cut_link_and_a_killed_router_leave_the_summary_unchanged_and_artifacts_outlive_the_coordinator";
     let Some(zenohd) = zenohd_or_skip(TEST) else { return };
     let dir = scratch("e2e-zenohd");
-    // Long enough that the run outlasts the cut, the rejoin and the kill.
+    // Long enough, with paced workers, that the run outlasts the cut, the
+    // rejoin and the kill.
     let exp = experiment(&dir, 200);
     let want = reference(&dir, &exp);
     let Some(hosts) = Hosts::make(TEST, 1) else { return };
@@ -1755,6 +1759,7 @@ fn through_a_standalone_zenohd_a_cut_link_and_a_killed_router_leave_the_summary_
                 h,
                 &port.to_string(),
                 &format!("zhost{h}"),
+                &["--pace-ms", PACE_MS],
                 &dir.join(format!("w{h}.log")),
             )
         })
@@ -1835,6 +1840,15 @@ fn through_a_standalone_zenohd_a_cut_link_and_a_killed_router_leave_the_summary_
 }
 
 /// Field `workers` of the last progress line of `out` (0 before the first).
+/// What the workers of a test that cuts a link and then restarts zenohd
+/// wait before answering each batch (hidden `worker --pace-ms`): the three
+/// batches of a generation (10 genomes, 4 a batch) on two one-thread
+/// workers take at least 100 ms,
+/// so the run of 405 generations lasts 40 s or more on any machine (100 s
+/// here), longer than the cut, the rejoin and the restart. Unpaced, it took
+/// 10 s here and ended during the cut.
+const PACE_MS: &str = "50";
+
 fn workers_now(out: &Path) -> f64 {
     if !out.join("progress.jsonl").exists() {
         return 0.0;
@@ -1848,7 +1862,8 @@ fn across_three_hosts_through_zenohd_over_quic_with_mutual_tls_a_cut_link_leaves
         "across_three_hosts_through_zenohd_over_quic_with_mutual_tls_a_cut_link_leaves_the_summary_unchanged";
     let Some(zenohd) = zenohd_or_skip(TEST) else { return };
     let dir = scratch("e2e-zenohd-quic");
-    // Long enough that the run outlasts the cut and the rejoin.
+    // Long enough, with paced workers, that the run outlasts the cut and
+    // the rejoin.
     let exp = experiment(&dir, 200);
     let want = reference(&dir, &exp);
     let Some(hosts) = Hosts::make(TEST, 2) else { return };
@@ -1879,6 +1894,8 @@ fn across_three_hosts_through_zenohd_over_quic_with_mutual_tls_a_cut_link_leaves
                 &id,
                 "--threads",
                 "1",
+                "--pace-ms",
+                PACE_MS,
             ];
             hosts.spawn(h, &args, &dir.join(format!("w{h}.log")))
         })

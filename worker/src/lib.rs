@@ -65,6 +65,10 @@ pub struct WorkerOptions {
     /// Skip evaluation and report 0 for every genome: the dispatch
     /// benchmarks measure the path without the work.
     pub null_eval: bool,
+    /// Testing only: hold each batch's evaluation slot this long more
+    /// before answering, so that a test run lasts a known time whatever
+    /// the machine's speed (results are unchanged). Zero in a real run.
+    pub pace: Duration,
     /// What one batch may cost this worker.
     pub limits: Limits,
     /// Built tasks, by content hash. Worker sessions in one process (as
@@ -230,7 +234,7 @@ pub async fn run(
                 // a forged batch naming a later round cannot flush the queue.
                 let key = batch.round.order();
                 let (session, cache, stats, id) = (session.clone(), cache.clone(), stats.clone(), opts.id.clone());
-                let (lie_by, null_eval, pool, latest) = (opts.lie_by, opts.null_eval, pool.clone(), latest.clone());
+                let (lie_by, null_eval, pace, pool, latest) = (opts.lie_by, opts.null_eval, opts.pace, pool.clone(), latest.clone());
                 let limits = opts.limits;
                 running.spawn(async move {
                     // The task first, without holding a thread: a batch whose
@@ -252,6 +256,9 @@ pub async fn run(
                     if latest.load(Ordering::SeqCst) > key {
                         debug!(batch = batch.batch, "skipping a batch of a finished generation");
                         return;
+                    }
+                    if !pace.is_zero() {
+                        tokio::time::sleep(pace).await;
                     }
                     match answer(&session, &id, batch, task, lie_by, null_eval).await {
                         Ok(()) => stats.lock().expect("stats").batches += 1,

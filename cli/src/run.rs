@@ -187,46 +187,15 @@ fn endpoint(s: &str) -> Result<String, String> {
     }
 }
 
-/// Opens a client session to `connect`, saying every 5 s while nothing
-/// answers, and giving up after `limit` (if one is given) with what to try.
+/// Opens a client session to `connect`, saying on stderr every 5 s while
+/// nothing answers (see [`observe::open_client`]).
 async fn open_client(
     cfg: zenoh::Config,
     connect: &[String],
     role: &str,
     limit: Option<std::time::Duration>,
 ) -> Result<zenoh::Session> {
-    let started = std::time::Instant::now();
-    // Its own task: opening can hold its thread while it retries.
-    let mut open = tokio::spawn(async move { zenoh::open(cfg).await });
-    let mut tick = tokio::time::interval(std::time::Duration::from_secs(5));
-    tick.tick().await;
-    let at = if connect.is_empty() {
-        "the endpoints of the --config file".to_string()
-    } else {
-        connect.join(", ")
-    };
-    loop {
-        tokio::select! {
-            s = &mut open => {
-                let s = s.context("the session's task failed")?;
-                return s.map_err(|e| anyhow::anyhow!(
-                    "{role}: connecting to {at}: {}\n  try: check the endpoint (tcp/HOST:PORT), and that the coordinator or router runs there",
-                    zenoh_message(&e)
-                ));
-            }
-            _ = tick.tick() => {
-                let waited = started.elapsed();
-                if limit.is_some_and(|l| waited >= l) {
-                    open.abort();
-                    bail!(
-                        "{role}: nothing answered at {at} within {:.0} s\n  try: is a coordinator (or router) running there? check the host and port, and that a firewall lets TCP through to it",
-                        waited.as_secs_f64()
-                    );
-                }
-                eprintln!("{role}: waiting for {at} ({:.0} s so far; nothing answers yet: is the coordinator running?)", waited.as_secs_f64());
-            }
-        }
-    }
+    Ok(observe::open_client(cfg, connect, role, limit, |w: &str| eprintln!("{w}")).await?)
 }
 
 /// A module name as files and keys spell it: `avoid-obstacle` and
@@ -663,17 +632,7 @@ async fn observer(args: &Observe) -> Result<(zenoh::Session, String)> {
     };
     let cfg = args.zenoh.session(&[], &connect).build(Role::Observer)?;
     let session = open_client(cfg, &connect, "observer", Some(std::time::Duration::from_secs(10))).await?;
-    let run = match &args.run {
-        Some(r) => r.clone(),
-        None => tokio::time::timeout(std::time::Duration::from_secs(10), observe::find_run(&session, |w: &str| eprintln!("{w}")))
-            .await
-            .map_err(|_| {
-                anyhow::anyhow!(
-                    "connected to {}, but no coordinator has a run there within 10 s\n  try: start one (cambrain coordinator), or name the run with --run ID",
-                    connect.join(", ")
-                )
-            })??,
-    };
+    let run = observe::run_or_first(&session, args.run.as_deref(), &connect, |w: &str| eprintln!("{w}")).await?;
     Ok((session, run))
 }
 
@@ -681,15 +640,9 @@ async fn observer(args: &Observe) -> Result<(zenoh::Session, String)> {
 pub fn status(args: Observe) -> Result<()> {
     block_on(async move {
         let (session, run) = observer(&args).await?;
-        match observe::first_reply(&session, &cambrain_protocol::keys::status(&run)).await? {
-            Some(Ok(text)) => {
-                println!("{text}");
-                let _ = session.close().await;
-                Ok(())
-            }
-            Some(Err(e)) => bail!("the coordinator of run {run}: {e}"),
-            None => bail!("the coordinator of run {run} did not answer within 10 s"),
-        }
+        println!("{}", observe::status(&session, &run).await?);
+        let _ = session.close().await;
+        Ok(())
     })
 }
 
@@ -698,22 +651,17 @@ pub fn status(args: Observe) -> Result<()> {
 pub fn watch(args: Observe) -> Result<()> {
     block_on(async move {
         let (session, run) = observer(&args).await?;
-        let sub = session
-            .declare_subscriber(cambrain_protocol::keys::progress(&run))
-            .await
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let feed = observe::progress(&session, &run).await?;
         eprintln!("watching run {run} (Ctrl-C to stop)");
         let mut view = ProgressView::new();
         loop {
             tokio::select! {
                 _ = tokio::signal::ctrl_c() => break,
-                s = sub.recv_async() => {
-                    let Ok(s) = s else { break };
-                    match serde_json::from_slice::<Progress>(&s.payload().to_bytes()) {
-                        Ok(p) => view.update(&p),
-                        Err(e) => tracing::warn!(error = %e, "unreadable progress message"),
-                    }
-                }
+                p = feed.next() => match p {
+                    Some(Ok(p)) => view.update(&p),
+                    Some(Err(e)) => tracing::warn!(error = %e, "unreadable progress message"),
+                    None => break,
+                },
             }
         }
         view.finish();
@@ -760,28 +708,15 @@ pub enum Artifacts {
     },
 }
 
-fn artifact_files(out: &Path) -> Vec<(PathBuf, cambrain_eval::artifact::Artifact)> {
-    let mut found = Vec::new();
-    for run in std::fs::read_dir(out).into_iter().flatten().flatten() {
-        for f in std::fs::read_dir(run.path().join("artifacts"))
-            .into_iter()
-            .flatten()
-            .flatten()
-        {
-            match cambrain_eval::artifact::Artifact::load(&f.path()) {
-                Ok(a) => found.push((f.path(), a)),
-                Err(e) => tracing::warn!(error = %e, "skipping a file that is not an artifact"),
-            }
-        }
-    }
-    found.sort_by(|a, b| a.0.cmp(&b.0));
-    found
+/// A file under `out/*/artifacts/` that is not an artifact: a warning.
+fn skipped(e: &cambrain_eval::artifact::ArtifactError) {
+    tracing::warn!(error = %e, "skipping a file that is not an artifact");
 }
 
 pub fn artifacts(cmd: Artifacts) -> Result<()> {
     match cmd {
         Artifacts::List { out, json } => {
-            let found = artifact_files(&out);
+            let found = cambrain_eval::artifact::find(&out, skipped);
             if found.is_empty() {
                 eprintln!("no artifacts under {}/*/artifacts/", out.display());
             }
@@ -818,25 +753,14 @@ pub fn artifacts(cmd: Artifacts) -> Result<()> {
             ..
         } if !connect.is_empty() || zenoh.config.is_some() => block_on(async move {
             let (session, run) = observer(&Observe { connect, run, zenoh }).await?;
-            let text = match observe::first_reply(&session, &cambrain_protocol::keys::artifact(&run, &module)).await? {
-                Some(Ok(text)) => text,
-                Some(Err(e)) => bail!("{e}"),
-                None => bail!("nobody answered for module {module} of run {run} within 10 s (neither its coordinator nor a router's storage)"),
-            };
-            print!("{text}");
+            print!("{}", observe::artifact(&session, &run, &module).await?);
             let _ = session.close().await;
             Ok(())
         }),
         Artifacts::Get { module, run, out, .. } => {
-            let found: Vec<_> = artifact_files(&out)
-                .into_iter()
-                .filter(|(_, a)| a.module == module && run.as_ref().map_or(true, |r| &a.run == r))
-                .collect();
-            let newest = found
-                .into_iter()
-                .max_by_key(|(p, _)| std::fs::metadata(p).and_then(|m| m.modified()).ok())
+            let (_, newest) = cambrain_eval::artifact::newest(&out, &module, run.as_deref(), skipped)
                 .with_context(|| format!("no artifact of module {module:?} under {}/*/artifacts/", out.display()))?;
-            print!("{}", newest.1.to_json());
+            print!("{}", newest.to_json());
             Ok(())
         }
     }

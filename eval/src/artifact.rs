@@ -206,6 +206,45 @@ impl Artifact {
     }
 }
 
+/// Every artifact under `out/*/artifacts/` (the runs' output folders, as
+/// `cambrain run` and `coordinator` write them), sorted by path. A `.json`
+/// file there that does not load is told to `skipped` and left out; other
+/// files (a save's `.json.tmp`) are not looked at.
+pub fn find(out: &Path, mut skipped: impl FnMut(&ArtifactError)) -> Vec<(PathBuf, Artifact)> {
+    let mut found = Vec::new();
+    for run in std::fs::read_dir(out).into_iter().flatten().flatten() {
+        let files = std::fs::read_dir(run.path().join("artifacts"))
+            .into_iter()
+            .flatten()
+            .flatten();
+        for path in files
+            .map(|f| f.path())
+            .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        {
+            match Artifact::load(&path) {
+                Ok(a) => found.push((path, a)),
+                Err(e) => skipped(&e),
+            }
+        }
+    }
+    found.sort_by(|a, b| a.0.cmp(&b.0));
+    found
+}
+
+/// The artifact of `module` (of `run`, if given) under `out` whose file
+/// was written last (see [`find`]).
+pub fn newest(
+    out: &Path,
+    module: &str,
+    run: Option<&str>,
+    skipped: impl FnMut(&ArtifactError),
+) -> Option<(PathBuf, Artifact)> {
+    find(out, skipped)
+        .into_iter()
+        .filter(|(_, a)| a.module == module && run.map_or(true, |r| a.run == r))
+        .max_by_key(|(p, _)| std::fs::metadata(p).and_then(|m| m.modified()).ok())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -231,6 +270,50 @@ mod tests {
             stages,
             &c,
         )
+    }
+
+    #[test]
+    fn find_lists_the_runs_artifacts_and_newest_picks_the_last_written() {
+        let out = std::env::temp_dir().join(format!("cambrain-artifact-find-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let a = sample();
+        let mut b = sample();
+        b.run = "r2".into();
+        b.seed = 8;
+        let mut c = sample();
+        c.module = "follow_light".into();
+        let pa = a.save(&out.join("r1").join("artifacts")).unwrap();
+        let pb = b.save(&out.join("r2").join("artifacts")).unwrap();
+        let pc = c.save(&out.join("r1").join("artifacts")).unwrap();
+        // Not artifacts: a broken one (told, left out), a save's temporary
+        // file and a folder without artifacts (not looked at).
+        std::fs::write(out.join("r1/artifacts/broken.json"), "{").unwrap();
+        std::fs::write(out.join("r1/artifacts/x.json.tmp"), "{").unwrap();
+        std::fs::create_dir_all(out.join("empty")).unwrap();
+        let mut told = Vec::new();
+        let found = find(&out, |e| told.push(e.to_string()));
+        let paths: Vec<&PathBuf> = found.iter().map(|(p, _)| p).collect();
+        let mut want = vec![&pa, &pb, &pc];
+        want.sort();
+        assert_eq!(paths, want);
+        assert_eq!(told.len(), 1, "{told:?}");
+        assert!(told[0].contains("broken.json"), "{told:?}");
+        // r2's copy of avoid_obstacle is written last: newest of the two,
+        // unless the run is named.
+        let old = std::time::SystemTime::now() - std::time::Duration::from_secs(60);
+        std::fs::File::options()
+            .write(true)
+            .open(&pa)
+            .unwrap()
+            .set_modified(old)
+            .unwrap();
+        let pick = |run| newest(&out, "avoid_obstacle", run, |_| ()).map(|(p, _)| p);
+        assert_eq!(pick(None), Some(pb.clone()));
+        assert_eq!(pick(Some("r1")), Some(pa.clone()));
+        assert_eq!(pick(Some("r3")), None);
+        assert_eq!(newest(&out, "recharge", None, |_| ()), None);
+        assert!(find(&out.join("absent"), |_| ()).is_empty());
+        std::fs::remove_dir_all(&out).unwrap();
     }
 
     #[test]

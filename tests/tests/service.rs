@@ -361,7 +361,23 @@ fn status_answers_with_the_latest_progress_while_the_run_goes_on() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    let mut workers = spawn_workers(&ep, 1, "s");
+    // Paced, so the run outlasts the watcher's start (PACE_MS).
+    let mut workers = vec![spawn(&[
+        "worker",
+        "--connect",
+        &ep,
+        "--threads",
+        "1",
+        "--id",
+        "s0",
+        "--pace-ms",
+        PACE_MS,
+    ])];
+    // `watch` finds the run itself and prints a line per generation.
+    let watch_log = dir.join("watch.log");
+    let mut watch = Command::new(cambrain_bin());
+    watch.args(["watch", "--connect", &ep]);
+    let mut watch = spawn_logged(watch, &watch_log);
     wait_until("two generations", Duration::from_secs(120), || {
         progress_lines(&out) >= 2
     });
@@ -392,6 +408,33 @@ fn status_answers_with_the_latest_progress_while_the_run_goes_on() {
         "rejected_messages",
     ] {
         assert!(v.get(key).is_some(), "no {key} in {v}");
+    }
+    // Three generations seen by the watcher, then Ctrl-C: it stops cleanly.
+    let generations = || {
+        let text = std::fs::read_to_string(&watch_log).unwrap_or_default();
+        text.lines()
+            .filter(|l| l.starts_with("avoid_obstacle   stage 0 straight"))
+            .count()
+    };
+    wait_until("three generations watched", Duration::from_secs(120), || {
+        generations() >= 3
+    });
+    let sent = Command::new("kill")
+        .args(["-INT", &watch.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    assert!(
+        wait_exit(&mut watch, Duration::from_secs(30)),
+        "watch did not stop cleanly on Ctrl-C"
+    );
+    let text = std::fs::read_to_string(&watch_log).unwrap();
+    assert!(text.contains("watching run e2e-11"), "{text}");
+    for line in text.lines().filter(|l| l.contains(" gen ")) {
+        assert!(
+            line.contains("best ") && line.contains("workers 1"),
+            "not a progress line: {line}"
+        );
     }
     workers.push(coord);
     stop_all(&mut workers);

@@ -527,6 +527,132 @@ async fn answer_every_batch(ep: String) {
     }
 }
 
+/// A worker takes rounds in the order they arrive, against a coordinator
+/// of our own (a zenoh router in this process, a real `cambrain worker`):
+/// - after a later round, an earlier one is answered, as a coordinator
+///   resumed from its checkpoint sends it (the killed one had sent the next
+///   generations' batches before their checkpoint was on disk);
+/// - every honest batch after a forged one (the run's real task, a round
+///   far beyond the run's) is answered;
+/// - a queued batch that a later round's batch arrived behind is still
+///   dropped unevaluated.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_worker_answers_the_earlier_round_of_a_resumed_coordinator_and_still_drops_passed_batches() {
+    use cambrain_protocol::{decode, encode, hex, keys, Batch, Genome, Message, Round};
+    const RUN: &str = "rounds";
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let mut c = zenoh::Config::default();
+    c.insert_json5("mode", "\"router\"").unwrap();
+    c.insert_json5("listen/endpoints", &format!("[\"{ep}\"]")).unwrap();
+    c.insert_json5("scouting/multicast/enabled", "false").unwrap();
+    let s = zenoh::open(c).await.unwrap();
+    // The task, served as a coordinator serves it.
+    let brain = cambrain_brain::BrainConfig {
+        dims: [12, 12, 1],
+        ..Default::default()
+    };
+    let mut task = cambrain_eval::arenas::default_avoid_task();
+    (task.steps, task.trials) = (20, 1);
+    let spec = cambrain_eval::spec::TaskSpec::of(&brain, &task);
+    let (bytes, hash) = (spec.to_bytes(), spec.hash());
+    let tasks = s.declare_queryable(keys::task(RUN, &hex(&hash))).await.unwrap();
+    let server = tokio::spawn(async move {
+        while let Ok(q) = tasks.recv_async().await {
+            let _ = q.reply(q.key_expr().clone(), bytes.clone()).await;
+        }
+    });
+    let answers = s.declare_subscriber(keys::fitness(RUN, "r0")).await.unwrap();
+    // Each batch holds its slot 1 s (the worker's one thread), so what
+    // arrives meanwhile queues behind it.
+    let mut worker = spawn(&[
+        "worker",
+        "--connect",
+        &ep,
+        "--run",
+        RUN,
+        "--threads",
+        "1",
+        "--id",
+        "r0",
+        "--pace-ms",
+        "1000",
+    ]);
+    let send = |id: u64, stage: u32, generation: u32| {
+        let msg = encode(&Message::Batch(Batch {
+            run: RUN.into(),
+            batch: id,
+            round: Round { stage, generation },
+            evaluator: cambrain_eval::EVALUATOR_VERSION.into(),
+            task: hash,
+            genomes: vec![Genome {
+                index: 0,
+                seed: id,
+                segments: vec![0; 144],
+            }],
+        }));
+        let s = &s;
+        async move {
+            s.put(keys::batch(RUN, "r0"), msg)
+                .congestion_control(zenoh::qos::CongestionControl::Block)
+                .await
+                .unwrap();
+        }
+    };
+    // The batch ids answered until `until` (or `deadline` passes).
+    let answered = |until: u64, deadline: Duration| {
+        let answers = &answers;
+        async move {
+            let mut got = Vec::new();
+            let end = tokio::time::Instant::now() + deadline;
+            while !got.contains(&until) {
+                let Ok(Ok(sample)) = tokio::time::timeout_at(end, answers.recv_async()).await else {
+                    break;
+                };
+                if let Ok(Message::Results(r)) = decode(&sample.payload().to_bytes()) {
+                    got.push(r.batch);
+                }
+            }
+            got
+        }
+    };
+    // The worker says ready once its subscriptions stand.
+    let ready = s.declare_subscriber(keys::ready(RUN, "r0")).await.unwrap();
+    tokio::time::timeout(Duration::from_secs(60), ready.recv_async())
+        .await
+        .expect("the worker said ready within 60 s")
+        .unwrap();
+    // Generation 6, then generation 4 of the same stage: both answered.
+    send(1, 0, 6).await;
+    assert_eq!(answered(1, Duration::from_secs(30)).await, [1]);
+    send(2, 0, 4).await;
+    assert_eq!(
+        answered(2, Duration::from_secs(30)).await,
+        [2],
+        "the earlier round after a later one"
+    );
+    // A forged batch with the real task and the last possible round, then
+    // an honest one: both evaluated (the forged one is a batch like any).
+    send(3, u32::MAX, u32::MAX >> 1).await;
+    send(4, 0, 5).await;
+    assert_eq!(
+        answered(4, Duration::from_secs(30)).await,
+        [3, 4],
+        "the honest batch after a forged round"
+    );
+    // Batch 5 takes the slot; 6 (its round) and 7 (the next) queue behind
+    // it. When 5 is done the coordinator has moved on: 6 is dropped.
+    send(5, 1, 0).await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    send(6, 1, 0).await;
+    send(7, 1, 1).await;
+    let got = answered(7, Duration::from_secs(30)).await;
+    assert_eq!(got, [5, 7], "batch 6 was passed by 7 while it queued");
+    let _ = worker.kill();
+    let _ = worker.wait();
+    server.abort();
+    let _ = s.close().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_messages_are_counted_and_change_nothing() {
     use cambrain_protocol::{encode, Message};

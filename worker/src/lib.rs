@@ -18,7 +18,6 @@ pub mod session;
 
 use std::collections::HashMap;
 use std::future::Future;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -177,7 +176,10 @@ pub async fn run(
     let pool = Arc::new(Semaphore::new(threads));
     let stats = Arc::new(Mutex::new(WorkerStats::default()));
     let mut tick = tokio::time::interval(READY_EVERY);
-    let latest = Arc::new(AtomicU64::new(0));
+    // The round of the batch that arrived last among those whose task came
+    // from the coordinator, with its arrival number (see below).
+    let newest = Arc::new(Mutex::new((0u64, 0u64)));
+    let mut arrivals = 0u64;
     // Batches being evaluated; on shutdown they are dropped unanswered (the
     // coordinator sends unanswered batches again), so nothing is published
     // on a session that is closing.
@@ -227,14 +229,22 @@ pub async fn run(
                     stats.lock().expect("stats").rejected += 1;
                     continue;
                 }
-                // The key of the newest batch: a queued batch of an earlier
-                // generation is finished business (the coordinator has moved
-                // on), so it is dropped instead of evaluated. A batch counts
-                // as newest only once its task came from the coordinator, so
-                // a forged batch naming a later round cannot flush the queue.
-                let key = batch.round.order();
+                // A queued batch of an earlier round than the batch that
+                // arrived after it is finished business (the coordinator has
+                // moved on), so it is dropped instead of evaluated. The
+                // round that counts is the last to *arrive*, not the
+                // highest seen: a coordinator resumed from its checkpoint
+                // goes back a generation or two (the next generation's
+                // batches go out before the checkpoint that starts it is
+                // written), and its batches must not be taken for stale ones
+                // because the killed process had sent later rounds. And a
+                // batch counts only once its task came from the coordinator,
+                // so a forged batch can flush the queue of the moment at
+                // most (its batches are sent again), never every batch after.
+                arrivals += 1;
+                let (arrival, key) = (arrivals, batch.round.order());
                 let (session, cache, stats, id) = (session.clone(), cache.clone(), stats.clone(), opts.id.clone());
-                let (lie_by, null_eval, pace, pool, latest) = (opts.lie_by, opts.null_eval, opts.pace, pool.clone(), latest.clone());
+                let (lie_by, null_eval, pace, pool, newest) = (opts.lie_by, opts.null_eval, opts.pace, pool.clone(), newest.clone());
                 let limits = opts.limits;
                 running.spawn(async move {
                     // The task first, without holding a thread: a batch whose
@@ -251,9 +261,14 @@ pub async fn run(
                         stats.lock().expect("stats").rejected += 1;
                         return;
                     }
-                    latest.fetch_max(key, Ordering::SeqCst);
+                    {
+                        let mut n = newest.lock().expect("newest");
+                        if arrival > n.0 {
+                            *n = (arrival, key);
+                        }
+                    }
                     let _permit = pool.acquire_owned().await.expect("the pool is never closed");
-                    if latest.load(Ordering::SeqCst) > key {
+                    if newest.lock().expect("newest").1 > key {
                         debug!(batch = batch.batch, "skipping a batch of a finished generation");
                         return;
                     }

@@ -3,9 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use cambrain_coordinator::cluster::{self, zenoh_message};
-use cambrain_coordinator::observe;
+use cambrain_coordinator::cluster;
 use cambrain_coordinator::service::{self, ServiceOptions};
+use cambrain_coordinator::{observe, pool};
 use cambrain_core::dispatch::DispatchParams;
 use cambrain_core::engine::Engine;
 use cambrain_core::experiment::Experiment;
@@ -518,70 +518,24 @@ pub fn worker(args: Worker) -> Result<()> {
             s = open_client(cfg, &args.connect, &role, None) => s?,
             _ = stopped() => return Ok(()),
         };
-        let interrupted = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-        loop {
-            let run = match &args.run {
-                Some(r) => r.clone(),
-                None => tokio::select! {
-                    r = observe::find_run(&session, |w: &str| eprintln!("{w}")) => r?,
-                    _ = stopped() => break,
+        let pool = pool::Pool {
+            run: args.run.clone(),
+            follow: args.follow,
+            worker: WorkerOptions {
+                id: id.clone(),
+                run: String::new(),
+                threads,
+                lie_by: args.lie_by,
+                null_eval: false,
+                pace: std::time::Duration::from_millis(args.pace_ms),
+                limits: cambrain_worker::Limits {
+                    max_work: args.max_work,
+                    ..cambrain_worker::Limits::default()
                 },
-            };
-            eprintln!("worker {id}: serving run {run} with {threads} threads");
-            // Ctrl-C stops the worker; with --follow, so does the end of the
-            // run's coordinator (its liveliness token goes), and the worker
-            // looks for the next run.
-            let gone = session
-                .liveliness()
-                .declare_subscriber(cambrain_protocol::keys::coordinator(&run))
-                .await
-                .map_err(|e| anyhow::anyhow!("{}", zenoh_message(&e)))?;
-            let follow = args.follow;
-            let flag = interrupted.clone();
-            let user_stop = stopped();
-            let stop = async move {
-                let ended = async {
-                    while let Ok(s) = gone.recv_async().await {
-                        if s.kind() == zenoh::sample::SampleKind::Delete {
-                            return;
-                        }
-                    }
-                };
-                tokio::select! {
-                    _ = user_stop => flag.store(true, std::sync::atomic::Ordering::SeqCst),
-                    _ = ended, if follow => {}
-                }
-            };
-            let stats = cambrain_worker::run(
-                session.clone(),
-                WorkerOptions {
-                    id: id.clone(),
-                    run: run.clone(),
-                    threads,
-                    lie_by: args.lie_by,
-                    null_eval: false,
-                    pace: std::time::Duration::from_millis(args.pace_ms),
-                    limits: cambrain_worker::Limits {
-                        max_work: args.max_work,
-                        ..cambrain_worker::Limits::default()
-                    },
-                    tasks: Default::default(),
-                },
-                stop,
-            )
-            .await?;
-            eprintln!(
-                "worker {id}: run {run}: {} batches evaluated, {} messages refused",
-                stats.batches, stats.rejected
-            );
-            if interrupted.load(std::sync::atomic::Ordering::SeqCst) || !args.follow {
-                break;
-            }
-            eprintln!("worker {id}: the coordinator of run {run} is gone; waiting for the next run");
-            // A resumed run comes back under the same id: let the old token's
-            // removal settle before looking again.
-            tokio::time::sleep(std::time::Duration::from_millis(500)).await;
-        }
+                tasks: Default::default(),
+            },
+        };
+        pool::serve(&session, pool, stop_rx.clone(), |w: &str| eprintln!("{w}")).await?;
         let _ = session.close().await;
         eprintln!("worker {id}: stopped");
         Ok(())

@@ -138,12 +138,26 @@ fn eval_rate(budget: Duration, prune: bool) -> f64 {
 }
 
 /// Evaluations per second on two threads at once over one thread alone,
-/// in process: what two cores give this evaluator at best.
-fn threads_ratio(budget: Duration) -> f64 {
-    let one = eval_rate(budget, true);
+/// in process, of what the workers of a [`service_rate`] run of `exp`
+/// evaluate: its brain, its first task and its first generation's genomes.
+/// What two cores give that evaluation at best (the evaluation of
+/// [`eval_rate`], a 24x24 brain in another arena, can scale differently).
+fn threads_ratio(exp: &Experiment, budget: Duration) -> f64 {
+    let engine = Engine::new(exp.clone(), "ceiling");
+    let (brain, task, jobs) = (engine.brain(), engine.task(), engine.pending());
+    let rate_of = || {
+        let mut k = 0;
+        rate(budget, 1.0, || {
+            let j = &jobs[k % jobs.len()];
+            let e = cambrain_eval::evaluate(brain, &j.chromosome, task, j.seed).expect("the bench task evaluates");
+            black_box(e.fitness);
+            k += 1;
+        })
+    };
+    let one = rate_of();
     let two: f64 = std::thread::scope(|s| {
-        let a = s.spawn(|| eval_rate(budget, true));
-        let b = s.spawn(|| eval_rate(budget, true));
+        let a = s.spawn(rate_of);
+        let b = s.spawn(rate_of);
         a.join().expect("a bench thread") + b.join().expect("a bench thread")
     });
     two / one
@@ -267,24 +281,25 @@ fn dispatch(say: &dyn Fn(&str), small: bool) -> Result<Vec<(&'static str, f64)>>
         16,
     )?;
     let null64 = n as f64 / secs;
-    say("dispatch: real evaluator, 1 worker process, then 2, three rounds");
+    say("dispatch: real evaluator, 1 worker process, then 2, five rounds");
     // Worker processes, as deployed; 200 genomes a generation (the barrier at
     // the end of each generation costs 100-genome generations a few per cent
     // more), the default batch size.
-    // 1 and 2 workers alternate over three rounds and the median ratio is
+    // 1 and 2 workers alternate over five rounds and the median ratio is
     // reported, so both see the same load. (Worker sessions inside one
     // process, as `cambrain run` has them, scale worse: 1.4-1.8x here.)
     let real = || bench_experiment(200 / k, 6, 800 / k as u32, 2);
-    // Each round also measures the machine's own ceiling: the evaluator on
-    // two threads against one, with no zenoh and no coordinator. On a
-    // shared 2-core machine two busy cores rarely give twice one.
+    // Each round also measures the machine's own ceiling: the same
+    // evaluations on two threads against one, with no zenoh and no
+    // coordinator. On a shared 2-core machine two busy cores rarely give
+    // twice one.
     let (mut ratios, mut ceiling) = (Vec::new(), Vec::new());
     let budget = Duration::from_millis(if small { 50 } else { 1500 });
-    for _ in 0..(if small { 1 } else { 3 }) {
+    for _ in 0..(if small { 1 } else { 5 }) {
         let (s1, n1) = service_rate(real(), Workers::Processes { n: 1 }, 2)?;
         let (s2, n2) = service_rate(real(), Workers::Processes { n: 2 }, 2)?;
         ratios.push((n2 as f64 / s2) / (n1 as f64 / s1));
-        ceiling.push(threads_ratio(budget));
+        ceiling.push(threads_ratio(&real(), budget));
     }
     let speedup = median(ratios);
     let machine = median(ceiling);

@@ -106,20 +106,15 @@ fn wait_exit(child: &mut Child, deadline: Duration) -> bool {
 }
 
 /// `n` worker processes with one thread each, ids `<prefix>0`, `<prefix>1`, ...
+/// A one-thread worker `id` connected to `ep`, with `extra` arguments.
+fn spawn_worker(ep: &str, id: &str, extra: &[&str]) -> Child {
+    let mut args = vec!["worker", "--connect", ep, "--threads", "1", "--id", id];
+    args.extend_from_slice(extra);
+    spawn(&args)
+}
+
 fn spawn_workers(ep: &str, n: usize, prefix: &str) -> Vec<Child> {
-    (0..n)
-        .map(|k| {
-            spawn(&[
-                "worker",
-                "--connect",
-                ep,
-                "--threads",
-                "1",
-                "--id",
-                &format!("{prefix}{k}"),
-            ])
-        })
-        .collect()
+    (0..n).map(|k| spawn_worker(ep, &format!("{prefix}{k}"), &[])).collect()
 }
 
 fn stop_all(children: &mut [Child]) {
@@ -230,7 +225,7 @@ fn a_coordinator_and_three_worker_processes_finish_the_run_despite_a_killed_work
     });
     workers[0].kill().unwrap();
     let _ = workers[0].wait();
-    workers.push(spawn(&["worker", "--connect", &ep, "--threads", "1", "--id", "late"]));
+    workers.push(spawn_worker(&ep, "late", &[]));
     assert!(
         wait_exit(&mut coord, Duration::from_secs(240)),
         "the coordinator failed"
@@ -362,17 +357,7 @@ fn status_answers_with_the_latest_progress_while_the_run_goes_on() {
         out.to_str().unwrap(),
     ]);
     // Paced, so the run outlasts the watcher's start (PACE_MS).
-    let mut workers = vec![spawn(&[
-        "worker",
-        "--connect",
-        &ep,
-        "--threads",
-        "1",
-        "--id",
-        "s0",
-        "--pace-ms",
-        PACE_MS,
-    ])];
+    let mut workers = vec![spawn_worker(&ep, "s0", &["--pace-ms", PACE_MS])];
     // `watch` finds the run itself and prints a line per generation.
     let watch_log = dir.join("watch.log");
     let mut watch = Command::new(cambrain_bin());
@@ -564,19 +549,7 @@ async fn a_worker_answers_the_earlier_round_of_a_resumed_coordinator_and_still_d
     let answers = s.declare_subscriber(keys::fitness(RUN, "r0")).await.unwrap();
     // Each batch holds its slot 1 s (the worker's one thread), so what
     // arrives meanwhile queues behind it.
-    let mut worker = spawn(&[
-        "worker",
-        "--connect",
-        &ep,
-        "--run",
-        RUN,
-        "--threads",
-        "1",
-        "--id",
-        "r0",
-        "--pace-ms",
-        "1000",
-    ]);
+    let mut worker = spawn_worker(&ep, "r0", &["--run", RUN, "--pace-ms", "1000"]);
     let send = |id: u64, stage: u32, generation: u32| {
         let msg = encode(&Message::Batch(Batch {
             run: RUN.into(),
@@ -839,17 +812,7 @@ fn a_worker_reporting_wrong_fitness_is_caught_by_spot_checks_and_excluded() {
         progress_lines(&out) >= 1
     });
     // A worker that adds 0.25 to every fitness it reports joins mid-run.
-    workers.push(spawn(&[
-        "worker",
-        "--connect",
-        &ep,
-        "--threads",
-        "1",
-        "--id",
-        "liar",
-        "--lie-by",
-        "0.25",
-    ]));
+    workers.push(spawn_worker(&ep, "liar", &["--lie-by", "0.25"]));
     assert!(
         wait_exit(&mut coord, Duration::from_secs(240)),
         "the coordinator failed"
@@ -1449,7 +1412,7 @@ fn the_python_client_reads_a_live_run_and_every_file_fits_its_json_schema() {
             "--out",
             out.to_str().unwrap(),
         ]),
-        spawn(&["worker", "--connect", &ep, "--threads", "1", "--id", "pyw"]),
+        spawn_worker(&ep, "pyw", &[]),
     ];
     wait_until("the second module", Duration::from_secs(180), || {
         std::fs::read_to_string(out.join("progress.jsonl")).is_ok_and(|t| t.contains("\"follow_light\""))

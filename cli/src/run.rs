@@ -237,28 +237,7 @@ fn prepare(args: &RunArgs) -> Result<(Engine, ServiceOptions)> {
     let suffix = if args.preset == Preset::Quick { "-quick" } else { "" };
     let run = format!("{}{suffix}-{}", exp.spec().name, exp.spec().seed);
     let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(&run));
-    let cp = service::checkpoint_path(&out);
-    let engine = if args.resume {
-        let cp = service::read_checkpoint(&out)?;
-        if cp.run != run {
-            bail!(
-                "{} holds a checkpoint of run {}, and these flags make run {run}: resume with the --seed and --preset it was started with",
-                out.display(),
-                cp.run
-            );
-        }
-        Engine::restore(exp, cp)
-            .map_err(anyhow::Error::msg)
-            .context("resuming")?
-    } else {
-        if cp.exists() {
-            bail!(
-                "{} holds a checkpoint of an earlier run: add --resume to continue it, or choose another --out",
-                out.display()
-            );
-        }
-        Engine::new(exp, &run)
-    };
+    let engine = service::open_run(exp, &run, &out, args.resume)?;
     let run = engine.checkpoint().run.clone();
     let dispatch = DispatchParams {
         batch_size: args.batch_size.max(1),

@@ -53,6 +53,14 @@ pub enum ServiceError {
         /// What to try.
         hint: &'static str,
     },
+    /// A run folder cannot be started or resumed as asked.
+    #[error("{out}: {why}")]
+    Refused {
+        /// The output folder.
+        out: String,
+        /// Why, and what to do.
+        why: String,
+    },
     /// The process could not start what a run needs (its async runtime, a
     /// free port).
     #[error("{0}")]
@@ -167,6 +175,40 @@ pub fn read_checkpoint(out: &Path) -> Result<Checkpoint, ServiceError> {
             Err(_) => Err(first),
         },
     }
+}
+
+/// The engine of run `run` of `exp` with its output in `out`: a new one,
+/// or with `resume` the one `out`'s checkpoint holds. Refused, saying why,
+/// where `out` holds an earlier run's checkpoint without `resume`, where
+/// the checkpoint is of another run (another experiment or seed), and where
+/// the experiment no longer fits it ([`Engine::restore`] checks its
+/// settings).
+pub fn open_run(
+    exp: cambrain_core::experiment::Experiment,
+    run: &str,
+    out: &Path,
+    resume: bool,
+) -> Result<Engine, ServiceError> {
+    let refused = |why: String| ServiceError::Refused {
+        out: out.display().to_string(),
+        why,
+    };
+    if !resume {
+        if checkpoint_path(out).exists() {
+            return Err(refused(
+                "it holds a checkpoint of an earlier run: add --resume to continue it, or choose another --out".into(),
+            ));
+        }
+        return Ok(Engine::new(exp, run));
+    }
+    let cp = read_checkpoint(out)?;
+    if cp.run != run {
+        return Err(refused(format!(
+            "it holds a checkpoint of run {}, and these flags make run {run}: resume with the --seed and --preset it was started with",
+            cp.run
+        )));
+    }
+    Engine::restore(exp, cp).map_err(|e| refused(format!("resuming: {e}")))
 }
 
 /// Runs `engine` to the end over `session`, calling `on_progress` after every
@@ -622,6 +664,30 @@ mod tests {
             "{err}"
         );
         assert!(!out.join("checkpoint.tmp").exists(), "no temporary file left");
+        let _ = std::fs::remove_dir_all(&out);
+    }
+
+    #[test]
+    fn a_run_folder_opens_new_or_resumes_its_own_run_only() {
+        let out = scratch("open");
+        let exp = Experiment::default_experiment().quick();
+        let fresh = open_run(exp.clone(), "r-1", &out, false).unwrap();
+        write_checkpoint(&out, fresh.checkpoint()).unwrap();
+        // The folder now holds a run: not started over without --resume.
+        let err = open_run(exp.clone(), "r-1", &out, false).unwrap_err().to_string();
+        assert!(err.contains(&out.display().to_string()) && err.contains("--resume"), "{err}");
+        // Resumed: the same engine.
+        let resumed = open_run(exp.clone(), "r-1", &out, true).unwrap();
+        assert_eq!(resumed.checkpoint(), fresh.checkpoint());
+        // Another run's flags: refused, naming both runs.
+        let err = open_run(exp.clone(), "r-2", &out, true).unwrap_err().to_string();
+        assert!(err.contains("run r-1") && err.contains("run r-2"), "{err}");
+        // Another seed under the same run id: the engine's own check.
+        let err = open_run(exp.with_seed(9), "r-1", &out, true).unwrap_err().to_string();
+        assert!(err.contains("resuming") && err.contains("seed"), "{err}");
+        // Nothing to resume.
+        let err = open_run(exp, "r-1", &scratch("empty"), true).unwrap_err().to_string();
+        assert!(err.contains("checkpoint.json"), "{err}");
         let _ = std::fs::remove_dir_all(&out);
     }
 }

@@ -675,7 +675,10 @@ mod tests {
         write_checkpoint(&out, fresh.checkpoint()).unwrap();
         // The folder now holds a run: not started over without --resume.
         let err = open_run(exp.clone(), "r-1", &out, false).unwrap_err().to_string();
-        assert!(err.contains(&out.display().to_string()) && err.contains("--resume"), "{err}");
+        assert!(
+            err.contains(&out.display().to_string()) && err.contains("--resume"),
+            "{err}"
+        );
         // Resumed: the same engine.
         let resumed = open_run(exp.clone(), "r-1", &out, true).unwrap();
         assert_eq!(resumed.checkpoint(), fresh.checkpoint());

@@ -335,5 +335,6 @@ mod tests {
             let e = Artifact::load(&dir.join("bad.json")).unwrap_err().to_string();
             assert!(e.contains("bad.json") && e.contains(needle), "{e}");
         }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

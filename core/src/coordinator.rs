@@ -301,7 +301,10 @@ impl Coordinator {
         // generation's checkpoint and progress: the workers evaluate while
         // the coordinator writes its files. A crash before the checkpoint
         // is written resumes from the one before, whose generation is run
-        // again under new batch ids, so nothing changes but the time.
+        // again under new batch ids, so nothing changes but the time. (Its
+        // workers have seen a later round by then; they still answer,
+        // since a worker drops a batch only for a round that arrived after
+        // it, not for the highest round it has seen: `cambrain_worker::run`.)
         for a in self.dispatch.assign(now) {
             let bytes = self.batch_message(a.batch, &a.genomes);
             out.push(Effect::SendBatch {

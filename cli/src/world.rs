@@ -55,7 +55,9 @@ pub enum Command {
     )]
     Generate {
         /// What kind of arena: room (cluttered), corridor (with turns),
-        /// maze, lamp (a lamp anywhere, corners and walls included),
+        /// maze, lamp (a lamp anywhere, corners and walls included, among
+        /// obstacles), open_lamp (the same in an empty room), middle_lamp
+        /// (a lamp at least 250 mm from every wall, in an empty room),
         /// survival (a lamp near a corner, its recharge area clear).
         #[arg(long, value_parser = parse_kind)]
         kind: ArenaKind,

@@ -56,17 +56,22 @@ pub enum ArenaKind {
     /// A survival arena: obstacles, and a lamp near a corner with its 150 mm
     /// recharge area kept clear.
     Survival,
+    /// A lamp at least 250 mm from every wall, out of sight of a robot that
+    /// keeps to the walls, in an empty room. (Last, so that adding it left
+    /// the other kinds' seeds unchanged.)
+    MiddleLamp,
 }
 
 impl ArenaKind {
     /// Every kind, in order.
-    pub const ALL: [ArenaKind; 6] = [
+    pub const ALL: [ArenaKind; 7] = [
         ArenaKind::Room,
         ArenaKind::Corridor,
         ArenaKind::Maze,
         ArenaKind::Lamp,
         ArenaKind::OpenLamp,
         ArenaKind::Survival,
+        ArenaKind::MiddleLamp,
     ];
 
     /// Its name in files and on the command line.
@@ -78,6 +83,7 @@ impl ArenaKind {
             ArenaKind::Lamp => "lamp",
             ArenaKind::OpenLamp => "open_lamp",
             ArenaKind::Survival => "survival",
+            ArenaKind::MiddleLamp => "middle_lamp",
         }
     }
 }
@@ -113,6 +119,9 @@ pub fn generate(kind: ArenaKind, seed: u64) -> World {
             ArenaKind::Maze => World::from_objects(name.clone(), maze(&mut r)),
             ArenaKind::Lamp => World::from_objects(name.clone(), with_lamp(&mut r, lamp_anywhere, 4..10, &[])),
             ArenaKind::OpenLamp => World::from_objects(name.clone(), with_lamp(&mut r, lamp_anywhere, 0..1, &[])),
+            ArenaKind::MiddleLamp => {
+                World::from_objects(name.clone(), with_lamp(&mut r, lamp_in_the_middle, 0..1, &[]))
+            }
             ArenaKind::Survival => World::from_objects(
                 name.clone(),
                 with_lamp(&mut r, lamp_near_corner, 8..13, &SURVIVAL_STARTS),
@@ -124,7 +133,7 @@ pub fn generate(kind: ArenaKind, seed: u64) -> World {
     }
     // Fall back to something always acceptable, so a seed never fails.
     let mut w = match kind {
-        ArenaKind::Lamp | ArenaKind::OpenLamp | ArenaKind::Survival => arenas::lamp_centre(),
+        ArenaKind::Lamp | ArenaKind::OpenLamp | ArenaKind::Survival | ArenaKind::MiddleLamp => arenas::lamp_centre(),
         _ => World::walled(""),
     };
     w.name = format!("{name}-fallback");
@@ -358,6 +367,12 @@ fn lamp_anywhere(r: &mut Pcg64Mcg) -> (f64, f64) {
     }
 }
 
+/// A spot at least 250 mm from every wall: farther than the light sensors
+/// see from a path along the walls.
+fn lamp_in_the_middle(r: &mut Pcg64Mcg) -> (f64, f64) {
+    (r.random_range(250.0..750.0), r.random_range(250.0..750.0))
+}
+
 fn lamp_near_corner(r: &mut Pcg64Mcg) -> (f64, f64) {
     let c = r.random_range(0..4);
     corner_spot(r, c)
@@ -479,7 +494,12 @@ mod tests {
     fn lamps_lie_in_free_space_anywhere_and_start_poses_can_be_drawn() {
         let mut corners = 0;
         for seed in 0..40 {
-            for kind in [ArenaKind::Lamp, ArenaKind::OpenLamp, ArenaKind::Survival] {
+            for kind in [
+                ArenaKind::Lamp,
+                ArenaKind::OpenLamp,
+                ArenaKind::Survival,
+                ArenaKind::MiddleLamp,
+            ] {
                 let w = generate(kind, seed);
                 assert!(!w.name.ends_with("-fallback"), "{kind} {seed} fell back");
                 let lamps: Vec<_> = w.lamps().iter().filter(|l| l.on).collect();
@@ -498,6 +518,12 @@ mod tests {
                 assert!(acceptable(&w, 0.2));
                 if (l.x < 200.0 || l.x > 800.0) && (l.y < 200.0 || l.y > 800.0) {
                     corners += 1;
+                }
+                if kind == ArenaKind::MiddleLamp {
+                    assert!(
+                        (250.0..=750.0).contains(&l.x) && (250.0..=750.0).contains(&l.y),
+                        "{seed}: {l:?} is not in the middle"
+                    );
                 }
             }
         }

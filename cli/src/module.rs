@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use cambrain_eval::artifact::Artifact;
-use cambrain_eval::{run_trials, BrainDriver, Braitenberg, Driver, Fitness, Metrics, ModuleInputs, StartPoses, Task};
+use cambrain_eval::{run_trials, Braitenberg, Driver, Fitness, Metrics, ModuleInputs, StartPoses, Task};
 use cambrain_khepera::render::{write_png, Scene};
 use cambrain_khepera::worldfile;
 use clap::{Subcommand, ValueEnum};
@@ -91,9 +91,7 @@ pub fn run(cmd: Command) -> Result<()> {
         ControllerKind::Artifact => {
             let path = artifact.context("give the ARTIFACT to test, or --controller braitenberg")?;
             let a = Artifact::load(&path)?;
-            let chromo = a.chromosome().map_err(anyhow::Error::msg)?;
-            let d = BrainDriver::new(&a.brain, &chromo, a.inputs, true)
-                .with_context(|| format!("building {}", path.display()))?;
+            let d = a.driver().with_context(|| format!("building {}", path.display()))?;
             (
                 Box::new(d),
                 a.inputs,

@@ -18,9 +18,7 @@ use std::sync::Arc;
 
 use cambrain_eval::artifact::Artifact;
 use cambrain_eval::generate::{generate, ArenaKind, TRAINING_SEED_BIT};
-use cambrain_eval::{
-    run_trials, BrainDriver, Braitenberg, Driver, Evaluation, Fitness, Metrics, ModuleInputs, StartPoses, Task,
-};
+use cambrain_eval::{run_trials, Braitenberg, Driver, Evaluation, Fitness, Metrics, ModuleInputs, StartPoses, Task};
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -35,8 +33,7 @@ fn main() {
     ];
     for path in args {
         let a = Artifact::load(std::path::Path::new(&path)).expect("an artifact");
-        let c = a.chromosome().expect("its chromosome");
-        let d = BrainDriver::new(&a.brain, &c, a.inputs, true).expect("a brain");
+        let d = a.driver().expect("a brain");
         drivers.push((path, Box::new(d)));
     }
     for (name, d) in drivers.iter_mut() {

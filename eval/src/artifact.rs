@@ -139,6 +139,17 @@ impl Artifact {
             .collect()
     }
 
+    /// The champion as a driver: its brain grown from the chromosome, pruned
+    /// to the cells that can reach an output (the same wheel speeds).
+    pub fn driver(&self) -> Result<crate::BrainDriver, ArtifactError> {
+        let invalid = |why: String| ArtifactError::Invalid {
+            file: format!("the {} artifact of run {}", self.module, self.run),
+            why,
+        };
+        let c = self.chromosome().map_err(invalid)?;
+        crate::BrainDriver::new(&self.brain, &c, self.inputs, true).map_err(|e| invalid(e.to_string()))
+    }
+
     /// The chromosome, checked against the brain's space.
     pub fn chromosome(&self) -> Result<Chromosome, String> {
         let s = &self.chromosome;
@@ -245,6 +256,48 @@ pub fn newest(
         .max_by_key(|(p, _)| std::fs::metadata(p).and_then(|m| m.modified()).ok())
 }
 
+/// The one `avoid_obstacle` and the one `follow_light` artifact in `dir` (a
+/// run's `artifacts/` folder). A folder with none of a module, or with
+/// several, is an error that names the files, since the survival experiment
+/// and the study need exactly one of each.
+pub fn find_modules(dir: &Path) -> Result<(Artifact, Artifact), ArtifactError> {
+    let folder = dir.display().to_string();
+    let entries = std::fs::read_dir(dir).map_err(|source| ArtifactError::Io {
+        file: folder.clone(),
+        source,
+    })?;
+    let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    paths.sort();
+    let mut found: [Vec<(PathBuf, Artifact)>; 2] = [vec![], vec![]];
+    for p in paths.into_iter().filter(|p| p.extension().is_some_and(|e| e == "json")) {
+        let a = Artifact::load(&p)?;
+        match a.module.as_str() {
+            "avoid_obstacle" => found[0].push((p, a)),
+            "follow_light" => found[1].push((p, a)),
+            _ => {}
+        }
+    }
+    let [mut avoid, mut follow] = found;
+    let pick = |v: &mut Vec<(PathBuf, Artifact)>, name: &str| match v.len() {
+        1 => Ok(v.pop().expect("one").1),
+        0 => Err(ArtifactError::Invalid {
+            file: folder.clone(),
+            why: format!("no {name} artifact (a run's artifacts/ folder has one)"),
+        }),
+        n => Err(ArtifactError::Invalid {
+            file: folder.clone(),
+            why: format!(
+                "{n} {name} artifacts ({}); keep one in the folder",
+                v.iter()
+                    .map(|(p, _)| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }),
+    };
+    Ok((pick(&mut avoid, "avoid_obstacle")?, pick(&mut follow, "follow_light")?))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -313,6 +366,34 @@ mod tests {
         assert_eq!(pick(Some("r3")), None);
         assert_eq!(newest(&out, "recharge", None, |_| ()), None);
         assert!(find(&out.join("absent"), |_| ()).is_empty());
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+
+    #[test]
+    fn find_modules_wants_one_of_each_and_names_the_extra_files() {
+        let out = std::env::temp_dir().join(format!("cambrain-artifact-pair-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let avoid = sample();
+        let mut follow = sample();
+        follow.module = "follow_light".into();
+        let dir = out.join("artifacts");
+        avoid.save(&dir).unwrap();
+        let lone = find_modules(&dir).unwrap_err().to_string();
+        assert!(lone.contains("no follow_light artifact"), "{lone}");
+        follow.save(&dir).unwrap();
+        let (a, f) = find_modules(&dir).unwrap();
+        assert_eq!(
+            (a.module.as_str(), f.module.as_str()),
+            ("avoid_obstacle", "follow_light")
+        );
+        assert_eq!(f.chromosome, follow.chromosome);
+        let mut other = sample();
+        other.seed = 99;
+        let extra = other.save(&dir).unwrap();
+        let two = find_modules(&dir).unwrap_err().to_string();
+        assert!(two.contains("2 avoid_obstacle artifacts"), "{two}");
+        assert!(two.contains(&extra.display().to_string()), "{two}");
+        assert!(find_modules(&out.join("absent")).is_err());
         std::fs::remove_dir_all(&out).unwrap();
     }
 

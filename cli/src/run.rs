@@ -420,9 +420,8 @@ pub fn run(args: Run) -> Result<()> {
             "survival experiment with the evolved modules, seed {seed}, into {}",
             dir.display()
         );
-        let s = crate::survive::survive_into(
-            &crate::survive::Setup::for_run(&out),
-            crate::survive::PolicyKind::Maes,
+        let s = crate::survive::Setup::for_run(&out).load()?.run_into(
+            cambrain_survival::setup::PolicyKind::Maes,
             seed,
             &dir,
         )?;

@@ -23,6 +23,7 @@ use thiserror::Error;
 
 mod figure;
 mod page;
+pub mod study;
 
 pub use figure::fitness_figure;
 pub use page::html;

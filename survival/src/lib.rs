@@ -28,6 +28,7 @@ use serde::{Deserialize, Serialize};
 pub mod figures;
 pub mod plot;
 pub mod replay;
+pub mod setup;
 
 /// Node order of the paper's network, the trace and the figures.
 pub const BEHAVIOURS: [&str; 4] = [

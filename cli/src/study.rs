@@ -5,18 +5,22 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use cambrain_core::experiment::Experiment;
-use cambrain_report::study::{study, Note, StudyConfig};
+use cambrain_report::study::{study, Material, Note, StudyConfig};
 use clap::Args as ClapArgs;
 
 use crate::run::Preset;
 
 #[derive(ClapArgs, Debug)]
-#[command(after_help = "Example: cambrain study --seeds 1-10 --out out/study\n\n\
+#[command(after_help = "Examples:\n  cambrain study --seeds 1-10 --out out/study\n  \
+cambrain study --seeds 101-110 --experiment mine.toml --material tuning --out out/tune-mine\n\n\
 Runs the experiment once per run seed (in this process, one evaluator thread per core: the same \
 modules as `cambrain run --seed S`), then tests each run's champions on generated test arenas \
 that no training ever draws, beside the Braitenberg baselines, and runs the survival experiment \
 with them. Writes study.md and study.csv into --out; a seed whose folder already holds a \
-finished run is measured again without evolving it again.")]
+finished run is measured again without evolving it again. To compare settings, use \
+--material tuning (and run seeds of your own): choosing on test arenas would make their figures \
+say nothing. An experiment with only one of the two modules is measured on that module's arenas \
+(no survival runs).")]
 pub struct Args {
     /// Run seeds: a range `1-10` or a list `1,4,7`.
     #[arg(long, default_value = "1-10")]
@@ -30,7 +34,12 @@ pub struct Args {
     /// Output folder: a folder per seed (artifacts, summary, progress) and the tables.
     #[arg(long, default_value = "out/study")]
     out: PathBuf,
-    /// Test arenas of each kind (generated from seeds 0..N).
+    /// Where the champions are measured: `test` arenas (seeds 0..N, for
+    /// reporting) or `tuning` arenas (training-space seeds no run draws,
+    /// for choosing a setting without looking at a test number).
+    #[arg(long, value_enum, default_value_t = MaterialArg::Test)]
+    material: MaterialArg,
+    /// Arenas of each kind (N rooms, N corridors, N mazes, 3N lamp arenas).
     #[arg(long, default_value_t = 4)]
     arenas: u32,
     /// Trials in each test arena, each from its own random start pose.
@@ -48,6 +57,15 @@ pub struct Args {
     /// Evaluator threads [default: one per core].
     #[arg(long)]
     threads: Option<usize>,
+}
+
+/// The arenas a study measures in (the flag's values).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum MaterialArg {
+    /// Test arenas: report these.
+    Test,
+    /// Tuning arenas: choose settings on these.
+    Tuning,
 }
 
 /// Parses `1-10` or `1,4,7`.
@@ -86,6 +104,10 @@ pub fn run(args: Args) -> Result<()> {
         experiment,
         quick: args.preset == Preset::Quick,
         out: args.out.clone(),
+        material: match args.material {
+            MaterialArg::Test => Material::Test,
+            MaterialArg::Tuning => Material::Tuning,
+        },
         arenas: args.arenas,
         trials: args.trials,
         steps: args.steps,

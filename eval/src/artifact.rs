@@ -256,11 +256,10 @@ pub fn newest(
         .max_by_key(|(p, _)| std::fs::metadata(p).and_then(|m| m.modified()).ok())
 }
 
-/// The one `avoid_obstacle` and the one `follow_light` artifact in `dir` (a
-/// run's `artifacts/` folder). A folder with none of a module, or with
-/// several, is an error that names the files, since the survival experiment
-/// and the study need exactly one of each.
-pub fn find_modules(dir: &Path) -> Result<(Artifact, Artifact), ArtifactError> {
+/// The artifact of `module` in `dir` (a run's `artifacts/` folder), if
+/// there is one; several of one module are an error that names the files,
+/// since the survival experiment and the study need exactly one.
+pub fn find_module(dir: &Path, module: &str) -> Result<Option<Artifact>, ArtifactError> {
     let folder = dir.display().to_string();
     let entries = std::fs::read_dir(dir).map_err(|source| ArtifactError::Io {
         file: folder.clone(),
@@ -268,34 +267,39 @@ pub fn find_modules(dir: &Path) -> Result<(Artifact, Artifact), ArtifactError> {
     })?;
     let mut paths: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
     paths.sort();
-    let mut found: [Vec<(PathBuf, Artifact)>; 2] = [vec![], vec![]];
+    let mut found: Vec<(PathBuf, Artifact)> = Vec::new();
     for p in paths.into_iter().filter(|p| p.extension().is_some_and(|e| e == "json")) {
         let a = Artifact::load(&p)?;
-        match a.module.as_str() {
-            "avoid_obstacle" => found[0].push((p, a)),
-            "follow_light" => found[1].push((p, a)),
-            _ => {}
+        if a.module == module {
+            found.push((p, a));
         }
     }
-    let [mut avoid, mut follow] = found;
-    let pick = |v: &mut Vec<(PathBuf, Artifact)>, name: &str| match v.len() {
-        1 => Ok(v.pop().expect("one").1),
-        0 => Err(ArtifactError::Invalid {
-            file: folder.clone(),
-            why: format!("no {name} artifact (a run's artifacts/ folder has one)"),
-        }),
+    match found.len() {
+        0 | 1 => Ok(found.pop().map(|(_, a)| a)),
         n => Err(ArtifactError::Invalid {
-            file: folder.clone(),
+            file: folder,
             why: format!(
-                "{n} {name} artifacts ({}); keep one in the folder",
-                v.iter()
+                "{n} {module} artifacts ({}); keep one in the folder",
+                found
+                    .iter()
                     .map(|(p, _)| p.display().to_string())
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
         }),
+    }
+}
+
+/// The one `avoid_obstacle` and the one `follow_light` artifact in `dir`
+/// (see [`find_module`]); a folder without one of them is an error.
+pub fn find_modules(dir: &Path) -> Result<(Artifact, Artifact), ArtifactError> {
+    let one = |module: &str| {
+        find_module(dir, module)?.ok_or_else(|| ArtifactError::Invalid {
+            file: dir.display().to_string(),
+            why: format!("no {module} artifact (a run's artifacts/ folder has one)"),
+        })
     };
-    Ok((pick(&mut avoid, "avoid_obstacle")?, pick(&mut follow, "follow_light")?))
+    Ok((one("avoid_obstacle")?, one("follow_light")?))
 }
 
 #[cfg(test)]
@@ -394,6 +398,8 @@ mod tests {
         assert!(two.contains("2 avoid_obstacle artifacts"), "{two}");
         assert!(two.contains(&extra.display().to_string()), "{two}");
         assert!(find_modules(&out.join("absent")).is_err());
+        assert!(find_module(&dir, "follow_light").unwrap().is_some());
+        assert!(find_module(&dir, "recharge").unwrap().is_none());
         std::fs::remove_dir_all(&out).unwrap();
     }
 

@@ -15,8 +15,8 @@ use std::sync::Arc;
 use cambrain_core::engine::{Advance, Engine};
 use cambrain_core::experiment::Experiment;
 use cambrain_core::local::run_local;
-use cambrain_eval::artifact::{find_modules, Artifact, ArtifactError};
-use cambrain_eval::generate::{generate, survival_with_corner, ArenaKind};
+use cambrain_eval::artifact::{find_module, Artifact, ArtifactError};
+use cambrain_eval::generate::{generate, survival_with_corner, ArenaKind, TRAINING_SEED_BIT};
 use cambrain_eval::{run_trials, Braitenberg, Driver, EvalError, Fitness, Metrics, ModuleInputs, StartPoses, Task};
 use cambrain_khepera::World;
 use cambrain_survival::setup::{self as survival, PolicyKind, SetupError, PAPER_STEPS};
@@ -40,7 +40,9 @@ pub struct StudyConfig {
     pub quick: bool,
     /// A folder per seed (artifacts, summary, progress, report) and the tables.
     pub out: PathBuf,
-    /// Test arenas of each kind (generated from seeds 0..N).
+    /// Which arenas the champions are measured in.
+    pub material: Material,
+    /// Arenas of each kind.
     pub arenas: u32,
     /// Trials in each test arena, each from its own random start pose.
     pub trials: u32,
@@ -52,6 +54,20 @@ pub struct StudyConfig {
     pub survival_steps: u32,
     /// Evaluator threads.
     pub threads: usize,
+}
+
+/// The arenas a study measures in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Material {
+    /// Test arenas, from seeds `0..N` that no training or validation ever
+    /// draws: for reporting, never for choosing a setting.
+    Test,
+    /// Tuning arenas, from training-space seeds (2^63 + 701.. for rooms,
+    /// corridors and mazes, + 801.. for lamps, + 901.. for survival) that
+    /// no run draws either (runs derive theirs from the run seed): for
+    /// choosing settings without looking at a test number.
+    Tuning,
 }
 
 /// What stops a study.
@@ -126,7 +142,7 @@ pub struct AvoidFigures {
 }
 
 /// Following Light in the lamp test arenas.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct FollowFigures {
     /// Trials that reached the lamp.
     pub reach_rate: f64,
@@ -159,12 +175,13 @@ pub struct SurvivalFigures {
 pub struct Row {
     /// The run seed (`None`: the Braitenberg baseline).
     pub seed: Option<u64>,
-    /// By arena kind: room, corridor, maze.
+    /// By arena kind: room, corridor, maze (empty: the run has no Avoiding
+    /// Obstacle module).
     pub avoid: Vec<(String, AvoidFigures)>,
-    /// Following Light.
-    pub follow: FollowFigures,
-    /// Survival.
-    pub survival: SurvivalFigures,
+    /// Following Light (`None`: the run has no Following Light module).
+    pub follow: Option<FollowFigures>,
+    /// Survival (`None`: the run lacks one of the two modules).
+    pub survival: Option<SurvivalFigures>,
     /// Validation fitness of the champions (avoid, follow).
     pub validation: (Option<f64>, Option<f64>),
 }
@@ -172,13 +189,15 @@ pub struct Row {
 impl Row {
     /// Under 5 % collisions at over half speed in every kind.
     pub fn avoid_ok(&self) -> bool {
-        self.avoid
-            .iter()
-            .all(|(_, f)| f.collision_rate < 0.05 && f.mean_speed > 0.5)
+        !self.avoid.is_empty()
+            && self
+                .avoid
+                .iter()
+                .all(|(_, f)| f.collision_rate < 0.05 && f.mean_speed > 0.5)
     }
     /// At least 80 % reach with under 5 % collisions on the way.
     pub fn follow_ok(&self) -> bool {
-        self.follow.ok()
+        self.follow.as_ref().is_some_and(FollowFigures::ok)
     }
 }
 
@@ -219,22 +238,31 @@ struct TestSet {
 }
 
 impl TestSet {
-    fn new(n: u32) -> Self {
+    fn new(n: u32, material: Material) -> Self {
         let kinds = [ArenaKind::Room, ArenaKind::Corridor, ArenaKind::Maze];
+        let from = |base: u64| match material {
+            Material::Test => 0,
+            Material::Tuning => TRAINING_SEED_BIT + base,
+        };
         Self {
             avoid: kinds
                 .iter()
-                .map(|&k| (k, (0..n as u64).map(|i| generate(k, i)).collect()))
+                .map(|&k| (k, (0..n as u64).map(|i| generate(k, from(701) + i)).collect()))
                 .collect(),
             // As many lamp arenas as avoid arenas of all kinds together.
-            lamps: (0..3 * n as u64).map(|i| generate(ArenaKind::Lamp, i)).collect(),
-            // The repository's survival arena (lamp top right), and two with
-            // the lamp in other corners.
-            survival: vec![
-                cambrain_eval::arenas::survival_arena(),
-                survival_with_corner(3, 0),
-                survival_with_corner(0, 1),
-            ],
+            lamps: (0..3 * n as u64)
+                .map(|i| generate(ArenaKind::Lamp, from(801) + i))
+                .collect(),
+            survival: match material {
+                // The repository's survival arena (lamp top right), and two
+                // with the lamp in other corners.
+                Material::Test => vec![
+                    cambrain_eval::arenas::survival_arena(),
+                    survival_with_corner(3, 0),
+                    survival_with_corner(0, 1),
+                ],
+                Material::Tuning => (0..3).map(|i| generate(ArenaKind::Survival, from(901) + i)).collect(),
+            },
         }
     }
 }
@@ -253,30 +281,39 @@ fn follow_figures(cfg: &StudyConfig, set: &TestSet, follow: &mut dyn Driver) -> 
     })
 }
 
+/// The figures of one row: Avoiding Obstacle and Following Light in their
+/// arenas, each if given, then the survival runs, if asked (with these
+/// evolved modules, or `None`: the Braitenberg ones with `light`).
 fn measure(
     cfg: &StudyConfig,
     set: &TestSet,
-    avoid: &mut dyn Driver,
-    follow: &mut dyn Driver,
-    modules: Option<(Artifact, Artifact)>,
-    light: Braitenberg,
+    avoid: Option<&mut dyn Driver>,
+    follow: Option<&mut dyn Driver>,
+    survive: Option<(Option<(Artifact, Artifact)>, Braitenberg)>,
 ) -> Result<Row, StudyError> {
     let random = StartPoses::Random {
         region: [60.0, 60.0, 940.0, 940.0],
         away_from_lamp_mm: 0.0,
     };
     let mut row = Row::default();
-    for (kind, worlds) in &set.avoid {
-        let m = pooled(avoid, worlds, &random, cfg.trials, cfg.steps)?;
-        row.avoid.push((
-            kind.name().to_string(),
-            AvoidFigures {
-                collision_rate: m.collision_rate,
-                mean_speed: m.mean_speed,
-            },
-        ));
+    if let Some(avoid) = avoid {
+        for (kind, worlds) in &set.avoid {
+            let m = pooled(avoid, worlds, &random, cfg.trials, cfg.steps)?;
+            row.avoid.push((
+                kind.name().to_string(),
+                AvoidFigures {
+                    collision_rate: m.collision_rate,
+                    mean_speed: m.mean_speed,
+                },
+            ));
+        }
     }
-    row.follow = follow_figures(cfg, set, follow)?;
+    if let Some(follow) = follow {
+        row.follow = Some(follow_figures(cfg, set, follow)?);
+    }
+    let Some((modules, light)) = survive else {
+        return Ok(row);
+    };
     let mut maes = Vec::new();
     let mut rand = Vec::new();
     for w in &set.survival {
@@ -287,12 +324,12 @@ fn measure(
         }
     }
     let share = |v: &[u32]| v.iter().filter(|&&s| s >= PAPER_STEPS).count() as f64 / v.len().max(1) as f64;
-    row.survival = SurvivalFigures {
+    row.survival = Some(SurvivalFigures {
         reached_paper: share(&maes),
         median_steps: median(&mut maes),
         random_reached_paper: share(&rand),
         random_median_steps: median(&mut rand),
-    };
+    });
     Ok(row)
 }
 
@@ -309,14 +346,27 @@ fn median(v: &mut [u32]) -> f64 {
     }
 }
 
+/// A run's two champions, either of which an experiment may lack.
+type Champions = (Option<Artifact>, Option<Artifact>);
+
+fn champions(artifacts: &Path) -> Result<Champions, StudyError> {
+    let found = (
+        find_module(artifacts, "avoid_obstacle")?,
+        find_module(artifacts, "follow_light")?,
+    );
+    if let (None, None) = found {
+        return Err(ArtifactError::Invalid {
+            file: artifacts.display().to_string(),
+            why: "neither an avoid_obstacle nor a follow_light artifact".into(),
+        }
+        .into());
+    }
+    Ok(found)
+}
+
 /// Evolves seed `seed` into `dir` (or finds it there, finished), as
 /// `cambrain run --seed S` would; returns the two champions.
-fn evolve(
-    cfg: &StudyConfig,
-    seed: u64,
-    dir: &Path,
-    note: &mut dyn FnMut(Note),
-) -> Result<(Artifact, Artifact), StudyError> {
+fn evolve(cfg: &StudyConfig, seed: u64, dir: &Path, note: &mut dyn FnMut(Note)) -> Result<Champions, StudyError> {
     let summary = dir.join("summary.json");
     let artifacts = dir.join("artifacts");
     if summary.is_file() {
@@ -324,7 +374,7 @@ fn evolve(
             "seed {seed}: {} holds a finished run; measuring it",
             dir.display()
         )));
-        return Ok(find_modules(&artifacts)?);
+        return champions(&artifacts);
     }
     let mut exp = cfg.experiment.with_seed(seed);
     if cfg.quick {
@@ -379,7 +429,7 @@ fn evolve(
     )));
     crate::write_all(dir)?;
     note(Note::Line(&format!("report: {}", dir.join("report.html").display())));
-    Ok(find_modules(&artifacts)?)
+    champions(&artifacts)
 }
 
 /// Runs the study: evolves (or finds, finished, in `out`) each seed's run,
@@ -395,38 +445,54 @@ pub fn study(cfg: &StudyConfig, mut note: impl FnMut(Note)) -> Result<Tables, St
         ));
     }
     std::fs::create_dir_all(&cfg.out).map_err(io(&cfg.out))?;
-    let set = TestSet::new(cfg.arenas);
+    let set = TestSet::new(cfg.arenas, cfg.material);
     let started = std::time::Instant::now();
     let mut rows = Vec::new();
     for &seed in &cfg.seeds {
         let dir = cfg.out.join(format!("seed-{seed}"));
         let (a, f) = evolve(cfg, seed, &dir, &mut note)?;
+        let (mut da, mut df) = (
+            a.as_ref().map(Artifact::driver).transpose()?,
+            f.as_ref().map(Artifact::driver).transpose()?,
+        );
+        let both = a.clone().zip(f.clone());
+        let survive = both.is_some().then_some((both, Braitenberg::FollowLight));
         let mut row = measure(
             cfg,
             &set,
-            &mut a.driver()?,
-            &mut f.driver()?,
-            Some((a.clone(), f.clone())),
-            Braitenberg::FollowLight,
+            da.as_mut().map(|d| d as &mut dyn Driver),
+            df.as_mut().map(|d| d as &mut dyn Driver),
+            survive,
         )?;
         row.seed = Some(seed);
-        let v = |x: &Artifact| x.validation.as_ref().map(|v| v.candidates[0].1);
+        let v = |x: &Option<Artifact>| {
+            x.as_ref()
+                .and_then(|x| x.validation.as_ref())
+                .map(|v| v.candidates[0].1)
+        };
         row.validation = (v(&a), v(&f));
+        let ok = |has: bool, ok: bool| match (has, ok) {
+            (false, _) => "-",
+            (true, true) => "ok",
+            (true, false) => "short",
+        };
         note(Note::Line(&format!(
-            "seed {seed}: avoid {} follow {} survival {:.0} % >= {PAPER_STEPS}",
-            if row.avoid_ok() { "ok" } else { "short" },
-            if row.follow_ok() { "ok" } else { "short" },
-            100.0 * row.survival.reached_paper
+            "seed {seed}: avoid {} follow {} survival {}",
+            ok(a.is_some(), row.avoid_ok()),
+            ok(f.is_some(), row.follow_ok()),
+            row.survival.as_ref().map_or("-".to_string(), |v| format!(
+                "{:.0} % >= {PAPER_STEPS}",
+                100.0 * v.reached_paper
+            ))
         )));
         rows.push(row);
     }
     let mut base = measure(
         cfg,
         &set,
-        &mut Braitenberg::AvoidObstacle,
-        &mut Braitenberg::FollowLight,
-        None,
-        Braitenberg::FollowLight,
+        Some(&mut Braitenberg::AvoidObstacle),
+        Some(&mut Braitenberg::FollowLight),
+        Some((None, Braitenberg::FollowLight)),
     )?;
     base.seed = None;
     // A stronger hand-written light-follower, which searches straight ahead
@@ -434,10 +500,9 @@ pub fn study(cfg: &StudyConfig, mut note: impl FnMut(Note)) -> Result<Tables, St
     let straight = measure(
         cfg,
         &set,
-        &mut Braitenberg::AvoidObstacle,
-        &mut Braitenberg::FollowLightStraight,
         None,
-        Braitenberg::FollowLightStraight,
+        Some(&mut Braitenberg::FollowLightStraight),
+        Some((None, Braitenberg::FollowLightStraight)),
     )?;
     let markdown = markdown(cfg, &rows, &base, &straight, started.elapsed().as_secs_f64());
     let csv = csv(&rows, &base, &straight);
@@ -463,85 +528,100 @@ fn avoid_cells(r: &Row) -> String {
 fn markdown(cfg: &StudyConfig, rows: &[Row], base: &Row, straight: &Row, secs: f64) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# cambrain study\n");
+    let (material, seeds) = match cfg.material {
+        Material::Test => ("test arenas (never drawn in training or validation)", "seeds"),
+        Material::Tuning => (
+            "tuning arenas (training-space seeds no run draws; for choosing settings, not for reporting)",
+            "seeds 2^63 +",
+        ),
+    };
+    let from = |base: u32| if cfg.material == Material::Tuning { base } else { 0 };
     let _ = writeln!(
         s,
-        "Run seeds {}; test arenas (never drawn in training or validation): rooms, corridors and mazes from seeds 0..{} each, lamp arenas from seeds 0..{}; {} trials of {} steps in each from random start poses (Following Light at least {AWAY_FROM_LAMP_MM} mm from the lamp); survival: 3 arenas x {} seeds, cap {} steps. This invocation took {:.0} s (seeds already evolved in --out are measured, not evolved again).\n",
+        "Run seeds {}; {material}: rooms, corridors and mazes from {seeds} {}..{} each, lamp arenas from {seeds} {}..{}; {} trials of {} steps in each from random start poses (Following Light at least {AWAY_FROM_LAMP_MM} mm from the lamp); survival: 3 arenas x {} seeds, cap {} steps. This invocation took {:.0} s (seeds already evolved in --out are measured, not evolved again).\n",
         cfg.seeds_label,
-        cfg.arenas,
-        3 * cfg.arenas,
+        from(701),
+        from(701) + cfg.arenas,
+        from(801),
+        from(801) + 3 * cfg.arenas,
         cfg.trials,
         cfg.steps,
         cfg.survival_seeds,
         cfg.survival_steps,
         secs
     );
-    let _ = writeln!(s, "## Avoiding Obstacle (collisions per step @ mean speed)\n");
-    let _ = writeln!(s, "| run seed | room | corridor | maze | validation | ok |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|");
-    for r in rows {
+    let yes = |b: bool| if b { "yes" } else { "no" };
+    let val = |v: Option<f64>| v.map(|v| format!("{v:.3}")).unwrap_or("-".into());
+    let avoiders: Vec<&Row> = rows.iter().filter(|r| !r.avoid.is_empty()).collect();
+    if !avoiders.is_empty() {
+        let _ = writeln!(s, "## Avoiding Obstacle (collisions per step @ mean speed)\n");
+        let _ = writeln!(s, "| run seed | room | corridor | maze | validation | ok |");
+        let _ = writeln!(s, "|---|---|---|---|---|---|");
+        for r in &avoiders {
+            let seed = r.seed.expect("a seed");
+            let _ = writeln!(
+                s,
+                "| {seed} | {} | {} | {} |",
+                avoid_cells(r),
+                val(r.validation.0),
+                yes(r.avoid_ok())
+            );
+        }
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} |",
-            r.seed.expect("a seed"),
-            avoid_cells(r),
-            r.validation.0.map(|v| format!("{v:.3}")).unwrap_or("-".into()),
-            if r.avoid_ok() { "yes" } else { "no" }
+            "| Braitenberg | {} | | {} |",
+            avoid_cells(base),
+            yes(base.avoid_ok())
         );
-    }
-    let _ = writeln!(
-        s,
-        "| Braitenberg | {} | | {} |",
-        avoid_cells(base),
-        if base.avoid_ok() { "yes" } else { "no" }
-    );
-    let ok = rows.iter().filter(|r| r.avoid_ok()).count();
-    let _ = writeln!(
-        s,
-        "\n{ok} of {} seeds under 5 % collisions above half speed in every kind.\n",
-        rows.len()
-    );
-    let _ = writeln!(s, "## Following Light\n");
-    let _ = writeln!(
-        s,
-        "| run seed | reached the lamp | collisions on the way | validation | ok |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|");
-    for r in rows {
+        let ok = avoiders.iter().filter(|r| r.avoid_ok()).count();
         let _ = writeln!(
             s,
-            "| {} | {} % | {} % | {} | {} |",
-            r.seed.expect("a seed"),
-            pct(r.follow.reach_rate),
-            pct(r.follow.collision_rate_before_reach),
-            r.validation.1.map(|v| format!("{v:.3}")).unwrap_or("-".into()),
-            if r.follow_ok() { "yes" } else { "no" }
+            "\n{ok} of {} seeds under 5 % collisions above half speed in every kind.\n",
+            avoiders.len()
         );
     }
-    let _ = writeln!(
-        s,
-        "| Braitenberg | {} % | {} % | | {} |",
-        pct(base.follow.reach_rate),
-        pct(base.follow.collision_rate_before_reach),
-        if base.follow_ok() { "yes" } else { "no" }
-    );
-    let _ = writeln!(
-        s,
-        "| Braitenberg, searching straight ahead | {} % | {} % | | {} |",
-        pct(straight.follow.reach_rate),
-        pct(straight.follow.collision_rate_before_reach),
-        if straight.follow_ok() { "yes" } else { "no" }
-    );
-    let mut reach: Vec<f64> = rows.iter().map(|r| r.follow.reach_rate).collect();
-    reach.sort_by(f64::total_cmp);
-    let ok = rows.iter().filter(|r| r.follow_ok()).count();
-    let _ = writeln!(
-        s,
-        "\n{ok} of {} seeds reach the lamp from at least 80 % of start poses with under 5 % collisions on the way; median reach {} % (Braitenberg {} %, searching straight ahead {} %).\n",
-        rows.len(),
-        pct(reach.get(reach.len() / 2).copied().unwrap_or(0.0)),
-        pct(base.follow.reach_rate),
-        pct(straight.follow.reach_rate)
-    );
+    let followers: Vec<(&Row, FollowFigures)> = rows.iter().filter_map(|r| Some((r, r.follow?))).collect();
+    let (bf, sf) = (base.follow.unwrap_or_default(), straight.follow.unwrap_or_default());
+    if !followers.is_empty() {
+        let _ = writeln!(s, "## Following Light\n");
+        let _ = writeln!(
+            s,
+            "| run seed | reached the lamp | collisions on the way | validation | ok |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|");
+        let line = |label: String, f: &FollowFigures, v: String| {
+            format!(
+                "| {label} | {} % | {} % | {v} | {} |",
+                pct(f.reach_rate),
+                pct(f.collision_rate_before_reach),
+                yes(f.ok())
+            )
+        };
+        for (r, f) in &followers {
+            let _ = writeln!(
+                s,
+                "{}",
+                line(r.seed.expect("a seed").to_string(), f, val(r.validation.1))
+            );
+        }
+        let _ = writeln!(s, "{}", line("Braitenberg".into(), &bf, String::new()));
+        let _ = writeln!(
+            s,
+            "{}",
+            line("Braitenberg, searching straight ahead".into(), &sf, String::new())
+        );
+        let mut reach: Vec<f64> = followers.iter().map(|(_, f)| f.reach_rate).collect();
+        reach.sort_by(f64::total_cmp);
+        let ok = followers.iter().filter(|(_, f)| f.ok()).count();
+        let _ = writeln!(
+            s,
+            "\n{ok} of {} seeds reach the lamp from at least 80 % of start poses with under 5 % collisions on the way; median reach {} % (Braitenberg {} %, searching straight ahead {} %).\n",
+            followers.len(),
+            pct(reach.get(reach.len() / 2).copied().unwrap_or(0.0)),
+            pct(bf.reach_rate),
+            pct(sf.reach_rate)
+        );
+    }
     let p = cambrain_action::Network::paper().params().clone();
     let _ = writeln!(
         s,
@@ -558,7 +638,7 @@ fn markdown(cfg: &StudyConfig, rows: &[Row], base: &Row, straight: &Row, secs: f
         ("Braitenberg modules, searching straight ahead", straight),
     ];
     for (label, r) in labelled(rows, bases) {
-        let f = &r.survival;
+        let Some(f) = &r.survival else { continue };
         let _ = writeln!(
             s,
             "| {} | {} % | {:.0} | {} % | {:.0} |",
@@ -569,15 +649,20 @@ fn markdown(cfg: &StudyConfig, rows: &[Row], base: &Row, straight: &Row, secs: f
             f.random_median_steps
         );
     }
-    let n = rows.len().max(1) as f64;
-    let all: f64 = rows.iter().map(|r| r.survival.reached_paper).sum::<f64>() / n;
-    let random: f64 = rows.iter().map(|r| r.survival.random_reached_paper).sum::<f64>() / n;
-    let _ = writeln!(
-        s,
-        "\nEvolved modules: {} % of all survival runs reach {PAPER_STEPS} steps (the random policy: {} %).",
-        pct(all),
-        pct(random)
-    );
+    let survived: Vec<&SurvivalFigures> = rows.iter().filter_map(|r| r.survival.as_ref()).collect();
+    if survived.is_empty() {
+        let _ = writeln!(s, "\nNo run has both modules, so none is in the survival experiment.");
+    } else {
+        let n = survived.len() as f64;
+        let all: f64 = survived.iter().map(|f| f.reached_paper).sum::<f64>() / n;
+        let random: f64 = survived.iter().map(|f| f.random_reached_paper).sum::<f64>() / n;
+        let _ = writeln!(
+            s,
+            "\nEvolved modules: {} % of all survival runs reach {PAPER_STEPS} steps (the random policy: {} %).",
+            pct(all),
+            pct(random)
+        );
+    }
     s
 }
 
@@ -593,25 +678,31 @@ fn csv(rows: &[Row], base: &Row, straight: &Row) -> String {
     let mut s = String::from(
         "seed,room_collisions,room_speed,corridor_collisions,corridor_speed,maze_collisions,maze_speed,avoid_ok,follow_reach,follow_collisions_on_way,follow_ok,survival_reached_4690,survival_median_steps,random_reached_4690,random_median_steps,avoid_validation,follow_validation\n",
     );
+    let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
     for (seed, r) in labelled(rows, [("braitenberg", base), ("braitenberg_straight", straight)]) {
-        let av: Vec<String> = r
+        let mut av: Vec<String> = r
             .avoid
             .iter()
             .flat_map(|(_, f)| [f.collision_rate.to_string(), f.mean_speed.to_string()])
             .collect();
-        let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+        av.resize(6, String::new());
+        let (f, v) = (r.follow.as_ref(), r.survival.as_ref());
         let _ = writeln!(
             s,
             "{seed},{},{},{},{},{},{},{},{},{},{},{}",
             av.join(","),
-            r.avoid_ok(),
-            r.follow.reach_rate,
-            r.follow.collision_rate_before_reach,
-            r.follow_ok(),
-            r.survival.reached_paper,
-            r.survival.median_steps,
-            r.survival.random_reached_paper,
-            r.survival.random_median_steps,
+            if r.avoid.is_empty() {
+                String::new()
+            } else {
+                r.avoid_ok().to_string()
+            },
+            opt(f.map(|f| f.reach_rate)),
+            opt(f.map(|f| f.collision_rate_before_reach)),
+            f.map(|f| f.ok().to_string()).unwrap_or_default(),
+            opt(v.map(|v| v.reached_paper)),
+            opt(v.map(|v| v.median_steps)),
+            opt(v.map(|v| v.random_reached_paper)),
+            opt(v.map(|v| v.random_median_steps)),
             opt(r.validation.0),
             opt(r.validation.1)
         );
@@ -622,6 +713,27 @@ fn csv(rows: &[Row], base: &Row, straight: &Row) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tuning_and_test_arenas_are_apart_and_tuning_ones_are_training_space_seeds() {
+        let names = |set: &TestSet| -> Vec<String> {
+            set.avoid
+                .iter()
+                .flat_map(|(_, w)| w.iter())
+                .chain(&set.lamps)
+                .chain(&set.survival)
+                .map(|w| w.name.clone())
+                .collect()
+        };
+        let (test, tuning) = (TestSet::new(2, Material::Test), TestSet::new(2, Material::Tuning));
+        let (a, b) = (names(&test), names(&tuning));
+        assert_eq!(a.len(), b.len());
+        assert!(a.iter().all(|n| !b.contains(n)), "{a:?} {b:?}");
+        assert_eq!(tuning.lamps[0].name, format!("lamp-{}", TRAINING_SEED_BIT + 801));
+        assert_eq!(tuning.avoid[0].1[1].name, format!("room-{}", TRAINING_SEED_BIT + 702));
+        assert_eq!(test.lamps[5].name, "lamp-5");
+        assert!(tuning.survival.iter().all(|w| w.lamps().iter().any(|l| l.on)));
+    }
 
     #[test]
     fn medians() {

@@ -610,6 +610,54 @@ fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
         assert_eq!(v.trials, 2);
         assert!(!v.candidates.is_empty());
     }
+    // An experiment of one module, measured on the tuning arenas: only that
+    // module's section, and no survival runs.
+    let fl_only = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/variants/fl-default.toml");
+    let tune = dir.join("tune");
+    let o = run(&[
+        "study",
+        "--preset",
+        "quick",
+        "--seeds",
+        "5",
+        "--experiment",
+        fl_only.to_str().unwrap(),
+        "--material",
+        "tuning",
+        "--arenas",
+        "1",
+        "--trials",
+        "2",
+        "--steps",
+        "60",
+        "--survival-seeds",
+        "1",
+        "--survival-steps",
+        "300",
+        "--out",
+        tune.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(tune.join("study.md")).unwrap();
+    assert!(
+        md.contains("tuning arenas") && md.contains("from seeds 2^63 + 801..804"),
+        "{md}"
+    );
+    assert!(md.contains("## Following Light") && md.contains("| 5 |"), "{md}");
+    assert!(!md.contains("## Avoiding Obstacle"), "{md}");
+    assert!(md.contains("No run has both modules"), "{md}");
+    let csv = std::fs::read_to_string(tune.join("study.csv")).unwrap();
+    let seed5 = csv.lines().find(|l| l.starts_with("5,")).expect("seed 5's row");
+    let fields: Vec<&str> = seed5.split(',').collect();
+    assert_eq!(fields.len(), 17, "{seed5}");
+    assert!(
+        fields[1..8].iter().all(|f| f.is_empty()),
+        "no Avoiding Obstacle figures: {seed5}"
+    );
+    assert!(
+        !fields[8].is_empty() && fields[11].is_empty(),
+        "reach, and no survival: {seed5}"
+    );
 }
 
 #[test]

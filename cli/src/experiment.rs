@@ -29,7 +29,8 @@ pub fn run(cmd: Command) -> Result<()> {
         e.spec().seed,
         g.population,
         g.islands.max(1),
-        g.validate_top.max(1)
+        // Every island's best is validated, then the next best overall.
+        g.validate_top.max(g.islands.clamp(1, g.population.max(1)))
     );
     let mut most = 0u64;
     for m in e.modules() {

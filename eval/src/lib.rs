@@ -106,6 +106,12 @@ pub enum Fitness {
     AvoidObstacle,
     /// The same times lambda = (500 - min light) / 450.
     FollowLight,
+    /// [`Fitness::AvoidObstacle`] per step, and the trial's mean multiplied
+    /// by its share of collision-free steps to the power
+    /// [`REACH_COLLISION_POWER`], as [`Fitness::ReachLight`] does: at 5 %
+    /// collisions a fifth of the score is lost, where the per-step score
+    /// alone loses 5 %.
+    AvoidObstacleSafe,
     /// Reaching a lamp, scored per trial (spec 1.6's alternative for
     /// Following Light: reward the approach, and a bonus for arriving). A
     /// trial that comes within [`REACH_MM`] of a lamp at step t of T scores
@@ -133,7 +139,7 @@ impl Fitness {
         let i = s.max_ir() as f64 / 1023.0;
         let base = v * (1.0 - sqrt(dv)) * (1.0 - i);
         match self {
-            Fitness::AvoidObstacle => base,
+            Fitness::AvoidObstacle | Fitness::AvoidObstacleSafe => base,
             Fitness::FollowLight => base * ((500.0 - s.min_light() as f64) / 450.0).clamp(0.0, 1.0),
             Fitness::ReachLight => 0.0,
         }
@@ -144,6 +150,10 @@ impl Fitness {
     fn trial_score(&self, mean_step_score: f64, steps: u32, lamp: &LampTrack) -> f64 {
         match self {
             Fitness::AvoidObstacle | Fitness::FollowLight => mean_step_score,
+            Fitness::AvoidObstacleSafe => {
+                let free = (1.0 - lamp.collisions as f64 / steps.max(1) as f64).clamp(0.0, 1.0);
+                mean_step_score * libm::pow(free, REACH_COLLISION_POWER)
+            }
             Fitness::ReachLight => {
                 let t = steps as f64;
                 let (score, window) = match lamp.reached {
@@ -170,6 +180,8 @@ struct LampTrack {
     reached: Option<u32>,
     /// Collisions before that step (or in the whole trial).
     collisions_before: u32,
+    /// Collisions over the whole trial.
+    collisions: u32,
 }
 
 /// How a trial's start pose is chosen.
@@ -468,6 +480,7 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
             closest: d0,
             reached: None,
             collisions_before: 0,
+            collisions: 0,
         };
         for step in 0..task.steps {
             if record {
@@ -497,6 +510,7 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
             rep.reached_lamp = Some(task.steps);
         }
         track.reached = rep.reached_lamp;
+        track.collisions = rep.collisions;
         rep.collisions_on_the_way = track.collisions_before;
         rep.fitness = task.fitness.trial_score(score / task.steps as f64, task.steps, &track);
         rep.mean_speed = speed / task.steps as f64;

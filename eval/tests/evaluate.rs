@@ -255,3 +255,46 @@ fn reaching_a_lamp_scores_the_approach_and_the_arrival() {
     };
     assert!(run(&fl, &[(300, (10, 10))]).fitness > 0.0);
 }
+
+#[test]
+fn the_safe_avoid_obstacle_fitness_costs_collisions_to_the_fourth_power() {
+    use cambrain_eval::{run_trials, Fitness, ModuleInputs, Task, REACH_COLLISION_POWER};
+    // Drive into the bottom wall of an empty arena for the whole trial,
+    // then the same trial without touching it.
+    let task = |fitness, pose: [f64; 3]| Task {
+        worlds: vec![std::sync::Arc::new(cambrain_khepera::World::walled("empty"))],
+        starts: StartPoses::Fixed {
+            poses: vec![pose],
+            jitter_mm: 0.0,
+            jitter_deg: 0.0,
+        },
+        inputs: ModuleInputs::Ir,
+        fitness,
+        steps: 100,
+        trials: 1,
+        noise: false,
+    };
+    let run = |t: &Task| {
+        let mut d = Scripted {
+            phases: vec![(100, (10, 10))],
+            step: 0,
+        };
+        run_trials(&mut d, t, 5, false).unwrap()
+    };
+    let (plain, safe) = (
+        run(&task(Fitness::AvoidObstacle, [500.0, 800.0, -90.0])),
+        run(&task(Fitness::AvoidObstacleSafe, [500.0, 800.0, -90.0])),
+    );
+    let c = plain.trials[0].collisions;
+    assert!(c > 20 && c < 100, "{plain:?}");
+    let want = plain.fitness * (1.0 - c as f64 / 100.0).powf(REACH_COLLISION_POWER);
+    assert!((safe.fitness - want).abs() < 1e-12, "{} against {want}", safe.fitness);
+    assert!(safe.fitness < plain.fitness);
+    // Without a collision (500 mm across the middle) the two agree.
+    let (p, s) = (
+        run(&task(Fitness::AvoidObstacle, [950.0, 500.0, 180.0])),
+        run(&task(Fitness::AvoidObstacleSafe, [950.0, 500.0, 180.0])),
+    );
+    assert_eq!(p.trials[0].collisions, 0);
+    assert!(p.fitness > 0.0 && p.fitness == s.fitness);
+}

@@ -543,22 +543,12 @@ fn world_generate_writes_the_same_loadable_file_for_the_same_seed() {
     );
 }
 
-#[test]
-fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
-    let dir = scratch("study");
-    let out = dir.join("study");
-    let o = run(&[
-        "study",
-        "--preset",
-        "quick",
-        "--seeds",
-        "3,4",
-        "--arenas",
-        "1",
-        "--trials",
-        "2",
-        "--steps",
-        "60",
+/// `cambrain study` with the quick preset and a tiny test budget into `out`.
+fn study(extra: &[&str], out: &Path) -> Output {
+    let mut args = vec![
+        "study", "--preset", "quick", "--arenas", "1", "--trials", "2", "--steps", "60",
+    ];
+    args.extend([
         "--survival-seeds",
         "1",
         "--survival-steps",
@@ -566,6 +556,15 @@ fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
         "--out",
         out.to_str().unwrap(),
     ]);
+    args.extend(extra);
+    run(&args)
+}
+
+#[test]
+fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
+    let dir = scratch("study");
+    let out = dir.join("study");
+    let o = study(&["--seeds", "3,4"], &out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(out.join("study.md")).unwrap();
     for needle in [
@@ -614,29 +613,17 @@ fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
     // module's section, and no survival runs.
     let fl_only = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/variants/fl-default.toml");
     let tune = dir.join("tune");
-    let o = run(&[
-        "study",
-        "--preset",
-        "quick",
-        "--seeds",
-        "5",
-        "--experiment",
-        fl_only.to_str().unwrap(),
-        "--material",
-        "tuning",
-        "--arenas",
-        "1",
-        "--trials",
-        "2",
-        "--steps",
-        "60",
-        "--survival-seeds",
-        "1",
-        "--survival-steps",
-        "300",
-        "--out",
-        tune.to_str().unwrap(),
-    ]);
+    let o = study(
+        &[
+            "--seeds",
+            "5",
+            "--experiment",
+            fl_only.to_str().unwrap(),
+            "--material",
+            "tuning",
+        ],
+        &tune,
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(tune.join("study.md")).unwrap();
     assert!(

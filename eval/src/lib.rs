@@ -112,6 +112,10 @@ pub enum Fitness {
     /// collisions a fifth of the score is lost, where the per-step score
     /// alone loses 5 %.
     AvoidObstacleSafe,
+    /// [`Fitness::AvoidObstacleSafe`] with V capped at [`CAUTIOUS_SPEED`]
+    /// of full speed (and scaled so the cap scores 1): speed beyond what
+    /// the IR sensors' short reach can brake for earns nothing more.
+    AvoidObstacleCautious,
     /// Reaching a lamp, scored per trial (spec 1.6's alternative for
     /// Following Light: reward the approach, and a bonus for arriving). A
     /// trial that comes within [`REACH_MM`] of a lamp at step t of T scores
@@ -140,6 +144,7 @@ impl Fitness {
         let base = v * (1.0 - sqrt(dv)) * (1.0 - i);
         match self {
             Fitness::AvoidObstacle | Fitness::AvoidObstacleSafe => base,
+            Fitness::AvoidObstacleCautious => v.min(CAUTIOUS_SPEED) / CAUTIOUS_SPEED * (1.0 - sqrt(dv)) * (1.0 - i),
             Fitness::FollowLight => base * ((500.0 - s.min_light() as f64) / 450.0).clamp(0.0, 1.0),
             Fitness::ReachLight => 0.0,
         }
@@ -150,7 +155,7 @@ impl Fitness {
     fn trial_score(&self, mean_step_score: f64, steps: u32, lamp: &LampTrack) -> f64 {
         match self {
             Fitness::AvoidObstacle | Fitness::FollowLight => mean_step_score,
-            Fitness::AvoidObstacleSafe => {
+            Fitness::AvoidObstacleSafe | Fitness::AvoidObstacleCautious => {
                 let free = (1.0 - lamp.collisions as f64 / steps.max(1) as f64).clamp(0.0, 1.0);
                 mean_step_score * libm::pow(free, REACH_COLLISION_POWER)
             }
@@ -527,6 +532,10 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
 /// a fifth of the score.
 pub const REACH_COLLISION_POWER: f64 = 4.0;
 
+/// The share of full speed above which [`Fitness::AvoidObstacleCautious`]
+/// rewards no more speed.
+pub const CAUTIOUS_SPEED: f64 = 0.75;
+
 /// A robot within this distance of a lamp (centre to centre, mm) has reached it.
 pub const REACH_MM: f64 = 100.0;
 
@@ -570,6 +579,12 @@ mod tests {
             light: [500, 500, 50, 500, 500, 500, 500, 500],
         };
         assert_eq!(Fitness::FollowLight.step_score(10, 10, &bright), 1.0);
+        // The cautious score stops rewarding speed at 3/4 of full speed.
+        let c = Fitness::AvoidObstacleCautious;
+        assert_eq!(c.step_score(10, 10, &open), 1.0);
+        assert_eq!(c.step_score(8, 8, &open), 1.0);
+        assert!((c.step_score(6, 6, &open) - 0.6 / CAUTIOUS_SPEED).abs() < 1e-15);
+        assert_eq!(c.step_score(10, 10, &near), 0.0);
     }
 
     #[test]

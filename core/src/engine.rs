@@ -41,7 +41,7 @@ pub use cambrain_protocol::VALIDATION_ROUND;
 
 /// The generation number under which validation evaluation seeds are drawn
 /// (no stage runs this many generations).
-const VALIDATION_SEED_GENERATION: u32 = u32::MAX - 1;
+pub const VALIDATION_SEED_GENERATION: u32 = u32::MAX - 1;
 
 /// One evaluation to do.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -1,5 +1,5 @@
 //! A study: the experiment for many run seeds, each run's champions
-//! measured on test arenas beside the hand-written baselines, then the
+//! measured on test arenas (or, for choosing settings, tuning arenas) beside the hand-written baselines, then the
 //! survival experiment with each run's modules; a table in markdown and CSV
 //! (`cambrain study`).
 //!
@@ -132,7 +132,7 @@ pub struct Tables {
     pub rows: Vec<Row>,
 }
 
-/// Avoiding Obstacle in the test arenas of one kind.
+/// Avoiding Obstacle in the study's arenas of one kind.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct AvoidFigures {
     /// Collisions per step.
@@ -141,7 +141,7 @@ pub struct AvoidFigures {
     pub mean_speed: f64,
 }
 
-/// Following Light in the lamp test arenas.
+/// Following Light in the study's lamp arenas.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct FollowFigures {
     /// Trials that reached the lamp.
@@ -230,7 +230,7 @@ fn pooled(
     Ok(Metrics::of(&all, steps))
 }
 
-/// The study's fixed test material.
+/// The study's fixed arenas: test or tuning material.
 struct TestSet {
     avoid: Vec<(ArenaKind, Vec<World>)>,
     lamps: Vec<World>,
@@ -267,7 +267,7 @@ impl TestSet {
     }
 }
 
-/// `follow` in the lamp test arenas, from start poses at least
+/// `follow` in the study's lamp arenas, from start poses at least
 /// [`AWAY_FROM_LAMP_MM`] from the lamp.
 fn follow_figures(cfg: &StudyConfig, set: &TestSet, follow: &mut dyn Driver) -> Result<FollowFigures, StudyError> {
     let away = StartPoses::Random {

@@ -1,7 +1,7 @@
 //! A study: the experiment for many run seeds, each run's champions
-//! measured on test arenas (or, for choosing settings, tuning arenas) beside the hand-written baselines, then the
-//! survival experiment with each run's modules; a table in markdown and CSV
-//! (`cambrain study`).
+//! measured on test arenas (or, for choosing settings, tuning arenas)
+//! beside the hand-written baselines, then the survival experiment with
+//! each run's modules; a table in markdown and CSV (`cambrain study`).
 //!
 //! Test arenas are generated from small seeds (`0..N`), which training and
 //! validation never draw (their seeds all have the top bit set), and the

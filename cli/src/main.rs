@@ -91,9 +91,17 @@ enum Command {
     #[command(after_help = "Examples:\n  cambrain bench\n  cambrain bench --json --seconds 2")]
     Bench(bench::Args),
     /// Run the experiment for many run seeds and test every champion on unseen arenas.
-    #[command(
-        after_help = "Examples:\n  cambrain study --seeds 1-10 --out out/study\n  cambrain study --preset quick --seeds 1,2,3 --out out/study-quick"
-    )]
+    #[command(after_help = "Examples:\n  cambrain study --seeds 1-10 --out out/study\n  \
+cambrain study --preset quick --seeds 1,2,3 --out out/study-quick\n  \
+cambrain study --seeds 101-110 --material tuning --experiment mine.toml --out out/tune-mine\n\n\
+Runs the experiment once per run seed (in this process, one evaluator thread per core: the same \
+modules as `cambrain run --seed S`), then tests each run's champions on generated test arenas \
+that no training ever draws, beside the Braitenberg baselines, and runs the survival experiment \
+with them. Writes study.md and study.csv into --out; a seed whose folder already holds a \
+finished run is measured again without evolving it again. To compare settings, use \
+--material tuning (and run seeds of your own): choosing on test arenas would make their figures \
+say nothing. An experiment with only one of the two modules is measured on that module's arenas \
+(no survival runs).")]
     Study(study::Args),
     /// A run's report: report.html, fitness.png/svg, generations.csv, and the per-stage table.
     #[command(after_help = "Examples:\n  cambrain report out/paper-2001\n  cambrain report out/paper-2001 --json")]

@@ -11,16 +11,6 @@ use clap::Args as ClapArgs;
 use crate::run::Preset;
 
 #[derive(ClapArgs, Debug)]
-#[command(after_help = "Examples:\n  cambrain study --seeds 1-10 --out out/study\n  \
-cambrain study --seeds 101-110 --experiment mine.toml --material tuning --out out/tune-mine\n\n\
-Runs the experiment once per run seed (in this process, one evaluator thread per core: the same \
-modules as `cambrain run --seed S`), then tests each run's champions on generated test arenas \
-that no training ever draws, beside the Braitenberg baselines, and runs the survival experiment \
-with them. Writes study.md and study.csv into --out; a seed whose folder already holds a \
-finished run is measured again without evolving it again. To compare settings, use \
---material tuning (and run seeds of your own): choosing on test arenas would make their figures \
-say nothing. An experiment with only one of the two modules is measured on that module's arenas \
-(no survival runs).")]
 pub struct Args {
     /// Run seeds: a range `1-10` or a list `1,4,7`.
     #[arg(long, default_value = "1-10")]

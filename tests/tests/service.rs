@@ -547,9 +547,9 @@ async fn a_worker_answers_the_earlier_round_of_a_resumed_coordinator_and_still_d
         }
     });
     let answers = s.declare_subscriber(keys::fitness(RUN, "r0")).await.unwrap();
-    // Each batch holds its slot 1 s (the worker's one thread), so what
+    // Each batch holds its slot 3 s (the worker's one thread), so what
     // arrives meanwhile queues behind it.
-    let mut worker = spawn_worker(&ep, "r0", &["--run", RUN, "--pace-ms", "1000"]);
+    let mut worker = spawn_worker(&ep, "r0", &["--run", RUN, "--pace-ms", "3000"]);
     let send = |id: u64, stage: u32, generation: u32| {
         let msg = encode(&Message::Batch(Batch {
             run: RUN.into(),
@@ -604,18 +604,21 @@ async fn a_worker_answers_the_earlier_round_of_a_resumed_coordinator_and_still_d
         "the earlier round after a later one"
     );
     // A forged batch with the real task and the last possible round, then
-    // an honest one: both evaluated (the forged one is a batch like any).
+    // an honest one: the honest one is answered. (The forged one is a batch
+    // like any: evaluated if it took the slot before the honest one
+    // arrived, passed by it otherwise; which, depends on the machine.)
     send(3, u32::MAX, u32::MAX >> 1).await;
     send(4, 0, 5).await;
-    assert_eq!(
-        answered(4, Duration::from_secs(30)).await,
-        [3, 4],
-        "the honest batch after a forged round"
+    let got = answered(4, Duration::from_secs(30)).await;
+    assert!(
+        got == [4] || got == [3, 4],
+        "the honest batch after a forged round: {got:?}"
     );
-    // Batch 5 takes the slot; 6 (its round) and 7 (the next) queue behind
-    // it. When 5 is done the coordinator has moved on: 6 is dropped.
+    // Batch 5 takes the slot (within 1 s, even on a loaded machine); 6 (its
+    // round) and 7 (the next) queue behind it while it holds the slot 3 s.
+    // When 5 is done the coordinator has moved on: 6 is dropped.
     send(5, 1, 0).await;
-    tokio::time::sleep(Duration::from_millis(300)).await;
+    tokio::time::sleep(Duration::from_millis(1000)).await;
     send(6, 1, 0).await;
     send(7, 1, 1).await;
     let got = answered(7, Duration::from_secs(30)).await;

@@ -194,8 +194,11 @@ pub struct Engine {
     task: Task,
 }
 
-/// SHA-256 of the experiment's settings (its spec as JSON), hex.
-fn settings_hash(exp: &Experiment) -> String {
+/// SHA-256 of the experiment's settings (its spec as JSON, preset
+/// applied), hex: what a checkpoint records to refuse a resume with other
+/// settings, and what a study records to refuse measuring another
+/// experiment's run.
+pub fn settings_hash(exp: &Experiment) -> String {
     hex(&Sha256::digest(
         serde_json::to_vec(&exp.spec()).expect("specs serialise"),
     ))

@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use cambrain_core::engine::{Advance, Engine};
+use cambrain_core::engine::{settings_hash, Advance, Engine};
 use cambrain_core::experiment::Experiment;
 use cambrain_core::local::run_local;
 use cambrain_eval::artifact::{find_module, Artifact, ArtifactError};
@@ -83,6 +83,17 @@ pub enum StudyError {
         seed: u64,
         /// Why.
         why: String,
+    },
+    /// A seed's folder holds a finished run of another experiment, seed or
+    /// settings, or one whose experiment cannot be told.
+    #[error("seed {seed}: {folder} holds {what}: remove it or give another --out")]
+    Stale {
+        /// The run seed.
+        seed: u64,
+        /// The seed's folder.
+        folder: String,
+        /// What it holds instead.
+        what: String,
     },
     /// A champion could not be built or tested.
     #[error(transparent)]
@@ -364,21 +375,88 @@ fn champions(artifacts: &Path) -> Result<Champions, StudyError> {
     Ok(found)
 }
 
-/// Evolves seed `seed` into `dir` (or finds it there, finished), as
-/// `cambrain run --seed S` would; returns the two champions.
+/// Which run a seed's folder holds: the study's `run.json`, or the
+/// checkpoint of a `cambrain run --out` folder (whose other fields are
+/// ignored here).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
+struct RunIdentity {
+    experiment: String,
+    seed: Option<u64>,
+    settings: Option<String>,
+}
+
+impl RunIdentity {
+    fn of(exp: &Experiment) -> Self {
+        Self {
+            experiment: exp.spec().name.clone(),
+            seed: Some(exp.spec().seed),
+            settings: Some(settings_hash(exp)),
+        }
+    }
+
+    /// Reads `dir`'s record; `Err` says why it cannot be told.
+    fn read(dir: &Path) -> Result<Self, String> {
+        for name in ["run.json", "checkpoint.json"] {
+            let p = dir.join(name);
+            let Ok(bytes) = std::fs::read(&p) else { continue };
+            return serde_json::from_slice(&bytes)
+                .map_err(|e| format!("{name}, which does not say its experiment ({e})"));
+        }
+        Err("a finished run without run.json or checkpoint.json, so its experiment cannot be told".into())
+    }
+
+    /// How `self` (the folder's) differs from `want`, if it does.
+    fn differs(&self, want: &Self) -> Option<String> {
+        let short = |h: &Option<String>| {
+            h.as_deref()
+                .map_or("none".to_string(), |h| h.chars().take(12).collect())
+        };
+        if self.experiment != want.experiment {
+            Some(format!(
+                "a run of experiment {:?}, not {:?}",
+                self.experiment, want.experiment
+            ))
+        } else if self.seed != want.seed {
+            let seed = |s: Option<u64>| s.map_or("none".to_string(), |s| s.to_string());
+            Some(format!("a run of seed {}, not {}", seed(self.seed), seed(want.seed)))
+        } else if self.settings != want.settings {
+            Some(format!(
+                "a run with other settings (hash {}, now {})",
+                short(&self.settings),
+                short(&want.settings)
+            ))
+        } else {
+            None
+        }
+    }
+}
+
+/// Evolves seed `seed` into `dir` (or finds it there, finished, of the
+/// same experiment, seed and settings), as `cambrain run --seed S` would;
+/// returns the two champions.
 fn evolve(cfg: &StudyConfig, seed: u64, dir: &Path, note: &mut dyn FnMut(Note)) -> Result<Champions, StudyError> {
     let summary = dir.join("summary.json");
     let artifacts = dir.join("artifacts");
-    if summary.is_file() {
-        note(Note::Line(&format!(
-            "seed {seed}: {} holds a finished run; measuring it",
-            dir.display()
-        )));
-        return champions(&artifacts);
-    }
     let mut exp = cfg.experiment.with_seed(seed);
     if cfg.quick {
         exp = exp.quick();
+    }
+    let want = RunIdentity::of(&exp);
+    if summary.is_file() {
+        let stale = |what: String| StudyError::Stale {
+            seed,
+            folder: dir.display().to_string(),
+            what,
+        };
+        let found = RunIdentity::read(dir).map_err(stale)?;
+        if let Some(what) = found.differs(&want) {
+            return Err(stale(what));
+        }
+        note(Note::Line(&format!(
+            "seed {seed}: {} holds a finished run of this experiment; measuring it",
+            dir.display()
+        )));
+        return champions(&artifacts);
     }
     let suffix = if cfg.quick { "-quick" } else { "" };
     let run = format!("{}{suffix}-{seed}", exp.spec().name);
@@ -421,6 +499,9 @@ fn evolve(cfg: &StudyConfig, seed: u64, dir: &Path, note: &mut dyn FnMut(Note)) 
     }
     let progress = dir.join("progress.jsonl");
     std::fs::write(&progress, log).map_err(io(&progress))?;
+    // The record first: a folder with a summary always says whose it is.
+    let id = dir.join("run.json");
+    std::fs::write(&id, serde_json::to_vec_pretty(&want).expect("identities serialise")).map_err(io(&id))?;
     std::fs::write(&summary, serde_json::to_vec_pretty(&s).expect("summaries serialise")).map_err(io(&summary))?;
     note(Note::Line(&format!(
         "seed {seed}: evolved in {:.0} s, {} evaluations",
@@ -733,6 +814,35 @@ mod tests {
         assert_eq!(tuning.avoid[0].1[1].name, format!("room-{}", TRAINING_SEED_BIT + 702));
         assert_eq!(test.lamps[5].name, "lamp-5");
         assert!(tuning.survival.iter().all(|w| w.lamps().iter().any(|l| l.on)));
+    }
+
+    #[test]
+    fn a_seed_folder_is_reused_only_for_its_own_experiment_seed_and_settings() {
+        let dir = std::env::temp_dir().join(format!("cambrain-study-identity-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let exp = Experiment::default_experiment().with_seed(7);
+        let want = RunIdentity::of(&exp);
+        assert!(RunIdentity::read(&dir).unwrap_err().contains("cannot be told"));
+        std::fs::write(dir.join("run.json"), serde_json::to_vec(&want).unwrap()).unwrap();
+        assert_eq!(RunIdentity::read(&dir).unwrap().differs(&want), None);
+        let other = |e: &Experiment| RunIdentity::of(e).differs(&want).unwrap();
+        assert_eq!(other(&exp.with_seed(8)), "a run of seed 8, not 7");
+        assert!(
+            other(&exp.quick()).contains("other settings (hash "),
+            "{}",
+            other(&exp.quick())
+        );
+        // A `cambrain run --out` folder says it in its checkpoint.
+        std::fs::remove_file(dir.join("run.json")).unwrap();
+        let cp = serde_json::json!({ "experiment": "paper", "seed": 7, "settings": want.settings, "population": [] });
+        std::fs::write(dir.join("checkpoint.json"), cp.to_string()).unwrap();
+        assert_eq!(RunIdentity::read(&dir).unwrap().differs(&want), None);
+        std::fs::write(dir.join("checkpoint.json"), "{}").unwrap();
+        assert!(RunIdentity::read(&dir)
+            .unwrap_err()
+            .contains("does not say its experiment"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -645,6 +645,29 @@ fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
         !fields[8].is_empty() && fields[11].is_empty(),
         "reach, and no survival: {seed5}"
     );
+    // A finished seed is measured again, not evolved again, but only for
+    // the experiment that evolved it: the built-in one is refused there.
+    let o = study(
+        &[
+            "--seeds",
+            "5",
+            "--experiment",
+            fl_only.to_str().unwrap(),
+            "--material",
+            "tuning",
+        ],
+        &tune,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(said.contains("holds a finished run of this experiment"), "{said}");
+    let o = study(&["--seeds", "5", "--material", "tuning"], &tune);
+    assert!(!o.status.success());
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        said.contains("seed-5 holds a run of experiment \"fl-default\", not \"paper\""),
+        "{said}"
+    );
 }
 
 #[test]

@@ -604,16 +604,19 @@ async fn a_worker_answers_the_earlier_round_of_a_resumed_coordinator_and_still_d
         "the earlier round after a later one"
     );
     // A forged batch with the real task and the last possible round, then
-    // an honest one: the honest one is answered. (The forged one is a batch
-    // like any: evaluated if it took the slot before the honest one
-    // arrived, passed by it otherwise; which, depends on the machine.)
+    // an honest one: the honest one is answered, not flushed. The forged one
+    // is a batch like any, with the real task: whichever of the two takes
+    // the slot first (it depends on the machine's load), the other is
+    // evaluated after it, as 4 arrived last and 3's round is not earlier
+    // than 4's. Both are waited for, so the slot is free for what follows.
     send(3, u32::MAX, u32::MAX >> 1).await;
     send(4, 0, 5).await;
-    let got = answered(4, Duration::from_secs(30)).await;
-    assert!(
-        got == [4] || got == [3, 4],
-        "the honest batch after a forged round: {got:?}"
-    );
+    let mut got = answered(4, Duration::from_secs(30)).await;
+    if !got.contains(&3) {
+        got.extend(answered(3, Duration::from_secs(30)).await);
+    }
+    got.sort_unstable();
+    assert_eq!(got, [3, 4], "the honest batch after a forged round");
     // Batch 5 takes the slot (within 1 s, even on a loaded machine); 6 (its
     // round) and 7 (the next) queue behind it while it holds the slot 3 s.
     // When 5 is done the coordinator has moved on: 6 is dropped.

@@ -613,17 +613,20 @@ fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
     // module's section, and no survival runs.
     let fl_only = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/variants/fl-default.toml");
     let tune = dir.join("tune");
-    let o = study(
-        &[
-            "--seeds",
-            "5",
-            "--experiment",
-            fl_only.to_str().unwrap(),
-            "--material",
-            "tuning",
-        ],
-        &tune,
-    );
+    let fl_tuning = || {
+        study(
+            &[
+                "--seeds",
+                "5",
+                "--experiment",
+                fl_only.to_str().unwrap(),
+                "--material",
+                "tuning",
+            ],
+            &tune,
+        )
+    };
+    let o = fl_tuning();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let md = std::fs::read_to_string(tune.join("study.md")).unwrap();
     assert!(
@@ -647,17 +650,7 @@ fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
     );
     // A finished seed is measured again, not evolved again, but only for
     // the experiment that evolved it: the built-in one is refused there.
-    let o = study(
-        &[
-            "--seeds",
-            "5",
-            "--experiment",
-            fl_only.to_str().unwrap(),
-            "--material",
-            "tuning",
-        ],
-        &tune,
-    );
+    let o = fl_tuning();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let said = String::from_utf8_lossy(&o.stderr);
     assert!(said.contains("holds a finished run of this experiment"), "{said}");

@@ -5,10 +5,9 @@
 //! from the caller's RNG, and the bias cell (if any) always spikes. Output
 //! spikes are counted over the K steps and turned into wheel speeds.
 
-use rand::RngCore;
-
 pub use crate::params::OutputMode;
 use crate::params::{BrainConfig, IoConfig};
+use crate::rng::SpikeSource;
 use crate::{grow, BrainError, Chromosome, FastNet, Grown, IoLayout, Network};
 
 /// Wheel speeds `(left, right)` from output spike counts over a window of `k`
@@ -51,6 +50,26 @@ pub struct Controller<N: Network = FastNet> {
     counts: Vec<u32>,
     /// The input spikes of the K CA steps of a robot step.
     steps: Vec<u32>,
+    /// The draws of a CA step that decide something.
+    live: Vec<LiveDraw>,
+}
+
+/// A threshold at or above which a 32-bit draw always spikes.
+const SURE: u64 = 1 << 32;
+
+/// The most draws a CA step makes: two inputs a draw, in a `u32` of input
+/// bits.
+const MAX_DRAWS: usize = 16;
+
+/// A draw of a CA step whose spikes depend on it: draw `at` of the step,
+/// serving inputs `2 at` (bit `lo_bit`, low half, threshold `lo`) and
+/// `2 at + 1` (`hi`; 0 past the last input, so its bit stays clear).
+#[derive(Clone, Copy, Debug)]
+struct LiveDraw {
+    lo: u64,
+    hi: u64,
+    lo_bit: u32,
+    at: usize,
 }
 
 /// The input and output layout a config gives for `sensors` sensor inputs.
@@ -80,6 +99,7 @@ impl<N: Network> Controller<N> {
             sensors,
             counts: vec![0; io.outputs.outputs()],
             steps: Vec::with_capacity(io.ca_steps_per_robot_step as usize),
+            live: Vec::with_capacity(sensors.div_ceil(2)),
         }
     }
 
@@ -90,32 +110,69 @@ impl<N: Network> Controller<N> {
 
     /// One robot step: K CA steps with sensor spikes drawn against
     /// `thresholds` (see [`spike_threshold`]); returns `(left, right)`.
-    pub fn robot_step<R: RngCore>(&mut self, thresholds: &[u64], rng: &mut R) -> (i32, i32) {
+    ///
+    /// The K steps' input spikes are drawn first, in the order the steps take
+    /// them (nothing else draws from `rng` in between): at each CA step one
+    /// 64-bit draw for each pair of inputs (the low half for the first), and
+    /// one for a last odd input. A draw whose inputs each have probability 0
+    /// or 1 decides nothing, so it is skipped ([`SpikeSource::jump`]): the
+    /// spikes, and every later draw, are those the draw would have given.
+    pub fn robot_step<R: SpikeSource>(&mut self, thresholds: &[u64], rng: &mut R) -> (i32, i32) {
         debug_assert_eq!(thresholds.len(), self.sensors);
         self.counts.iter_mut().for_each(|c| *c = 0);
-        let bias = if self.io.bias { 1u32 << self.sensors } else { 0 };
-        let (pairs, odd) = (thresholds.chunks_exact(2), thresholds.len() % 2 == 1);
-        let last = thresholds.last().copied().unwrap_or(0);
-        // The K steps' input spikes are drawn first, in the order the steps
-        // take them (nothing else draws from `rng` in between), then the
-        // network runs the K steps in one call.
+        let per_step = thresholds.len().div_ceil(2);
+        debug_assert!(
+            per_step <= MAX_DRAWS,
+            "{} inputs do not fit a u32 of input bits",
+            thresholds.len()
+        );
+        let decided = |t: u64| t == 0 || t >= SURE;
+        let mut fixed = if self.io.bias { 1u32 << self.sensors } else { 0 };
+        self.live.clear();
+        for (d, ts) in thresholds.chunks(2).enumerate() {
+            let (lo, hi) = (ts[0], ts.get(1).copied().unwrap_or(0));
+            if decided(lo) && decided(hi) {
+                fixed |= ((lo >= SURE) as u32) << (2 * d) | ((hi >= SURE) as u32) << (2 * d + 1);
+            } else {
+                self.live.push(LiveDraw {
+                    lo,
+                    hi,
+                    lo_bit: 2 * d as u32,
+                    at: d,
+                });
+            }
+        }
+        let k = self.io.ca_steps_per_robot_step as usize;
         self.steps.clear();
-        let k = self.io.ca_steps_per_robot_step;
-        for _ in 0..k {
-            // One 64-bit draw serves two inputs (low half first).
-            let mut bits = bias;
-            for (pair, ts) in pairs.clone().enumerate() {
-                let r = rng.next_u64();
-                bits |=
-                    (((r & 0xffff_ffff) < ts[0]) as u32) << (2 * pair) | (((r >> 32) < ts[1]) as u32) << (2 * pair + 1);
+        self.steps.resize(k, fixed);
+        match (self.live.first(), self.live.last()) {
+            (Some(first), Some(last)) if k > 0 => {
+                // Each live draw's jump from the live draw before it (the
+                // first's from the previous step's last), then step 0's first.
+                let mut jumps = [R::jump(0); MAX_DRAWS];
+                let mut before = last.at as isize - per_step as isize;
+                for (j, l) in jumps.iter_mut().zip(&self.live) {
+                    *j = R::jump((l.at as isize - before - 1) as u64);
+                    before = l.at as isize;
+                }
+                let wrap = jumps[0];
+                jumps[0] = R::jump(first.at as u64);
+                for (s, bits) in self.steps.iter_mut().enumerate() {
+                    if s == 1 {
+                        jumps[0] = wrap;
+                    }
+                    for (l, &j) in self.live.iter().zip(&jumps) {
+                        let r = rng.draw_after(j);
+                        *bits |= (((r & 0xffff_ffff) < l.lo) as u32) << l.lo_bit
+                            | (((r >> 32) < l.hi) as u32) << (l.lo_bit + 1);
+                    }
+                }
+                rng.skip((per_step - 1 - last.at) as u64);
             }
-            if odd {
-                bits |= (((rng.next_u64() & 0xffff_ffff) < last) as u32) << (thresholds.len() - 1);
-            }
-            self.steps.push(bits);
+            _ => rng.skip(k as u64 * per_step as u64),
         }
         self.net.run(&self.steps, &mut self.counts);
-        motor_commands(self.io.outputs, &self.counts, k)
+        motor_commands(self.io.outputs, &self.counts, k as u32)
     }
 
     /// The spike counts of the last robot step, one per output neuron.
@@ -148,6 +205,68 @@ mod tests {
         assert_eq!(motor_commands(OutputMode::Paired, &[8, 0, 0, 8], 32), (3, -3));
         assert_eq!(motor_commands(OutputMode::Paired, &[32, 0, 5, 0], 32), (10, 2));
         assert_eq!(motor_commands(OutputMode::Paired, &[90, 0, 0, 0], 32), (10, 0));
+    }
+
+    /// The input spikes and draws as robot_step made them before it skipped
+    /// draws: every draw taken, every input compared.
+    fn robot_step_drawing_all<R: rand::RngCore>(c: &mut Controller, thresholds: &[u64], rng: &mut R) -> (i32, i32) {
+        c.counts.iter_mut().for_each(|n| *n = 0);
+        let bias = if c.io.bias { 1u32 << c.sensors } else { 0 };
+        let mut steps = Vec::new();
+        for _ in 0..c.io.ca_steps_per_robot_step {
+            let mut bits = bias;
+            for (d, ts) in thresholds.chunks(2).enumerate() {
+                let r = rng.next_u64();
+                bits |= (((r & 0xffff_ffff) < ts[0]) as u32) << (2 * d);
+                if let Some(&hi) = ts.get(1) {
+                    bits |= (((r >> 32) < hi) as u32) << (2 * d + 1);
+                }
+            }
+            steps.push(bits);
+        }
+        c.net.run(&steps, &mut c.counts);
+        motor_commands(c.io.outputs, &c.counts, c.io.ca_steps_per_robot_step)
+    }
+
+    #[test]
+    fn skipped_draws_give_the_spikes_and_stream_of_drawing_them_all() {
+        use crate::{Chromosome, Pcg64Fast};
+        use rand::{Rng, RngCore, SeedableRng};
+        let mut r = Pcg64Fast::seed_from_u64(5);
+        let mut fired = 0;
+        for case in 0..40u64 {
+            let sensors = 1 + (case % 16) as usize;
+            let mut cfg = BrainConfig {
+                dims: [16, 18, 1],
+                ..BrainConfig::default()
+            };
+            cfg.io.bias = case % 3 != 0;
+            let chromo = Chromosome::random(cfg.space().unwrap(), 0.1, &mut r);
+            let grown = grow_for(&cfg, &chromo, sensors).unwrap();
+            let mut fast = Controller::new(FastNet::new(&grown, cfg.signal), cfg.io, sensors);
+            let mut all = fast.clone();
+            let (mut a, mut b) = (Pcg64Fast::seed_from_u64(case), rand_pcg::Pcg64Mcg::seed_from_u64(case));
+            for step in 0..30 {
+                // Mostly decided inputs (0 or saturated), as a robot far from
+                // walls and lamps sees, with some in between.
+                let thresholds: Vec<u64> = (0..sensors)
+                    .map(|_| match r.random_range(0..4) {
+                        0 | 1 => 0,
+                        2 => SURE + r.random_range(0..2),
+                        _ => r.random_range(1..SURE),
+                    })
+                    .collect();
+                let want = robot_step_drawing_all(&mut all, &thresholds, &mut b);
+                assert_eq!(fast.robot_step(&thresholds, &mut a), want, "case {case}, step {step}");
+                assert_eq!(fast.counts(), all.counts(), "case {case}, step {step}");
+                fired += fast.counts().iter().sum::<u32>();
+            }
+            assert_eq!(a.next_u64(), b.next_u64(), "case {case}: the stream moved on as far");
+        }
+        assert!(
+            fired > 1000,
+            "the networks hardly fired ({fired} spikes): the test would say little"
+        );
     }
 
     #[test]

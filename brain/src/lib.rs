@@ -32,6 +32,7 @@ pub mod grow;
 pub mod io;
 pub mod oracle;
 pub mod params;
+pub mod rng;
 pub mod space;
 
 pub use chromosome::Chromosome;
@@ -41,6 +42,7 @@ pub use grow::{grow, CellType, Grown, IoLayout, Role};
 pub use io::{Controller, OutputMode};
 pub use oracle::OracleNet;
 pub use params::{BrainConfig, Gating, IoConfig, Preset, SignalParams};
+pub use rng::{Pcg64Fast, SpikeSource};
 pub use space::Dims;
 
 /// A signalling network: the grown structure driven one CA step at a time.

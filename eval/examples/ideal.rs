@@ -16,10 +16,10 @@
 
 use std::sync::Arc;
 
+use cambrain_brain::Pcg64Fast;
 use cambrain_eval::{run_trials, Driver, Fitness, ModuleInputs, StartPoses, Task};
 use cambrain_khepera::{worldfile, SensorReadings};
 use rand::Rng;
-use rand_pcg::Pcg64Mcg;
 
 struct Reflex {
     gain: f64,
@@ -32,8 +32,8 @@ struct Phototaxis {
 }
 
 impl Driver for Phototaxis {
-    fn start_trial(&mut self, _: &mut Pcg64Mcg) {}
-    fn drive(&mut self, s: &SensorReadings, rng: &mut Pcg64Mcg) -> (i32, i32) {
+    fn start_trial(&mut self, _: &mut Pcg64Fast) {}
+    fn drive(&mut self, s: &SensorReadings, rng: &mut Pcg64Fast) -> (i32, i32) {
         let p = |i: usize| (self.gain * (500.0 - s.light[i] as f64) / 450.0).clamp(0.0, 1.0);
         let (mut bl, mut br) = (0, 0);
         for _ in 0..32 {
@@ -50,8 +50,8 @@ impl Driver for Phototaxis {
 }
 
 impl Driver for Reflex {
-    fn start_trial(&mut self, _: &mut Pcg64Mcg) {}
-    fn drive(&mut self, s: &SensorReadings, rng: &mut Pcg64Mcg) -> (i32, i32) {
+    fn start_trial(&mut self, _: &mut Pcg64Fast) {}
+    fn drive(&mut self, s: &SensorReadings, rng: &mut Pcg64Fast) -> (i32, i32) {
         let p = |i: usize| (self.gain * s.ir[i] as f64 / 1023.0).min(1.0);
         let (mut bl, mut br) = (0, 0);
         for _ in 0..32 {
@@ -78,8 +78,8 @@ struct Inverted {
 }
 
 impl Driver for Inverted {
-    fn start_trial(&mut self, _: &mut Pcg64Mcg) {}
-    fn drive(&mut self, s: &SensorReadings, rng: &mut Pcg64Mcg) -> (i32, i32) {
+    fn start_trial(&mut self, _: &mut Pcg64Fast) {}
+    fn drive(&mut self, s: &SensorReadings, rng: &mut Pcg64Fast) -> (i32, i32) {
         let p = |i: usize| (self.gain * s.ir[i] as f64 / 1023.0).min(1.0);
         let (mut nl, mut nr) = (0, 0);
         for _ in 0..32 {

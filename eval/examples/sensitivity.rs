@@ -15,7 +15,7 @@ use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
 fn mean_wheels(d: &mut BrainDriver, ir: u16, seed: u64) -> (f64, f64) {
-    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    let mut rng = cambrain_brain::Pcg64Fast::seed_from_u64(seed);
     d.start_trial(&mut rng);
     let s = SensorReadings {
         ir: [ir; 8],

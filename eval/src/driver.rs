@@ -3,9 +3,9 @@
 
 use cambrain_brain::io::grow_for;
 use cambrain_brain::oracle::initial_activations;
+use cambrain_brain::Pcg64Fast;
 use cambrain_brain::{BrainConfig, Chromosome, Controller, FastNet, Grown, SignalParams};
 use cambrain_khepera::SensorReadings;
-use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 use crate::{EvalError, ModuleInputs};
@@ -13,9 +13,9 @@ use crate::{EvalError, ModuleInputs};
 /// A controller for one robot.
 pub trait Driver {
     /// A trial starts: clear any state, drawing from the trial's brain stream.
-    fn start_trial(&mut self, rng: &mut Pcg64Mcg);
+    fn start_trial(&mut self, rng: &mut Pcg64Fast);
     /// Wheel speeds `(left, right)` for these readings.
-    fn drive(&mut self, s: &SensorReadings, rng: &mut Pcg64Mcg) -> (i32, i32);
+    fn drive(&mut self, s: &SensorReadings, rng: &mut Pcg64Fast) -> (i32, i32);
 }
 
 /// A grown CAM-Brain at the wheel.
@@ -49,11 +49,11 @@ impl BrainDriver {
 }
 
 impl Driver for BrainDriver {
-    fn start_trial(&mut self, rng: &mut Pcg64Mcg) {
+    fn start_trial(&mut self, rng: &mut Pcg64Fast) {
         self.ctl.reset(&initial_activations(&self.grown, &self.signal, rng));
     }
 
-    fn drive(&mut self, s: &SensorReadings, rng: &mut Pcg64Mcg) -> (i32, i32) {
+    fn drive(&mut self, s: &SensorReadings, rng: &mut Pcg64Fast) -> (i32, i32) {
         self.inputs.probabilities(s, &mut self.thresholds);
         self.ctl.robot_step(&self.thresholds, rng)
     }
@@ -119,9 +119,9 @@ impl Braitenberg {
 }
 
 impl Driver for Braitenberg {
-    fn start_trial(&mut self, _: &mut Pcg64Mcg) {}
+    fn start_trial(&mut self, _: &mut Pcg64Fast) {}
 
-    fn drive(&mut self, s: &SensorReadings, _: &mut Pcg64Mcg) -> (i32, i32) {
+    fn drive(&mut self, s: &SensorReadings, _: &mut Pcg64Fast) -> (i32, i32) {
         match (self, Self::avoid(s)) {
             (_, Some(v)) => v,
             (Braitenberg::AvoidObstacle, None) => (8, 8),
@@ -138,7 +138,7 @@ mod tests {
 
     fn drive(b: Braitenberg, ir: [u16; 8], light: [u16; 8]) -> (i32, i32) {
         let mut b = b;
-        b.drive(&SensorReadings { ir, light }, &mut Pcg64Mcg::seed_from_u64(0))
+        b.drive(&SensorReadings { ir, light }, &mut Pcg64Fast::seed_from_u64(0))
     }
 
     #[test]

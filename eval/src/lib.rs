@@ -15,13 +15,12 @@
 use std::sync::Arc;
 
 use cambrain_brain::io::spike_threshold;
-use cambrain_brain::{BrainConfig, BrainError, Chromosome};
+use cambrain_brain::{BrainConfig, BrainError, Chromosome, Pcg64Fast};
 use cambrain_khepera::robot::MAX_SPEED;
 use cambrain_khepera::world::CELL_MM;
 use cambrain_khepera::{Pose, Robot, SensorReadings, World};
 use libm::sqrt;
 use rand::{Rng, SeedableRng};
-use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -393,12 +392,12 @@ pub enum Stream {
 }
 
 /// The RNG of stream `purpose` of trial `trial` under `seed` (SplitMix64 mixing).
-pub fn stream(seed: u64, trial: u32, purpose: Stream) -> Pcg64Mcg {
+pub fn stream(seed: u64, trial: u32, purpose: Stream) -> Pcg64Fast {
     let mut z = seed;
     for v in [trial as u64, purpose as u64] {
         z = splitmix(z ^ splitmix(v.wrapping_add(0x632b_e59b_d9b4_e019)));
     }
-    Pcg64Mcg::seed_from_u64(z)
+    Pcg64Fast::seed_from_u64(z)
 }
 
 /// SplitMix64's finaliser.

@@ -165,10 +165,10 @@ struct Scripted {
 }
 
 impl cambrain_eval::Driver for Scripted {
-    fn start_trial(&mut self, _: &mut Pcg64Mcg) {
+    fn start_trial(&mut self, _: &mut cambrain_brain::Pcg64Fast) {
         self.step = 0;
     }
-    fn drive(&mut self, _: &cambrain_khepera::SensorReadings, _: &mut Pcg64Mcg) -> (i32, i32) {
+    fn drive(&mut self, _: &cambrain_khepera::SensorReadings, _: &mut cambrain_brain::Pcg64Fast) -> (i32, i32) {
         self.step += 1;
         let mut end = 0;
         for &(n, wheels) in &self.phases {

@@ -3,8 +3,9 @@
 //! The tests live in `tests/`; this library only finds (or builds) the
 //! binary and the shared KSim worlds for them.
 
+use std::ops::{Deref, DerefMut};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Child, Command};
 
 /// The workspace root.
 pub fn workspace() -> PathBuf {
@@ -162,4 +163,56 @@ pub fn dump_dom(url: &str) -> Option<String> {
         String::from_utf8_lossy(&out.stderr)
     );
     Some(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+/// A child process that is killed and reaped when it is dropped, so a test
+/// that fails part-way (a panic unwinds past its `kill`) leaves no process
+/// of its own running behind it.
+#[derive(Debug)]
+pub struct Proc(Child);
+
+impl From<Child> for Proc {
+    fn from(c: Child) -> Self {
+        Proc(c)
+    }
+}
+
+impl Deref for Proc {
+    type Target = Child;
+    fn deref(&self) -> &Child {
+        &self.0
+    }
+}
+
+impl DerefMut for Proc {
+    fn deref_mut(&mut self) -> &mut Child {
+        &mut self.0
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if let Ok(None) = self.0.try_wait() {
+            let _ = self.0.kill();
+        }
+        let _ = self.0.wait();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_dropped_proc_is_killed_and_reaped() {
+        let p = Proc::from(Command::new("sleep").arg("60").spawn().expect("sleep runs"));
+        let pid = p.id();
+        assert!(Path::new(&format!("/proc/{pid}")).exists());
+        drop(p);
+        // Reaped, so not even a zombie is left under its pid.
+        assert!(
+            !Path::new(&format!("/proc/{pid}")).exists(),
+            "process {pid} is still there"
+        );
+    }
 }

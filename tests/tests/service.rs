@@ -3,10 +3,10 @@
 //! a line of progress, an exit) with a deadline.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use cambrain_tests::{cambrain_bin, scratch};
+use cambrain_tests::{cambrain_bin, scratch, Proc};
 
 /// A small experiment that runs for a few seconds: enough generations to
 /// kill something in the middle. Every mechanism of the engine is on: two
@@ -73,13 +73,14 @@ fn free_port() -> u16 {
         .port()
 }
 
-fn spawn(args: &[&str]) -> Child {
+fn spawn(args: &[&str]) -> Proc {
     Command::new(cambrain_bin())
         .args(args)
         .env("RUST_LOG", "error")
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
+        .map(Proc::from)
         .expect("starting cambrain")
 }
 
@@ -91,7 +92,7 @@ fn wait_until(what: &str, deadline: Duration, mut done: impl FnMut() -> bool) {
     }
 }
 
-fn wait_exit(child: &mut Child, deadline: Duration) -> bool {
+fn wait_exit(child: &mut Proc, deadline: Duration) -> bool {
     let start = Instant::now();
     loop {
         if let Some(status) = child.try_wait().unwrap() {
@@ -107,17 +108,17 @@ fn wait_exit(child: &mut Child, deadline: Duration) -> bool {
 
 /// `n` worker processes with one thread each, ids `<prefix>0`, `<prefix>1`, ...
 /// A one-thread worker `id` connected to `ep`, with `extra` arguments.
-fn spawn_worker(ep: &str, id: &str, extra: &[&str]) -> Child {
+fn spawn_worker(ep: &str, id: &str, extra: &[&str]) -> Proc {
     let mut args = vec!["worker", "--connect", ep, "--threads", "1", "--id", id];
     args.extend_from_slice(extra);
     spawn(&args)
 }
 
-fn spawn_workers(ep: &str, n: usize, prefix: &str) -> Vec<Child> {
+fn spawn_workers(ep: &str, n: usize, prefix: &str) -> Vec<Proc> {
     (0..n).map(|k| spawn_worker(ep, &format!("{prefix}{k}"), &[])).collect()
 }
 
-fn stop_all(children: &mut [Child]) {
+fn stop_all(children: &mut [Proc]) {
     for c in children {
         let _ = c.kill();
         let _ = c.wait();
@@ -812,6 +813,7 @@ fn a_worker_reporting_wrong_fitness_is_caught_by_spot_checks_and_excluded() {
         .stdout(Stdio::null())
         .stderr(std::fs::File::create(&log).unwrap())
         .spawn()
+        .map(Proc::from)
         .unwrap();
     let mut workers = spawn_workers(&ep, 1, "honest");
     wait_until("the first generation", Duration::from_secs(120), || {
@@ -940,6 +942,7 @@ fn a_follow_worker_serves_one_run_after_another() {
         .stdout(Stdio::null())
         .stderr(std::fs::File::create(&log).unwrap())
         .spawn()
+        .map(Proc::from)
         .unwrap();
     for (seed, run) in [("11", "e2e-11"), ("12", "e2e-12")] {
         let out = dir.join(run);
@@ -1105,7 +1108,7 @@ fn make_certs(dir: &Path, test: &str, args: &[&str]) -> Option<PathBuf> {
 /// (certificates and the ACL); the coordinator first. The coordinator
 /// listens on `ep`, or, `behind_router`, connects to the zenohd there as
 /// its config says.
-fn start_secured(certs: &Path, ep: &str, exp: &Path, out: &Path, id: &str, behind_router: bool) -> Vec<Child> {
+fn start_secured(certs: &Path, ep: &str, exp: &Path, out: &Path, id: &str, behind_router: bool) -> Vec<Proc> {
     let cfg = |n: &str| certs.join(format!("{n}.json5"));
     let (coordinator, worker) = (cfg("coordinator"), cfg(&format!("worker-{id}")));
     let mut args = vec!["coordinator", "--config", coordinator.to_str().unwrap()];
@@ -1523,13 +1526,13 @@ impl Hosts {
     }
 
     /// `cambrain ARGS` on host `h` (0: c, 1: a, 2: b), its stderr to `log`.
-    fn spawn(&self, h: usize, args: &[&str], log: &Path) -> Child {
+    fn spawn(&self, h: usize, args: &[&str], log: &Path) -> Proc {
         self.spawn_program(h, &cambrain_bin(), args, log)
     }
 
     /// A one-thread worker `id` on host `h`, connected to `port` on host `c`,
     /// with `extra` arguments.
-    fn worker(&self, h: usize, port: &str, id: &str, extra: &[&str], log: &Path) -> Child {
+    fn worker(&self, h: usize, port: &str, id: &str, extra: &[&str], log: &Path) -> Proc {
         let to = format!("tcp/{}:{port}", self.coordinator_ip(h));
         let mut args = vec!["worker", "--connect", &to, "--threads", "1", "--id", id];
         args.extend_from_slice(extra);
@@ -1537,7 +1540,7 @@ impl Hosts {
     }
 
     /// `PROGRAM ARGS` on host `h`, its stderr to `log`.
-    fn spawn_program(&self, h: usize, program: &Path, args: &[&str], log: &Path) -> Child {
+    fn spawn_program(&self, h: usize, program: &Path, args: &[&str], log: &Path) -> Proc {
         let mut c = Command::new("ip");
         c.args(["netns", "exec", &self.names[h]]).arg(program).args(args);
         spawn_logged(c, log)
@@ -1595,7 +1598,7 @@ impl Drop for Hosts {
 /// Kills `child` (SIGKILL), starts `restart` 4 s later and waits for the
 /// next progress line of `out`; returns the new process and the time from
 /// the kill to that line.
-fn kill_and_restart(mut child: Child, out: &Path, restart: impl FnOnce() -> Child) -> (Child, Duration) {
+fn kill_and_restart(mut child: Proc, out: &Path, restart: impl FnOnce() -> Proc) -> (Proc, Duration) {
     child.kill().unwrap();
     let _ = child.wait();
     let killed = Instant::now();
@@ -1818,18 +1821,19 @@ fn zenohd_or_skip(test: &str) -> Option<PathBuf> {
 }
 
 /// `PROGRAM ARGS` on this host, its stderr to `log`.
-fn spawn_program(program: &Path, args: &[&str], log: &Path) -> Child {
+fn spawn_program(program: &Path, args: &[&str], log: &Path) -> Proc {
     let mut c = Command::new(program);
     c.args(args);
     spawn_logged(c, log)
 }
 
 /// Starts `command` with its stderr to `log` (and its stdout nowhere).
-fn spawn_logged(mut command: Command, log: &Path) -> Child {
+fn spawn_logged(mut command: Command, log: &Path) -> Proc {
     command
         .stdout(Stdio::null())
         .stderr(std::fs::File::create(log).unwrap())
         .spawn()
+        .map(Proc::from)
         .unwrap()
 }
 
@@ -1891,7 +1895,7 @@ fn through_a_standalone_zenohd_a_cut_link_and_a_killed_router_leave_the_summary_
         ],
         &dir.join("c.log"),
     );
-    let mut workers: Vec<Child> = (1..=2)
+    let mut workers: Vec<Proc> = (1..=2)
         .map(|h| {
             hosts.worker(
                 h,
@@ -2018,7 +2022,7 @@ fn across_three_hosts_through_zenohd_over_quic_with_mutual_tls_a_cut_link_leaves
     };
     let cfg = |n: &str| certs.join(format!("{n}.json5")).to_str().unwrap().to_string();
     let mut router = hosts.spawn_program(0, &zenohd, &["-c", &cfg("router")], &dir.join("zenohd.log"));
-    let mut workers: Vec<Child> = (1..=2)
+    let mut workers: Vec<Proc> = (1..=2)
         .map(|h| {
             let to = format!("quic/{}:{port}", hosts.coordinator_ip(h));
             let (id, config) = (format!("h{h}"), cfg(&format!("worker-h{h}")));
@@ -2183,6 +2187,7 @@ fn a_worker_refuses_a_task_over_its_budget_and_says_so() {
         .stdout(Stdio::null())
         .stderr(std::fs::File::create(&log).unwrap())
         .spawn()
+        .map(Proc::from)
         .unwrap();
     wait_until("the refusal in the worker's log", Duration::from_secs(60), || {
         std::fs::read_to_string(&log).is_ok_and(|t| t.contains("refusing a batch"))

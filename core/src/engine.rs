@@ -194,6 +194,103 @@ pub struct Engine {
     task: Task,
 }
 
+/// Which run something holds: a checkpoint, or a study's seed folder. Its
+/// JSON fields are a checkpoint's own, so a checkpoint reads as one.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RunIdentity {
+    /// The experiment's name.
+    pub experiment: String,
+    /// The run seed (absent in older checkpoints).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// [`settings_hash`] (absent in older checkpoints).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settings: Option<String>,
+}
+
+/// The first way one [`RunIdentity`] differs from the one wanted.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum IdentityDiff {
+    /// Another experiment.
+    Experiment {
+        /// The one found.
+        found: String,
+        /// The one wanted.
+        want: String,
+    },
+    /// Another run seed (`None`: not recorded).
+    Seed {
+        /// The one found.
+        found: Option<u64>,
+        /// The one wanted.
+        want: Option<u64>,
+    },
+    /// Other settings (`None`: not recorded).
+    Settings {
+        /// The hash found.
+        found: Option<String>,
+        /// The hash wanted.
+        want: Option<String>,
+    },
+}
+
+impl RunIdentity {
+    /// The identity of a run of `exp`.
+    pub fn of(exp: &Experiment) -> Self {
+        Self {
+            experiment: exp.spec().name.clone(),
+            seed: Some(exp.spec().seed),
+            settings: Some(settings_hash(exp)),
+        }
+    }
+
+    /// How `self` (what was found) differs from `want`, if it does. With
+    /// `lenient`, a seed or settings hash that `self` does not record (a
+    /// checkpoint older than the field) matches any.
+    pub fn differs(&self, want: &Self, lenient: bool) -> Option<IdentityDiff> {
+        let differ = |found: bool, same: bool| !same && (found || !lenient);
+        if self.experiment != want.experiment {
+            Some(IdentityDiff::Experiment {
+                found: self.experiment.clone(),
+                want: want.experiment.clone(),
+            })
+        } else if differ(self.seed.is_some(), self.seed == want.seed) {
+            Some(IdentityDiff::Seed {
+                found: self.seed,
+                want: want.seed,
+            })
+        } else if differ(self.settings.is_some(), self.settings == want.settings) {
+            Some(IdentityDiff::Settings {
+                found: self.settings.clone(),
+                want: want.settings.clone(),
+            })
+        } else {
+            None
+        }
+    }
+}
+
+/// The first 12 digits of a hash, or "none".
+fn short_hash(h: &Option<String>) -> String {
+    h.as_deref().map_or("none".into(), |h| h.chars().take(12).collect())
+}
+
+impl std::fmt::Display for IdentityDiff {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let seed = |s: &Option<u64>| s.map_or("none".to_string(), |s| s.to_string());
+        match self {
+            IdentityDiff::Experiment { found, want } => write!(f, "a run of experiment {found:?}, not {want:?}"),
+            IdentityDiff::Seed { found, want } => write!(f, "a run of seed {}, not {}", seed(found), seed(want)),
+            IdentityDiff::Settings { found, want } => write!(
+                f,
+                "a run with other settings (hash {}, now {})",
+                short_hash(found),
+                short_hash(want)
+            ),
+        }
+    }
+}
+
 /// SHA-256 of the experiment's settings (its spec as JSON, preset
 /// applied), hex: what a checkpoint records to refuse a resume with other
 /// settings, and what a study records to refuse measuring another
@@ -249,26 +346,29 @@ impl Engine {
     /// Continues a run from `cp`, refusing one written by another
     /// experiment, seed or set of settings.
     pub fn restore(exp: Experiment, cp: Checkpoint) -> Result<Self, String> {
-        if cp.experiment != exp.spec().name {
-            return Err(format!(
-                "the checkpoint is of experiment {:?}, not {:?}",
-                cp.experiment,
-                exp.spec().name
-            ));
-        }
-        if let Some(seed) = cp.seed.filter(|&s| s != exp.spec().seed) {
-            return Err(format!(
-                "the checkpoint is of run seed {seed}, not {}: resume with --seed {seed}",
-                exp.spec().seed
-            ));
-        }
-        let now = settings_hash(&exp);
-        if let Some(was) = cp.settings.as_ref().filter(|h| **h != now) {
-            return Err(format!(
-                "the checkpoint was written with other settings (hash {}, now {}): resume with the same experiment file and --preset",
-                was.chars().take(12).collect::<String>(),
-                &now[..12]
-            ));
+        let found = RunIdentity {
+            experiment: cp.experiment.clone(),
+            seed: cp.seed,
+            settings: cp.settings.clone(),
+        };
+        match found.differs(&RunIdentity::of(&exp), true) {
+            None => {}
+            Some(IdentityDiff::Experiment { found, want }) => {
+                return Err(format!("the checkpoint is of experiment {found:?}, not {want:?}"))
+            }
+            Some(IdentityDiff::Seed { found, want }) => {
+                let (found, want) = (found.unwrap_or_default(), want.unwrap_or_default());
+                return Err(format!(
+                    "the checkpoint is of run seed {found}, not {want}: resume with --seed {found}"
+                ));
+            }
+            Some(IdentityDiff::Settings { found, want }) => {
+                return Err(format!(
+                    "the checkpoint was written with other settings (hash {}, now {}): resume with the same experiment file and --preset",
+                    short_hash(&found),
+                    short_hash(&want)
+                ))
+            }
         }
         let module = exp
             .modules()

@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use cambrain_core::engine::{settings_hash, Advance, Engine};
+use cambrain_core::engine::{Advance, Engine, RunIdentity};
 use cambrain_core::experiment::Experiment;
 use cambrain_core::local::run_local;
 use cambrain_eval::artifact::{find_module, Artifact, ArtifactError};
@@ -377,58 +377,14 @@ fn champions(artifacts: &Path) -> Result<Champions, StudyError> {
 
 /// Which run a seed's folder holds: the study's `run.json`, or the
 /// checkpoint of a `cambrain run --out` folder (whose other fields are
-/// ignored here).
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
-struct RunIdentity {
-    experiment: String,
-    seed: Option<u64>,
-    settings: Option<String>,
-}
-
-impl RunIdentity {
-    fn of(exp: &Experiment) -> Self {
-        Self {
-            experiment: exp.spec().name.clone(),
-            seed: Some(exp.spec().seed),
-            settings: Some(settings_hash(exp)),
-        }
+/// ignored here); `Err` says why it cannot be told.
+fn read_identity(dir: &Path) -> Result<RunIdentity, String> {
+    for name in ["run.json", "checkpoint.json"] {
+        let p = dir.join(name);
+        let Ok(bytes) = std::fs::read(&p) else { continue };
+        return serde_json::from_slice(&bytes).map_err(|e| format!("{name}, which does not say its experiment ({e})"));
     }
-
-    /// Reads `dir`'s record; `Err` says why it cannot be told.
-    fn read(dir: &Path) -> Result<Self, String> {
-        for name in ["run.json", "checkpoint.json"] {
-            let p = dir.join(name);
-            let Ok(bytes) = std::fs::read(&p) else { continue };
-            return serde_json::from_slice(&bytes)
-                .map_err(|e| format!("{name}, which does not say its experiment ({e})"));
-        }
-        Err("a finished run without run.json or checkpoint.json, so its experiment cannot be told".into())
-    }
-
-    /// How `self` (the folder's) differs from `want`, if it does.
-    fn differs(&self, want: &Self) -> Option<String> {
-        let short = |h: &Option<String>| {
-            h.as_deref()
-                .map_or("none".to_string(), |h| h.chars().take(12).collect())
-        };
-        if self.experiment != want.experiment {
-            Some(format!(
-                "a run of experiment {:?}, not {:?}",
-                self.experiment, want.experiment
-            ))
-        } else if self.seed != want.seed {
-            let seed = |s: Option<u64>| s.map_or("none".to_string(), |s| s.to_string());
-            Some(format!("a run of seed {}, not {}", seed(self.seed), seed(want.seed)))
-        } else if self.settings != want.settings {
-            Some(format!(
-                "a run with other settings (hash {}, now {})",
-                short(&self.settings),
-                short(&want.settings)
-            ))
-        } else {
-            None
-        }
-    }
+    Err("a finished run without run.json or checkpoint.json, so its experiment cannot be told".into())
 }
 
 /// Evolves seed `seed` into `dir` (or finds it there, finished, of the
@@ -448,9 +404,9 @@ fn evolve(cfg: &StudyConfig, seed: u64, dir: &Path, note: &mut dyn FnMut(Note)) 
             folder: dir.display().to_string(),
             what,
         };
-        let found = RunIdentity::read(dir).map_err(stale)?;
-        if let Some(what) = found.differs(&want) {
-            return Err(stale(what));
+        let found = read_identity(dir).map_err(stale)?;
+        if let Some(what) = found.differs(&want, false) {
+            return Err(stale(what.to_string()));
         }
         note(Note::Line(&format!(
             "seed {seed}: {} holds a finished run of this experiment; measuring it",
@@ -823,10 +779,10 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let exp = Experiment::default_experiment().with_seed(7);
         let want = RunIdentity::of(&exp);
-        assert!(RunIdentity::read(&dir).unwrap_err().contains("cannot be told"));
+        assert!(read_identity(&dir).unwrap_err().contains("cannot be told"));
         std::fs::write(dir.join("run.json"), serde_json::to_vec(&want).unwrap()).unwrap();
-        assert_eq!(RunIdentity::read(&dir).unwrap().differs(&want), None);
-        let other = |e: &Experiment| RunIdentity::of(e).differs(&want).unwrap();
+        assert_eq!(read_identity(&dir).unwrap().differs(&want, false), None);
+        let other = |e: &Experiment| RunIdentity::of(e).differs(&want, false).unwrap().to_string();
         assert_eq!(other(&exp.with_seed(8)), "a run of seed 8, not 7");
         assert!(
             other(&exp.quick()).contains("other settings (hash "),
@@ -837,11 +793,18 @@ mod tests {
         std::fs::remove_file(dir.join("run.json")).unwrap();
         let cp = serde_json::json!({ "experiment": "paper", "seed": 7, "settings": want.settings, "population": [] });
         std::fs::write(dir.join("checkpoint.json"), cp.to_string()).unwrap();
-        assert_eq!(RunIdentity::read(&dir).unwrap().differs(&want), None);
+        assert_eq!(read_identity(&dir).unwrap().differs(&want, false), None);
+        // One that does not record its seed is not taken for any (a resume
+        // would be lenient; a study is not).
+        let cp = serde_json::json!({ "experiment": "paper", "settings": want.settings });
+        std::fs::write(dir.join("checkpoint.json"), cp.to_string()).unwrap();
+        assert_eq!(
+            read_identity(&dir).unwrap().differs(&want, false).unwrap().to_string(),
+            "a run of seed none, not 7"
+        );
+        assert_eq!(read_identity(&dir).unwrap().differs(&want, true), None);
         std::fs::write(dir.join("checkpoint.json"), "{}").unwrap();
-        assert!(RunIdentity::read(&dir)
-            .unwrap_err()
-            .contains("does not say its experiment"));
+        assert!(read_identity(&dir).unwrap_err().contains("does not say its experiment"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -3,13 +3,16 @@
 //! default 400` (what `cambrain bench` calls the default evaluation: the
 //! spec's 24x24 brain on the obstacle arena) or `-- shipped 400` (the
 //! shipped experiment's Avoiding Obstacle brain, 12x12 with inverted
-//! outputs and no bias cell, 500 steps in KSim's walled arena with clutter).
+//! outputs and no bias cell, 500 steps in KSim's walled arena with clutter),
+//! or `-- follow 400` (the shipped Following Light brain, 12x16 with light
+//! and IR inputs, 1000 steps of `reach_light` in a lamp arena with obstacles,
+//! from anywhere at least 250 mm from the lamp).
 
 use std::sync::Arc;
 
 use cambrain_brain::{BrainConfig, Chromosome, OutputMode};
-use cambrain_eval::arenas::{default_avoid_task, obstacle_arena};
-use cambrain_eval::evaluate;
+use cambrain_eval::arenas::{default_avoid_task, lamp_obstacles, obstacle_arena};
+use cambrain_eval::{evaluate, Fitness, ModuleInputs, StartPoses};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
@@ -31,7 +34,25 @@ fn main() {
             task.steps = 500;
             (c, 0.02)
         }
-        other => panic!("{other:?}: default or shipped"),
+        "follow" => {
+            let mut c = BrainConfig {
+                dims: [12, 16, 1],
+                ..BrainConfig::default()
+            };
+            c.signal.output_threshold = Some(0);
+            c.io.bias = false;
+            c.io.outputs = OutputMode::Inverted;
+            task.worlds = vec![Arc::new(lamp_obstacles())];
+            task.inputs = ModuleInputs::LightAndIr;
+            task.fitness = Fitness::ReachLight;
+            task.starts = StartPoses::Random {
+                region: [60.0, 60.0, 940.0, 940.0],
+                away_from_lamp_mm: 250.0,
+            };
+            task.steps = 1000;
+            (c, 0.02)
+        }
+        other => panic!("{other:?}: default, shipped or follow"),
     };
     let dims = cfg.space().expect("a valid space");
     let mut rng = Pcg64Mcg::seed_from_u64(11);

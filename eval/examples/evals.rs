@@ -16,6 +16,18 @@ use cambrain_eval::{evaluate, Fitness, ModuleInputs, StartPoses};
 use rand::SeedableRng;
 use rand_pcg::Pcg64Mcg;
 
+/// The shipped experiment's brain settings in a space of `dims`.
+fn shipped_brain(dims: [u32; 3]) -> BrainConfig {
+    let mut c = BrainConfig {
+        dims,
+        ..BrainConfig::default()
+    };
+    c.signal.output_threshold = Some(0);
+    c.io.bias = false;
+    c.io.outputs = OutputMode::Inverted;
+    c
+}
+
 fn main() {
     let mode = std::env::args().nth(1).unwrap_or_else(|| "default".into());
     let n: usize = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(400);
@@ -23,25 +35,11 @@ fn main() {
     let (cfg, density) = match mode.as_str() {
         "default" => (BrainConfig::default(), 0.08),
         "shipped" => {
-            let mut c = BrainConfig {
-                dims: [12, 12, 1],
-                ..BrainConfig::default()
-            };
-            c.signal.output_threshold = Some(0);
-            c.io.bias = false;
-            c.io.outputs = OutputMode::Inverted;
             task.worlds = vec![Arc::new(obstacle_arena())];
             task.steps = 500;
-            (c, 0.02)
+            (shipped_brain([12, 12, 1]), 0.02)
         }
         "follow" => {
-            let mut c = BrainConfig {
-                dims: [12, 16, 1],
-                ..BrainConfig::default()
-            };
-            c.signal.output_threshold = Some(0);
-            c.io.bias = false;
-            c.io.outputs = OutputMode::Inverted;
             task.worlds = vec![Arc::new(lamp_obstacles())];
             task.inputs = ModuleInputs::LightAndIr;
             task.fitness = Fitness::ReachLight;
@@ -50,7 +48,7 @@ fn main() {
                 away_from_lamp_mm: 250.0,
             };
             task.steps = 1000;
-            (c, 0.02)
+            (shipped_brain([12, 16, 1]), 0.02)
         }
         other => panic!("{other:?}: default, shipped or follow"),
     };

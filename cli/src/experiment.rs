@@ -35,6 +35,13 @@ pub fn run(cmd: Command) -> Result<()> {
     let mut most = 0u64;
     for m in e.modules() {
         println!("module {} ({:?} space)", m.name, m.brain.dims);
+        if m.ga != *g {
+            let o = &m.ga;
+            println!(
+                "  its own GA: tournament {}, elitism {}, crossover {}, mutation {}, seed density {}, carry {}, migration every {} ({} migrants), {} validated",
+                o.tournament, o.elitism, o.crossover, o.mutation, o.seed_density, o.carry, o.migration_interval, o.migrants, o.validate_top
+            );
+        }
         for (k, s) in m.stages.iter().enumerate() {
             let arenas = match &s.arenas {
                 Arenas::Files => s

@@ -12,7 +12,7 @@ use crate::run::Preset;
 
 #[derive(ClapArgs, Debug)]
 pub struct Args {
-    /// Run seeds: a range `1-10` or a list `1,4,7`.
+    /// Run seeds: a range `1-10`, a list `1,4,7`, or both `101,111-120`.
     #[arg(long, default_value = "1-10")]
     seeds: String,
     /// The experiment file [default: the paper's, built in].
@@ -58,28 +58,32 @@ pub enum MaterialArg {
     Tuning,
 }
 
-/// Parses `1-10` or `1,4,7`.
+/// Parses `1-10`, `1,4,7`, or a list of both (`101,111-120`).
 pub fn parse_seeds(s: &str) -> Result<Vec<u64>, String> {
-    let bad = || format!("{s:?}: expected a range like 1-10 or a list like 1,4,7");
-    if let Some((a, b)) = s.split_once('-') {
+    let bad = || format!("{s:?}: expected a range like 1-10, a list like 1,4,7, or both (1,5-9)");
+    let mut seeds = Vec::new();
+    for part in s.split(',') {
+        let (a, b) = match part.split_once('-') {
+            Some((a, b)) => (a, b),
+            None => (part, part),
+        };
         let (a, b): (u64, u64) = (
             a.trim().parse().map_err(|_| bad())?,
             b.trim().parse().map_err(|_| bad())?,
         );
-        if a > b || b - a >= 1000 {
-            return Err(format!("{s:?}: the range must run upwards over at most 1000 seeds"));
+        if a > b || b - a >= 1000 || seeds.len() as u64 + (b - a) >= 1000 {
+            return Err(format!(
+                "{s:?}: a range must run upwards, and there may be at most 1000 seeds"
+            ));
         }
-        return Ok((a..=b).collect());
+        for seed in a..=b {
+            if seeds.contains(&seed) {
+                return Err(format!("{s:?}: seed {seed} is named twice"));
+            }
+            seeds.push(seed);
+        }
     }
-    let v: Vec<u64> = s
-        .split(',')
-        .map(|p| p.trim().parse())
-        .collect::<Result<_, _>>()
-        .map_err(|_| bad())?;
-    if v.is_empty() {
-        return Err(bad());
-    }
-    Ok(v)
+    Ok(seeds)
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -138,5 +142,9 @@ mod tests {
         assert_eq!(parse_seeds("4, 7,9"), Ok(vec![4, 7, 9]));
         assert!(parse_seeds("3-1").is_err());
         assert!(parse_seeds("a").unwrap_err().contains("1-10"));
+        assert_eq!(parse_seeds("101,111-113"), Ok(vec![101, 111, 112, 113]));
+        assert!(parse_seeds("1-3,2").unwrap_err().contains("seed 2 is named twice"));
+        assert!(parse_seeds("1,").is_err());
+        assert!(parse_seeds("0-999").is_ok() && parse_seeds("0-999,1000").is_err());
     }
 }

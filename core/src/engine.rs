@@ -472,13 +472,17 @@ impl Engine {
     fn start_module(&mut self, module: usize, previous: Option<&[f64]>) {
         let spec = &self.exp.spec();
         let pop = match (&spec.modules[module].start_from, previous) {
-            (Some(_), Some(fitness)) => {
-                ga::carry_over(&self.population, fitness, &spec.ga, spec.seed, stage_key(module, 0))
-            }
+            (Some(_), Some(fitness)) => ga::carry_over(
+                &self.population,
+                fitness,
+                &self.exp.modules()[module].ga,
+                spec.seed,
+                stage_key(module, 0),
+            ),
             _ => {
                 let dims = self.exp.modules()[module].brain.space().expect("validated experiment");
                 let seed = ga::eval_seed(spec.seed, stage_key(module, 0), u32::MAX, 0);
-                ga::initial(dims, &spec.ga, seed)
+                ga::initial(dims, &self.exp.modules()[module].ga, seed)
             }
         };
         self.set_population(pop);
@@ -650,7 +654,7 @@ impl Engine {
                 if validation_trials > 0 && (reached || (capped && last_stage)) {
                     // Re-evaluate before believing the target, or to choose
                     // the champion.
-                    let candidates = ga::candidates(&values, &self.exp.spec().ga);
+                    let candidates = ga::candidates(&values, &self.exp.modules()[m].ga);
                     self.state.fitness = vec![None; candidates.len()];
                     self.state.phase = Phase::Validate {
                         candidates,
@@ -712,7 +716,7 @@ impl Engine {
         let next = ga::next_generation(
             &self.population,
             fitness,
-            &self.exp.spec().ga,
+            &self.exp.modules()[m].ga,
             self.exp.spec().seed,
             stage_key(m, st),
             g,
@@ -739,7 +743,7 @@ impl Engine {
             generations: g + 1,
             validation: report.validation,
         });
-        let params = self.exp.spec().ga;
+        let params = self.exp.modules()[m].ga;
         let seed = self.exp.spec().seed;
         if st + 1 < self.exp.modules()[m].stages.len() {
             let next = ga::carry_over(&self.population, fitness, &params, seed, stage_key(m, st + 1));

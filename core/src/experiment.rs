@@ -15,7 +15,7 @@ use cambrain_khepera::{worldfile, World};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::ga::{self, GaParams};
+use crate::ga::{self, GaOverrides, GaParams};
 
 /// The paper's experiment, as shipped (`experiments/paper.toml`).
 pub const DEFAULT_EXPERIMENT: &str = include_str!("../../experiments/paper.toml");
@@ -147,6 +147,12 @@ pub struct ModuleSpec {
     /// two must have the same brain space and inputs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_from: Option<String>,
+    /// Its own breeding settings over the experiment's `[ga]`, key by key
+    /// (a `[module.ga]` table: tournament, elitism, crossover, mutation,
+    /// seed_density, carry, migration_interval, migrants, validate_top).
+    /// The population and islands are the experiment's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ga: Option<GaOverrides>,
     /// Its stages, easiest first.
     #[serde(rename = "stage")]
     pub stages: Vec<StageSpec>,
@@ -206,6 +212,8 @@ pub struct Module {
     /// Its CA and I/O settings: the experiment's `[brain]` with the
     /// module's overrides.
     pub brain: BrainConfig,
+    /// Its GA settings: the experiment's `[ga]` with the module's overrides.
+    pub ga: GaParams,
     /// Its stages.
     pub stages: Vec<Stage>,
 }
@@ -287,6 +295,9 @@ impl Experiment {
         self.with_spec(|e| {
             e.ga.population = 12;
             e.ga.elitism = e.ga.elitism.min(2);
+            for o in e.modules.iter_mut().filter_map(|m| m.ga.as_mut()) {
+                o.elitism = o.elitism.map(|x| x.min(2));
+            }
             for ss in e.modules.iter_mut().flat_map(|m| m.stages.iter_mut()) {
                 ss.max_generations = ss.max_generations.min(2);
                 ss.steps = ss.steps.min(120);
@@ -390,6 +401,7 @@ impl Experiment {
             modules.push(Module {
                 name: ms.name.clone(),
                 brain,
+                ga: module_ga(&spec, m),
                 stages,
             });
         }
@@ -446,6 +458,41 @@ fn module_brain(base: &BrainConfig, over: Option<&toml::Table>) -> Result<BrainC
     Ok(brain)
 }
 
+/// The GA settings of module `m`: the experiment's with its overrides.
+fn module_ga(e: &ExperimentSpec, m: usize) -> GaParams {
+    e.modules[m].ga.map_or(e.ga, |o| o.over(&e.ga))
+}
+
+/// Checks GA settings; `at` prefixes the field names in errors.
+fn validate_ga(g: &GaParams, at: &str) -> Result<(), (String, String)> {
+    let f = |field: &str, why: String| Err((format!("{at}.{field}"), why));
+    if g.population < 2 {
+        return f("population", format!("{}: at least 2", g.population));
+    }
+    if g.elitism >= g.population {
+        return f(
+            "elitism",
+            format!("{}: must be below the population ({})", g.elitism, g.population),
+        );
+    }
+    if g.tournament == 0 {
+        return f("tournament", "0: at least 1".into());
+    }
+    for (name, p) in [
+        ("crossover", g.crossover),
+        ("mutation", g.mutation),
+        ("seed_density", g.seed_density),
+    ] {
+        if !(0.0..=1.0).contains(&p) {
+            return f(name, format!("{p}: a probability, between 0 and 1"));
+        }
+    }
+    if !(g.carry > 0.0 && g.carry <= 1.0) {
+        return f("carry", format!("{}: a fraction, above 0 and at most 1", g.carry));
+    }
+    Ok(())
+}
+
 fn validate(e: &ExperimentSpec) -> Result<(), (String, String)> {
     let f = |field: &str, why: String| Err((field.to_string(), why));
     if !valid_name(&e.name) {
@@ -454,31 +501,7 @@ fn validate(e: &ExperimentSpec) -> Result<(), (String, String)> {
     e.brain
         .validate()
         .map_err(|err| ("brain".to_string(), err.to_string()))?;
-    let g = &e.ga;
-    if g.population < 2 {
-        return f("ga.population", format!("{}: at least 2", g.population));
-    }
-    if g.elitism >= g.population {
-        return f(
-            "ga.elitism",
-            format!("{}: must be below the population ({})", g.elitism, g.population),
-        );
-    }
-    if g.tournament == 0 {
-        return f("ga.tournament", "0: at least 1".into());
-    }
-    for (name, p) in [
-        ("ga.crossover", g.crossover),
-        ("ga.mutation", g.mutation),
-        ("ga.seed_density", g.seed_density),
-    ] {
-        if !(0.0..=1.0).contains(&p) {
-            return f(name, format!("{p}: a probability, between 0 and 1"));
-        }
-    }
-    if !(g.carry > 0.0 && g.carry <= 1.0) {
-        return f("ga.carry", format!("{}: a fraction, above 0 and at most 1", g.carry));
-    }
+    validate_ga(&e.ga, "ga")?;
     if e.modules.is_empty() {
         return f("module", "no modules: add at least one [[module]]".into());
     }
@@ -491,6 +514,9 @@ fn validate(e: &ExperimentSpec) -> Result<(), (String, String)> {
         }
         if e.modules[..m].iter().any(|o| o.name == ms.name) {
             return f(&format!("module[{m}].name"), format!("{:?} appears twice", ms.name));
+        }
+        if ms.ga.is_some() {
+            validate_ga(&module_ga(e, m), &format!("module[{m}].ga"))?;
         }
         if ms.stages.is_empty() {
             return f(
@@ -684,6 +710,74 @@ mod tests {
         // Nor do Following Light's sixteen fit the experiment's 12x12.
         let e = err(&DEFAULT_EXPERIMENT.replace("[module.brain]\ndims = [12, 16, 1]", "[module.brain]"));
         assert!(e.contains("module[1].brain"), "{e}");
+    }
+
+    #[test]
+    fn a_module_ga_overrides_the_experiments_breeding_key_by_key() {
+        let text = with_module_lines("[module.ga]\ntournament = 4\nmutation = 0.001");
+        let e = Experiment::parse(&text, "x.toml", None).unwrap();
+        let base = e.spec.ga;
+        let want = GaParams {
+            tournament: 4,
+            mutation: 0.001,
+            ..base
+        };
+        assert_eq!(e.modules[0].ga, want);
+        assert_eq!(e.modules[1].ga, base);
+        // A file without the table reads as before, and writes no such key.
+        let plain = Experiment::default_experiment();
+        assert!(plain.spec.modules.iter().all(|m| m.ga.is_none()));
+        assert!(!toml::to_string(&plain.spec).unwrap().contains("module.ga"));
+    }
+
+    #[test]
+    fn a_bad_module_ga_names_the_module_and_the_key() {
+        let e = err(&with_module_lines("[module.ga]\nmutation = 1.5"));
+        assert!(e.contains("x.toml: module[0].ga.mutation") && e.contains("1.5"), "{e}");
+        let e = err(&with_module_lines("[module.ga]\nelitism = 100"));
+        assert!(
+            e.contains("module[0].ga.elitism") && e.contains("below the population"),
+            "{e}"
+        );
+        // The population and its islands are the experiment's alone.
+        for key in ["population = 50", "islands = 2"] {
+            let e = err(&with_module_lines(&format!("[module.ga]\n{key}")));
+            assert!(e.contains("unknown field"), "{key}: {e}");
+        }
+    }
+
+    #[test]
+    fn the_engine_breeds_each_module_with_its_own_ga() {
+        use cambrain_brain::Chromosome;
+        // Avoiding Obstacle breeds without crossover or mutation, so every
+        // child of its first generation is a copy of a genome of generation
+        // 0; Following Light keeps the experiment's mutation, so its
+        // children are new genomes.
+        let text = with_module_lines("[module.ga]\ncrossover = 0.0\nmutation = 0.0");
+        let e = Experiment::parse(&text, "x.toml", None).unwrap().quick();
+        let mut engine = crate::engine::Engine::new(e, "t");
+        let mut new_children = Vec::new();
+        for module in 0..2 {
+            while engine.checkpoint().module < module {
+                for j in engine.pending() {
+                    engine.record(j.module, j.stage, j.generation, j.index, 0.0);
+                }
+                engine.advance();
+            }
+            let first: Vec<Chromosome> = engine.pending().iter().map(|j| j.chromosome.clone()).collect();
+            for j in engine.pending() {
+                engine.record(j.module, j.stage, j.generation, j.index, j.index as f64 / 1000.0);
+            }
+            engine.advance();
+            let next = engine.pending();
+            assert_eq!((next[0].module, next[0].generation), (module, 1));
+            new_children.push(next.iter().filter(|j| !first.contains(&j.chromosome)).count());
+        }
+        assert_eq!(
+            new_children[0], 0,
+            "Avoiding Obstacle bred new genomes without crossover or mutation"
+        );
+        assert!(new_children[1] > 0, "Following Light bred no new genome");
     }
 
     fn err(text: &str) -> String {

@@ -64,6 +64,62 @@ impl Default for GaParams {
     }
 }
 
+/// A module's own breeding settings (`[module.ga]`), each over the
+/// experiment's `[ga]` when given. The population and its islands stay the
+/// experiment's: a module that starts from the one before (`start_from`)
+/// takes over its population as it is, and a checkpoint's population has
+/// the experiment's size whatever module it is in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GaOverrides {
+    /// Tournament size.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tournament: Option<usize>,
+    /// Best genomes copied unchanged.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub elitism: Option<usize>,
+    /// Probability of two-point crossover.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub crossover: Option<f64>,
+    /// Probability of flipping each used bit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mutation: Option<f64>,
+    /// Neuron-seed probability of a random genome's cell.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub seed_density: Option<f64>,
+    /// Fraction carried into the next stage.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub carry: Option<f64>,
+    /// Generations between migrations.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub migration_interval: Option<u32>,
+    /// Genomes each island sends at a migration.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub migrants: Option<usize>,
+    /// Candidates re-evaluated on the validation trials.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub validate_top: Option<usize>,
+}
+
+impl GaOverrides {
+    /// `base` with these settings put over it.
+    pub fn over(&self, base: &GaParams) -> GaParams {
+        GaParams {
+            population: base.population,
+            islands: base.islands,
+            tournament: self.tournament.unwrap_or(base.tournament),
+            elitism: self.elitism.unwrap_or(base.elitism),
+            crossover: self.crossover.unwrap_or(base.crossover),
+            mutation: self.mutation.unwrap_or(base.mutation),
+            seed_density: self.seed_density.unwrap_or(base.seed_density),
+            carry: self.carry.unwrap_or(base.carry),
+            migration_interval: self.migration_interval.unwrap_or(base.migration_interval),
+            migrants: self.migrants.unwrap_or(base.migrants),
+            validate_top: self.validate_top.unwrap_or(base.validate_top),
+        }
+    }
+}
+
 /// Purposes of the GA's random streams.
 #[derive(Clone, Copy, Debug)]
 enum Purpose {

@@ -145,31 +145,29 @@ impl<N: Network> Controller<N> {
         let k = self.io.ca_steps_per_robot_step as usize;
         self.steps.clear();
         self.steps.resize(k, fixed);
-        match (self.live.first(), self.live.last()) {
-            (Some(first), Some(last)) if k > 0 => {
-                // Each live draw's jump from the live draw before it (the
-                // first's from the previous step's last), then step 0's first.
-                let mut jumps = [R::jump(0); MAX_DRAWS];
-                let mut before = last.at as isize - per_step as isize;
-                for (j, l) in jumps.iter_mut().zip(&self.live) {
-                    *j = R::jump((l.at as isize - before - 1) as u64);
-                    before = l.at as isize;
-                }
-                let wrap = jumps[0];
-                jumps[0] = R::jump(first.at as u64);
-                for (s, bits) in self.steps.iter_mut().enumerate() {
-                    if s == 1 {
-                        jumps[0] = wrap;
-                    }
-                    for (l, &j) in self.live.iter().zip(&jumps) {
-                        let r = rng.draw_after(j);
-                        *bits |= (((r & 0xffff_ffff) < l.lo) as u32) << l.lo_bit
-                            | (((r >> 32) < l.hi) as u32) << (l.lo_bit + 1);
-                    }
-                }
-                rng.skip((per_step - 1 - last.at) as u64);
+        if self.live.is_empty() || k == 0 {
+            rng.skip(k as u64 * per_step as u64);
+        } else {
+            // Each CA step's live draws are peeks from the state at the
+            // step's start, so they do not wait on each other; then the
+            // state leaps over the step's draws, to the next step's start
+            // (after the last step: where drawing them all would leave it).
+            let mut jumps = [R::jump(0); MAX_DRAWS];
+            for (j, l) in jumps.iter_mut().zip(&self.live) {
+                *j = R::jump(l.at as u64);
             }
-            _ => rng.skip(k as u64 * per_step as u64),
+            let leap = R::jump(per_step as u64 - 1);
+            let live = &self.live;
+            for bits in self.steps.iter_mut() {
+                let mut b = *bits;
+                for (l, &j) in live.iter().zip(&jumps) {
+                    let r = rng.peek(j);
+                    b |=
+                        (((r & 0xffff_ffff) < l.lo) as u32) << l.lo_bit | (((r >> 32) < l.hi) as u32) << (l.lo_bit + 1);
+                }
+                *bits = b;
+                rng.draw_after(leap);
+            }
         }
         self.net.run(&self.steps, &mut self.counts);
         motor_commands(self.io.outputs, &self.counts, k as u32)

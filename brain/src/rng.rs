@@ -100,6 +100,10 @@ pub trait SpikeSource: RngCore {
     /// The draw `jump` plans (as `skip + 1` calls of `next_u64` would give).
     fn draw_after(&mut self, jump: Self::Jump) -> u64;
 
+    /// The draw `jump` plans, leaving the generator where it is: several
+    /// peeks from one state do not wait on each other.
+    fn peek(&self, jump: Self::Jump) -> u64;
+
     /// Skips `n` draws.
     fn skip(&mut self, n: u64);
 }
@@ -121,6 +125,11 @@ impl SpikeSource for Pcg64Fast {
     }
 
     #[inline]
+    fn peek(&self, jump: u128) -> u64 {
+        output(self.state.wrapping_mul(jump))
+    }
+
+    #[inline]
     fn skip(&mut self, n: u64) {
         self.discard(n)
     }
@@ -137,6 +146,10 @@ impl SpikeSource for rand_pcg::Pcg64Mcg {
     fn draw_after(&mut self, skip: u64) -> u64 {
         self.skip(skip);
         self.next_u64()
+    }
+
+    fn peek(&self, skip: u64) -> u64 {
+        self.clone().draw_after(skip)
     }
 
     fn skip(&mut self, n: u64) {
@@ -191,6 +204,12 @@ mod tests {
             fast.skip(skip);
             slow.skip(skip);
             assert_eq!(fast.next_u64(), slow.next_u64());
+            // A peek is the same draw, and the generator stays put.
+            let before = fast.clone();
+            let peeked = (fast.peek(Pcg64Fast::jump(skip)), slow.peek(Pcg64Mcg::jump(skip)));
+            assert_eq!(fast, before, "a peek moved the generator");
+            assert_eq!(peeked.0, peeked.1, "a peek over {skip}");
+            assert_eq!(peeked.0, fast.draw_after(Pcg64Fast::jump(skip)));
         }
     }
 }

@@ -578,54 +578,100 @@ impl FastNet {
 
     #[inline(always)]
     fn run_with<const NS: usize, const CODI: bool, const B: usize>(&mut self, inputs: &[u32], counts: &mut [u32]) {
+        // What the CA steps read and write, borrowed once a robot step.
+        let FastNet {
+            ostride,
+            pad,
+            gain,
+            from,
+            input_mask,
+            inputs: ref cells,
+            ref outputs,
+            ref masks,
+            ref live,
+            ref mut neurons_of,
+            ref mut out1,
+            ref mut out2,
+            ref mut busy,
+            ref mut cur,
+            ref mut quiet,
+            ..
+        } = *self;
         for &step in inputs {
             // Nothing in flight, nothing coming in: every cell keeps its
             // state, no neuron hears anything, so none fires (the outputs
             // included). The fire planes are only read in the step that sets
             // them.
-            if self.quiet && !self.gain && step & self.input_mask == 0 {
+            if *quiet && !gain && step & input_mask == 0 {
                 continue;
             }
-            self.set_inputs(step, true);
-            let fired = self.step_with::<NS, CODI, B>();
-            self.set_inputs(step, false);
+            // Mark the input cells named by the bits of `step`.
+            let mut rest = step & input_mask;
+            while rest != 0 {
+                let k = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                let At { block, lane, bit } = cells[k];
+                neurons_of[block].input_fire.0[lane] |= bit;
+            }
+            let k = Kernel {
+                ostride,
+                pad,
+                gain,
+                from,
+                masks,
+                live,
+            };
+            let (sent, fired) = k.step::<NS, CODI, B>(neurons_of, out1, out2, &mut busy[..], cur);
+            *quiet = !sent;
+            // Only the loop above sets these planes: clearing them all is
+            // clearing the words it set.
+            for n in neurons_of.iter_mut() {
+                n.input_fire = V::ZERO;
+            }
             if fired {
-                for (c, o) in counts.iter_mut().zip(&self.outputs) {
-                    *c += (self.neurons_of[o.block].fire.0[o.lane] & o.bit != 0) as u32;
+                for (c, o) in counts.iter_mut().zip(outputs) {
+                    *c += (neurons_of[o.block].fire.0[o.lane] & o.bit != 0) as u32;
                 }
             }
         }
     }
+}
 
-    /// Marks (or clears) the input cells named by the bits of `step`.
-    #[inline(always)]
-    fn set_inputs(&mut self, step: u32, on: bool) {
-        let mut rest = step & self.input_mask;
-        while rest != 0 {
-            let k = rest.trailing_zeros() as usize;
-            rest &= rest - 1;
-            let At { block, lane, bit } = self.inputs[k];
-            let f = &mut self.neurons_of[block].input_fire.0[lane];
-            *f = if on { *f | bit } else { 0 };
-        }
-    }
+/// What one CA step reads but does not change.
+struct Kernel<'a> {
+    ostride: usize,
+    pad: usize,
+    gain: bool,
+    from: [(usize, u32, bool); SLOTS],
+    masks: &'a [Masks],
+    live: &'a [bool],
+}
 
-    /// One CA step; says whether any neuron fired.
+impl Kernel<'_> {
+    /// One CA step; says whether it sent anything and whether any neuron fired.
     #[inline(always)]
     // Indexing by a constant-bounded `j` lets the slot loops unroll into
     // registers.
     #[allow(clippy::needless_range_loop)]
-    fn step_with<const NS: usize, const CODI: bool, const B: usize>(&mut self) -> bool {
+    fn step<const NS: usize, const CODI: bool, const B: usize>(
+        &self,
+        neurons_of: &mut [Neurons],
+        out1: &mut [Vec<u64>; 2],
+        out2: &mut [Vec<u64>; 2],
+        busy: &mut [Vec<bool>],
+        turn: &mut usize,
+    ) -> (bool, bool) {
         let (ostride, pad, gain, from) = (self.ostride, self.pad, self.gain, self.from);
-        let (prev, cur) = (self.cur, 1 - self.cur);
-        self.cur = cur;
-        let [a1, b1] = &mut self.out1;
+        let prev = *turn;
+        let cur = 1 - prev;
+        *turn = cur;
+        let [a1, b1] = out1;
         let (src1, dst1) = if prev == 0 { (&*a1, b1) } else { (&*b1, a1) };
-        let [a2, b2] = &mut self.out2;
+        let [a2, b2] = out2;
         let (src2, dst2) = if prev == 0 { (&*a2, b2) } else { (&*b2, a2) };
-        let busy = &mut self.busy[cur];
+        let busy = &mut busy[cur];
         let (mut sent, mut fired) = (false, false);
-        for (b, ((m, c), &live)) in self.masks.iter().zip(&mut self.neurons_of).zip(&self.live).enumerate() {
+        for (b, ((m, c), &live)) in self.masks.iter().zip(neurons_of.iter_mut()).zip(self.live).enumerate() {
             // A block without compiled cells writes nothing, ever (its out
             // planes stay 0 from the start).
             if !live {
@@ -669,8 +715,7 @@ impl FastNet {
             sent |= busy[b];
             fired |= c.fire.any();
         }
-        self.quiet = !sent;
-        fired
+        (sent, fired)
     }
 }
 

@@ -16,6 +16,9 @@
 //! Input cells (neurons on the west border) only grow axons; output cells
 //! only grow dendrites. Their chromosome segments are ignored.
 
+use std::cell::RefCell;
+use std::sync::Arc;
+
 use crate::space::{opposite, Dims, E, SLOTS};
 use crate::{BrainError, Chromosome};
 
@@ -262,11 +265,29 @@ fn emit_masked(b: &mut [u8; SLOTS], dirs: u8, sig: u8) {
 /// Marks a missing neighbour in a [`neighbours`] table.
 pub(crate) const NONE: u32 = u32::MAX;
 
-/// Every cell's neighbour on each side, [`NONE`] at the borders.
-pub(crate) fn neighbours(dims: Dims) -> Vec<[u32; SLOTS]> {
-    (0..dims.cells())
-        .map(|i| std::array::from_fn(|d| dims.neighbour(i, d).map_or(NONE, |n| n as u32)))
-        .collect()
+/// A [`neighbours`] table, shared.
+pub(crate) type Neighbours = Arc<[[u32; SLOTS]]>;
+
+/// Every cell's neighbour on each side, [`NONE`] at the borders. A worker
+/// grows brain after brain of one space, so each thread keeps the table of
+/// the last space it was asked for.
+pub(crate) fn neighbours(dims: Dims) -> Neighbours {
+    thread_local! {
+        static LAST: RefCell<Option<(Dims, Neighbours)>> = const { RefCell::new(None) };
+    }
+    LAST.with(|last| {
+        let mut last = last.borrow_mut();
+        match &*last {
+            Some((d, table)) if *d == dims => table.clone(),
+            _ => {
+                let table: Neighbours = (0..dims.cells())
+                    .map(|i| std::array::from_fn(|d| dims.neighbour(i, d).map_or(NONE, |n| n as u32)))
+                    .collect();
+                *last = Some((dims, table.clone()));
+                table
+            }
+        }
+    })
 }
 
 /// Moves every buffer one cell: slot `d` of a cell takes slot `d` of its
@@ -287,6 +308,19 @@ pub(crate) fn kick<V: Copy + Default>(nbrs: &[[u32; SLOTS]], from: &[[V; SLOTS]]
 mod tests {
     use super::*;
     use crate::chromosome::NS_BIT;
+
+    #[test]
+    fn the_kept_neighbour_table_is_the_spaces_own() {
+        let fresh = |d: Dims| -> Vec<[u32; SLOTS]> {
+            (0..d.cells())
+                .map(|i| std::array::from_fn(|k| d.neighbour(i, k).map_or(NONE, |n| n as u32)))
+                .collect()
+        };
+        let (a, b) = (Dims::new(5, 4, 1).unwrap(), Dims::new(4, 5, 1).unwrap());
+        for d in [a, a, b, a, Dims::new(3, 3, 3).unwrap(), b] {
+            assert_eq!(*neighbours(d), *fresh(d), "{d:?}");
+        }
+    }
     use crate::space::{N, S, W};
     use CellType::*;
 

@@ -50,7 +50,7 @@ pub fn threshold_of(role: Role, params: &SignalParams) -> i32 {
 #[derive(Clone, Debug)]
 pub struct OracleNet {
     grown: Grown,
-    nbrs: Vec<[u32; SLOTS]>,
+    nbrs: crate::grow::Neighbours,
     params: SignalParams,
     activ: Vec<i32>,
     buf: Vec<[u8; SLOTS]>,

@@ -86,14 +86,44 @@ impl ModuleInputs {
     }
     pub(crate) fn probabilities(&self, s: &SensorReadings, out: &mut Vec<u64>) {
         out.clear();
-        let ir = s.ir.iter().map(|&v| spike_threshold(v as f64 / 1023.0));
-        let light = s.light.iter().map(|&v| spike_threshold((500.0 - v as f64) / 450.0));
+        let (ir_table, light_table) = threshold_tables();
+        let ir =
+            s.ir.iter()
+                .map(|&v| ir_table.get(v as usize).copied().unwrap_or_else(|| ir_threshold(v)));
+        let light = s.light.iter().map(|&v| {
+            light_table
+                .get(v as usize)
+                .copied()
+                .unwrap_or_else(|| light_threshold(v))
+        });
         match self {
             ModuleInputs::Ir => out.extend(ir),
             ModuleInputs::Light => out.extend(light),
             ModuleInputs::LightAndIr => out.extend(light.chain(ir)),
         }
     }
+}
+
+/// An IR reading's spike threshold: its share of 1023.
+fn ir_threshold(v: u16) -> u64 {
+    spike_threshold(v as f64 / 1023.0)
+}
+
+/// A light reading's spike threshold: brightness (500 dark, 50 brightest).
+fn light_threshold(v: u16) -> u64 {
+    spike_threshold((500.0 - v as f64) / 450.0)
+}
+
+/// The thresholds of the readings 0..1024, IR then light, worked out once
+/// by the functions above (readings beyond go through them directly).
+fn threshold_tables() -> &'static ([u64; 1024], [u64; 1024]) {
+    static TABLES: std::sync::OnceLock<([u64; 1024], [u64; 1024])> = std::sync::OnceLock::new();
+    TABLES.get_or_init(|| {
+        (
+            std::array::from_fn(|v| ir_threshold(v as u16)),
+            std::array::from_fn(|v| light_threshold(v as u16)),
+        )
+    })
 }
 
 /// The per-step score (spec 5.8); a step with a collision scores 0.
@@ -555,6 +585,24 @@ fn near_lamp(p: &Pose, lamps: &[(f64, f64)]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_threshold_tables_give_what_the_formulas_give_for_every_reading() {
+        let mut out = Vec::new();
+        for v in 0..=u16::MAX {
+            let s = SensorReadings {
+                ir: [v; 8],
+                light: [v; 8],
+            };
+            ModuleInputs::LightAndIr.probabilities(&s, &mut out);
+            let (light, ir) = (
+                spike_threshold((500.0 - v as f64) / 450.0),
+                spike_threshold(v as f64 / 1023.0),
+            );
+            assert!(out[..8].iter().all(|&t| t == light), "light reading {v}");
+            assert!(out[8..].iter().all(|&t| t == ir), "IR reading {v}");
+        }
+    }
 
     #[test]
     fn fitness_rewards_fast_straight_motion_away_from_obstacles() {

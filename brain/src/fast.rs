@@ -597,6 +597,14 @@ impl FastNet {
             ref mut quiet,
             ..
         } = *self;
+        let k = Kernel {
+            ostride,
+            pad,
+            gain,
+            from,
+            masks,
+            live,
+        };
         for &step in inputs {
             // Nothing in flight, nothing coming in: every cell keeps its
             // state, no neuron hears anything, so none fires (the outputs
@@ -613,14 +621,6 @@ impl FastNet {
                 let At { block, lane, bit } = cells[k];
                 neurons_of[block].input_fire.0[lane] |= bit;
             }
-            let k = Kernel {
-                ostride,
-                pad,
-                gain,
-                from,
-                masks,
-                live,
-            };
             let (sent, fired) = k.step::<NS, CODI, B>(neurons_of, out1, out2, &mut busy[..], cur);
             *quiet = !sent;
             // Only the loop above sets these planes: clearing them all is

@@ -32,7 +32,7 @@
 
 use std::ops::{BitAnd, BitOr, BitOrAssign, BitXor, BitXorAssign, Not};
 
-use crate::grow::{CellType, Grown, Role};
+use crate::grow::{neighbours, CellType, Grown, Role, NONE};
 use crate::oracle::threshold_of;
 use crate::params::{Gating, SignalParams};
 use crate::space::{opposite, SLOTS};
@@ -319,11 +319,11 @@ struct Wiring {
     hears: u8,
 }
 
-fn wiring(grown: &Grown, params: &SignalParams, active: &[usize], i: usize) -> Wiring {
+fn wiring(grown: &Grown, params: &SignalParams, active: &[usize], nb: &[u32; SLOTS], i: usize) -> Wiring {
     let gate = grown.gates[i] as usize;
     let mut w = Wiring::default();
     for &j in active {
-        let valid = grown.dims.neighbour(i, j).is_some();
+        let valid = nb[j] != NONE;
         let on_axis = j == gate || j == opposite(gate);
         let (emits, hears) = match grown.types[i] {
             CellType::Blank => (params.blank_relay(), params.blank_relay()),
@@ -345,22 +345,19 @@ fn wiring(grown: &Grown, params: &SignalParams, active: &[usize], i: usize) -> W
 }
 
 /// Cells reachable from a spontaneous source and able to reach an output.
-fn relevant(grown: &Grown, params: &SignalParams, wiring: &[Wiring]) -> Vec<bool> {
+fn relevant(grown: &Grown, params: &SignalParams, wiring: &[Wiring], nbrs: &[[u32; SLOTS]]) -> Vec<bool> {
     let n = wiring.len();
-    let dims = grown.dims;
     // Edge sender -> receiver when the receiver hears slot j and its
-    // neighbour on side j writes slot j.
-    let mut fwd: Vec<Vec<u32>> = vec![Vec::new(); n];
-    let mut back: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for (c, w) in wiring.iter().enumerate() {
-        for j in 0..SLOTS {
-            if w.hears >> j & 1 == 1 {
-                if let Some(s) = dims.neighbour(c, j) {
-                    if wiring[s].emits >> j & 1 == 1 {
-                        fwd[s].push(c as u32);
-                        back[c].push(s as u32);
-                    }
-                }
+    // neighbour on side j writes slot j. A cell hears each slot from one
+    // neighbour and writes each slot to one, so the edges fit a cell's row
+    // of SLOTS ([`NONE`]: no edge).
+    let mut fwd = vec![[NONE; SLOTS]; n];
+    let mut back = vec![[NONE; SLOTS]; n];
+    for (c, (w, nb)) in wiring.iter().zip(nbrs).enumerate() {
+        for (j, &s) in nb.iter().enumerate() {
+            if w.hears >> j & 1 == 1 && s != NONE && wiring[s as usize].emits >> j & 1 == 1 {
+                fwd[s as usize][j] = c as u32;
+                back[c][j] = s;
             }
         }
     }
@@ -369,7 +366,7 @@ fn relevant(grown: &Grown, params: &SignalParams, wiring: &[Wiring]) -> Vec<bool
         (CellType::Neuron, _) => params.gain() > 0,
         _ => false,
     };
-    let reach = |starts: Vec<usize>, edges: &[Vec<u32>]| {
+    let reach = |starts: Vec<usize>, edges: &[[u32; SLOTS]]| {
         let mut seen = vec![false; n];
         let mut stack = starts;
         for &s in &stack {
@@ -377,7 +374,7 @@ fn relevant(grown: &Grown, params: &SignalParams, wiring: &[Wiring]) -> Vec<bool
         }
         while let Some(u) = stack.pop() {
             for &v in &edges[u] {
-                if !seen[v as usize] {
+                if v != NONE && !seen[v as usize] {
                     seen[v as usize] = true;
                     stack.push(v as usize);
                 }
@@ -442,9 +439,10 @@ impl FastNet {
             let start = if j % 2 == 0 { pad + q } else { pad - q - 1 };
             (j * ostride + start, r, j % 2 == 0)
         });
-        let wiring: Vec<Wiring> = (0..n).map(|i| wiring(grown, &params, &active, i)).collect();
+        let nbrs = neighbours(dims);
+        let wiring: Vec<Wiring> = (0..n).map(|i| wiring(grown, &params, &active, &nbrs[i], i)).collect();
         let keep = if prune {
-            relevant(grown, &params, &wiring)
+            relevant(grown, &params, &wiring, &nbrs)
         } else {
             vec![true; n]
         };

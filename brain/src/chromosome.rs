@@ -28,8 +28,12 @@ impl Chromosome {
     /// A chromosome from segments in our layout (bits 0-5 directions, bit 6 NS).
     pub fn from_segments(dims: Dims, segments: Vec<u8>) -> Result<Self, BrainError> {
         check_len(dims, segments.len())?;
-        if let Some((index, &value)) = segments.iter().enumerate().find(|(_, &s)| s & 0x80 != 0) {
-            return Err(BrainError::BadSegment { index, value });
+        // The OR of all bytes first (the compiler vectorises it); only a bad
+        // chromosome is searched for its first bad byte.
+        if segments.iter().fold(0, |a, &s| a | s) & 0x80 != 0 {
+            if let Some((index, &value)) = segments.iter().enumerate().find(|(_, &s)| s & 0x80 != 0) {
+                return Err(BrainError::BadSegment { index, value });
+            }
         }
         Ok(Self { dims, segments })
     }

@@ -217,7 +217,15 @@ pub fn ranking(fitness: &[f64]) -> Vec<usize> {
 /// at p = 0.005. `libm`'s log keeps it identical on every machine.
 fn mutate(c: &Chromosome, p: f64, r: &mut Pcg64Mcg) -> Chromosome {
     let used = used_bits(c.dims());
-    let lanes: Vec<u8> = (0..7).filter(|b| used >> b & 1 == 1).collect();
+    // The used bits' positions, lowest first (on the stack: this runs once
+    // a child).
+    let mut at = [0u8; 7];
+    let mut k = 0;
+    for b in (0..7).filter(|b| used >> b & 1 == 1) {
+        at[k] = b;
+        k += 1;
+    }
+    let lanes = &at[..k];
     let mut segs = c.segments().to_vec();
     let n = segs.len() * lanes.len();
     let mut flip = |pos: usize| segs[pos / lanes.len()] ^= 1 << lanes[pos % lanes.len()];
@@ -247,15 +255,9 @@ fn crossover(a: &Chromosome, b: &Chromosome, r: &mut Pcg64Mcg) -> Chromosome {
     if x > y {
         std::mem::swap(&mut x, &mut y);
     }
-    let segs = (0..n)
-        .map(|i| {
-            if (x..y).contains(&i) {
-                b.segments()[i]
-            } else {
-                a.segments()[i]
-            }
-        })
-        .collect();
+    // `a` with `b`'s segments x..y: two copies, not a test per segment.
+    let mut segs = a.segments().to_vec();
+    segs[x..y].copy_from_slice(&b.segments()[x..y]);
     Chromosome::from_segments(a.dims(), segs).expect("same dims")
 }
 
@@ -388,6 +390,38 @@ mod tests {
         let n1 = next_generation(&a, &fit, &p, 5, 0, 0);
         assert_eq!(n1, next_generation(&a, &fit, &p, 5, 0, 0));
         assert_eq!(n1.len(), 20);
+    }
+
+    /// Breeding's output is pinned: a change that is meant to be only faster
+    /// (the crossover's copies, mutation's bit table) must breed the same
+    /// children from the same draws, 2-D and 3-D, one island and several,
+    /// or every recorded run would change.
+    #[test]
+    fn breeding_is_pinned() {
+        use sha2::{Digest, Sha256};
+        let mut h = Sha256::new();
+        for (d, islands) in [(Dims::new(12, 12, 1).unwrap(), 1), (Dims::new(5, 4, 3).unwrap(), 3)] {
+            let p = GaParams {
+                population: 60,
+                mutation: 0.02,
+                islands,
+                migration_interval: 2,
+                ..GaParams::default()
+            };
+            let mut pop = initial(d, &p, 9);
+            for g in 0..6 {
+                let fit: Vec<f64> = (0..pop.len()).map(|i| ((i * 31 + g * 7) % 17) as f64).collect();
+                pop = next_generation(&pop, &fit, &p, 9, 1, g as u32);
+                if g == 3 {
+                    pop = carry_over(&pop, &fit, &p, 9, 2);
+                }
+            }
+            for c in &pop {
+                h.update(c.segments());
+            }
+        }
+        let got: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!(got, "c5f8ca9650ae4e4c82c2c33988f3798033f5fbad67c14393ff837f9e251c9987");
     }
 
     #[test]

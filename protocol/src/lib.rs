@@ -39,16 +39,18 @@ pub fn hex(h: &Hash) -> String {
     hex_bytes(h)
 }
 
-/// Lower-case hex of any bytes (a table lookup per byte: checkpoints hex
-/// whole populations every generation).
+/// Lower-case hex of any bytes. Checkpoints hex whole populations every
+/// generation, inside the coordinator's decision, so the digits go into a
+/// byte buffer two at a time (`String::push` checks capacity and encodes
+/// UTF-8 at every character: about 25 instructions a byte, here about 5).
 pub fn hex_bytes(bytes: &[u8]) -> String {
     const DIGITS: &[u8; 16] = b"0123456789abcdef";
-    let mut s = String::with_capacity(bytes.len() * 2);
-    for &b in bytes {
-        s.push(DIGITS[(b >> 4) as usize] as char);
-        s.push(DIGITS[(b & 15) as usize] as char);
+    let mut out = vec![0u8; bytes.len() * 2];
+    for (pair, &b) in out.chunks_exact_mut(2).zip(bytes) {
+        pair[0] = DIGITS[(b >> 4) as usize];
+        pair[1] = DIGITS[(b & 15) as usize];
     }
-    s
+    String::from_utf8(out).expect("hex digits are ASCII")
 }
 
 /// Set in [`Round::generation`] for a validation round: the best candidates

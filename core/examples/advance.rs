@@ -1,0 +1,49 @@
+//! The coordinator's decision at a generation's end, alone: how long the
+//! engine takes to close a round of `POP` genomes (breeding the next one,
+//! hexing it for the checkpoint) and list its jobs, without zenoh. The
+//! bench's 64-worker figure (`cambrain bench --only null64`) pays this once
+//! a generation on the coordinator's event loop.
+//!
+//! `cargo run --release -p cambrain-core --example advance -- [POP] [GENERATIONS]`
+//! (defaults 4096 and 30, as the bench's experiment).
+
+use std::time::{Duration, Instant};
+
+use cambrain_core::engine::Engine;
+use cambrain_core::experiment::Experiment;
+
+fn main() {
+    let arg = |k: usize, default: usize| std::env::args().nth(k).and_then(|s| s.parse().ok()).unwrap_or(default);
+    let (pop, gens) = (arg(1, 4096), arg(2, 30));
+    let exp = Experiment::default_experiment()
+        .with_spec(|e| {
+            e.name = "advance".into();
+            e.ga.population = pop;
+            e.modules.truncate(1);
+            e.modules[0].stages.truncate(1);
+            let s = &mut e.modules[0].stages[0];
+            (s.max_generations, s.target, s.steps, s.trials) = (gens as u32 + 1, 2.0, 10, 1);
+        })
+        .expect("a valid experiment");
+    let mut engine = Engine::new(exp, "advance");
+    let mut spent = Duration::ZERO;
+    for _ in 0..gens {
+        let (m, s, g) = {
+            let c = engine.checkpoint();
+            (c.module, c.stage, c.generation)
+        };
+        for i in 0..engine.checkpoint().fitness.len() {
+            // Any finite fitness with ties: the decision's cost does not
+            // depend on the values.
+            engine.record(m, s, g, i, (i % 7) as f64 * 0.01);
+        }
+        let start = Instant::now();
+        engine.advance();
+        std::hint::black_box(engine.pending());
+        spent += start.elapsed();
+    }
+    println!(
+        "{pop} genomes: {:.2} ms a generation to advance and list the jobs ({gens} generations)",
+        spent.as_secs_f64() * 1e3 / gens as f64
+    );
+}

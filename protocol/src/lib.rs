@@ -131,7 +131,53 @@ pub struct Genome {
     /// Its evaluation seed.
     pub seed: u64,
     /// Its chromosome segments, one byte per cell.
+    #[serde(with = "as_bytes")]
     pub segments: Vec<u8>,
+}
+
+/// A `Vec<u8>` through serde's bytes: postcard writes the same bytes as
+/// for a sequence of `u8` (a varint length, then the bytes), but reads them
+/// as one slice, not element by element (a worker decodes every genome of
+/// every batch; with tiny evaluations that showed in profiles). JSON still
+/// sees an array of numbers.
+mod as_bytes {
+    use serde::{de, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[u8], s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_bytes(v)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<u8>, D::Error> {
+        d.deserialize_byte_buf(Bytes)
+    }
+
+    struct Bytes;
+
+    impl<'de> de::Visitor<'de> for Bytes {
+        type Value = Vec<u8>;
+
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("bytes")
+        }
+
+        fn visit_bytes<E: de::Error>(self, v: &[u8]) -> Result<Vec<u8>, E> {
+            Ok(v.to_vec())
+        }
+
+        fn visit_byte_buf<E: de::Error>(self, v: Vec<u8>) -> Result<Vec<u8>, E> {
+            Ok(v)
+        }
+
+        fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<Vec<u8>, A::Error> {
+            // The hint comes from the input: capped, so a forged length
+            // cannot allocate much before the elements run out.
+            let mut v = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(1 << 12));
+            while let Some(b) = seq.next_element()? {
+                v.push(b);
+            }
+            Ok(v)
+        }
+    }
 }
 
 /// Coordinator -> worker: genomes to evaluate on a task.
@@ -205,9 +251,8 @@ pub enum DecodeError {
 
 /// The envelope bytes of `msg`.
 pub fn encode(msg: &Message) -> Vec<u8> {
-    let mut out = postcard::to_allocvec(&PROTOCOL_VERSION).expect("a u16 always encodes");
-    out.extend(postcard::to_allocvec(msg).expect("messages always encode"));
-    out
+    let out = postcard::to_allocvec(&PROTOCOL_VERSION).expect("a u16 always encodes");
+    postcard::to_extend(msg, out).expect("messages always encode")
 }
 
 /// Reads an envelope: the version first, then the message.
@@ -233,6 +278,47 @@ pub fn decode(bytes: &[u8]) -> Result<Message, DecodeError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Reading a genome's segments as bytes changed no byte on the wire or
+    /// in JSON: the same encoding as a plain `Vec<u8>`, at the varint
+    /// length's boundaries too, and both decode to the same genome.
+    #[test]
+    fn genome_bytes_encode_as_a_plain_sequence() {
+        #[derive(Serialize, Deserialize)]
+        struct Plain {
+            index: u32,
+            seed: u64,
+            segments: Vec<u8>,
+        }
+        for len in [0usize, 1, 127, 128, 300, 16_384] {
+            let segments: Vec<u8> = (0..len).map(|i| (i * 37 % 128) as u8).collect();
+            let g = Genome {
+                index: 7,
+                seed: u64::MAX - len as u64,
+                segments: segments.clone(),
+            };
+            let p = Plain {
+                index: 7,
+                seed: u64::MAX - len as u64,
+                segments,
+            };
+            let wire = postcard::to_allocvec(&g).unwrap();
+            assert_eq!(wire, postcard::to_allocvec(&p).unwrap(), "postcard, {len} segments");
+            assert_eq!(postcard::from_bytes::<Genome>(&wire).unwrap(), g);
+            let json = serde_json::to_string(&g).unwrap();
+            assert_eq!(json, serde_json::to_string(&p).unwrap(), "JSON, {len} segments");
+            assert_eq!(serde_json::from_str::<Genome>(&json).unwrap(), g);
+        }
+        // A length that the bytes do not hold is an error, not a panic.
+        let mut wire = postcard::to_allocvec(&Genome {
+            index: 1,
+            seed: 2,
+            segments: vec![1; 200],
+        })
+        .unwrap();
+        wire.truncate(wire.len() - 1);
+        assert!(postcard::from_bytes::<Genome>(&wire).is_err());
+    }
 
     #[test]
     fn validation_rounds_fall_between_their_generation_and_the_next() {

@@ -163,19 +163,9 @@ fn threads_ratio(exp: &Experiment, budget: Duration) -> f64 {
     two / one
 }
 
-/// A one-module, one-stage experiment of `pop` genomes for `gens`
-/// generations (the target is out of reach, so every generation runs).
+/// See [`Experiment::bench`].
 fn bench_experiment(pop: usize, gens: u32, steps: u32, trials: u32) -> Experiment {
-    Experiment::default_experiment()
-        .with_spec(|e| {
-            e.name = "bench".into();
-            e.ga.population = pop;
-            e.modules.truncate(1);
-            e.modules[0].stages.truncate(1);
-            let ss = &mut e.modules[0].stages[0];
-            (ss.max_generations, ss.target, ss.steps, ss.trials) = (gens, 2.0, steps, trials);
-        })
-        .expect("the bench experiment is valid")
+    Experiment::bench(pop, gens, steps, trials)
 }
 
 /// Runs a bench experiment through the whole service path (an embedded

@@ -15,16 +15,7 @@ use cambrain_core::experiment::Experiment;
 fn main() {
     let arg = |k: usize, default: usize| std::env::args().nth(k).and_then(|s| s.parse().ok()).unwrap_or(default);
     let (pop, gens) = (arg(1, 4096), arg(2, 30));
-    let exp = Experiment::default_experiment()
-        .with_spec(|e| {
-            e.name = "advance".into();
-            e.ga.population = pop;
-            e.modules.truncate(1);
-            e.modules[0].stages.truncate(1);
-            let s = &mut e.modules[0].stages[0];
-            (s.max_generations, s.target, s.steps, s.trials) = (gens as u32 + 1, 2.0, 10, 1);
-        })
-        .expect("a valid experiment");
+    let exp = Experiment::bench(pop, gens as u32 + 1, 10, 1);
     let mut engine = Engine::new(exp, "advance");
     let mut spent = Duration::ZERO;
     for _ in 0..gens {

@@ -288,6 +288,23 @@ impl Experiment {
             .expect("the seed does not make a valid experiment invalid")
     }
 
+    /// The benches' experiment: the shipped one cut to its first module's
+    /// first stage, `population` genomes for `generations` generations of
+    /// `trials` trials of `steps` steps. Its target is out of reach, so
+    /// every generation runs (`cambrain bench`, the `advance` example).
+    pub fn bench(population: usize, generations: u32, steps: u32, trials: u32) -> Self {
+        Self::default_experiment()
+            .with_spec(|e| {
+                e.name = "bench".into();
+                e.ga.population = population;
+                e.modules.truncate(1);
+                e.modules[0].stages.truncate(1);
+                let s = &mut e.modules[0].stages[0];
+                (s.max_generations, s.target, s.steps, s.trials) = (generations, 2.0, steps, trials);
+            })
+            .expect("the bench experiment is valid")
+    }
+
     /// The `quick` preset: a population of 12, at most 2 generations a
     /// stage, at most 120 steps, 1 trial and 2 validation trials: the whole
     /// pipeline in seconds, to try things (not a result).

@@ -420,8 +420,10 @@ mod tests {
                 h.update(c.segments());
             }
         }
-        let got: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
-        assert_eq!(got, "c5f8ca9650ae4e4c82c2c33988f3798033f5fbad67c14393ff837f9e251c9987");
+        assert_eq!(
+            cambrain_protocol::hex_bytes(&h.finalize()),
+            "c5f8ca9650ae4e4c82c2c33988f3798033f5fbad67c14393ff837f9e251c9987"
+        );
     }
 
     #[test]

@@ -42,7 +42,7 @@ pub fn hex(h: &Hash) -> String {
 /// Lower-case hex of any bytes. Checkpoints hex whole populations every
 /// generation, inside the coordinator's decision, so the digits go into a
 /// byte buffer two at a time (`String::push` checks capacity and encodes
-/// UTF-8 at every character: about 25 instructions a byte, here about 5).
+/// UTF-8 at every character: about 25 instructions a byte, here about 8).
 pub fn hex_bytes(bytes: &[u8]) -> String {
     const DIGITS: &[u8; 16] = b"0123456789abcdef";
     let mut out = vec![0u8; bytes.len() * 2];

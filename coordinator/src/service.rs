@@ -26,7 +26,7 @@ use tokio::time::Instant;
 use tracing::{debug, info, warn};
 use zenoh::bytes::Encoding;
 use zenoh::qos::CongestionControl;
-use zenoh::sample::SampleKind;
+use zenoh::sample::{Locality, SampleKind};
 use zenoh::Session;
 
 /// What can stop the coordinator.
@@ -405,6 +405,9 @@ async fn carry_out(
                 if let Err(e) = session
                     .put(keys::batch(&opts.run, &worker), bytes)
                     .congestion_control(CongestionControl::Drop)
+                    // Workers are other sessions: this session's own
+                    // subscriptions need not be matched against each batch.
+                    .allowed_destination(Locality::Remote)
                     .await
                 {
                     warn!(worker = %worker, error = %e, "could not send a batch; its lease will bring it back");

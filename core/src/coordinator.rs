@@ -28,7 +28,7 @@ use cambrain_protocol::{decode, encode, hex, keys, Batch, Genome, Hash, Message,
 use tracing::{debug, error, info, warn};
 
 use crate::dispatch::{CheckFailure, Dispatch, DispatchParams, Outcome};
-use crate::engine::{Advance, Checkpoint, Engine, GenerationReport, Job, Summary};
+use crate::engine::{Advance, Checkpoint, Engine, GenerationReport, Job, Summary, TaskKey};
 use crate::experiment::Experiment;
 
 /// Bounds on what workers (or anyone posing as one) can make the
@@ -179,6 +179,8 @@ pub struct Coordinator {
     limits: Limits,
     generation: Generation,
     tasks: BTreeMap<Hash, Vec<u8>>,
+    /// The key of the task last encoded (see [`Engine::task_key`]).
+    task_key: Option<TaskKey>,
     artifacts: BTreeMap<String, String>,
     /// Workers holding a liveliness token (at most `max_workers`).
     alive: BTreeSet<String>,
@@ -213,6 +215,7 @@ impl Coordinator {
                 started_ms: 0,
             },
             tasks: BTreeMap::new(),
+            task_key: None,
             artifacts: BTreeMap::new(),
             alive: BTreeSet::new(),
             pending: BTreeMap::new(),
@@ -553,14 +556,24 @@ impl Coordinator {
 
     fn begin_generation(&mut self, now: u64) {
         let jobs: BTreeMap<u32, Job> = self.engine.pending().into_iter().map(|j| (j.index as u32, j)).collect();
-        let spec = TaskSpec::of(self.engine.brain(), self.engine.task());
-        let hash = spec.hash();
-        // Keep the task of this round and of the one before (a straggler
-        // may still fetch it); generated arenas make a new task every few
-        // generations, and old ones are of no use.
+        // The task is encoded and hashed only when it may have changed
+        // (writing its worlds out cost as much as the rest of a
+        // generation's start with a one-step evaluator).
+        let key = self.engine.task_key();
         let previous = self.generation.task_hash;
-        self.tasks.retain(|h, _| *h == previous || *h == hash);
-        self.tasks.entry(hash).or_insert_with(|| spec.to_bytes());
+        let hash = match self.task_key {
+            Some(k) if k == key => previous,
+            _ => {
+                let (bytes, hash) = TaskSpec::of(self.engine.brain(), self.engine.task()).encoded();
+                // Keep the task of this round and of the one before (a
+                // straggler may still fetch it); generated arenas make a new
+                // task every few generations, and old ones are of no use.
+                self.tasks.retain(|h, _| *h == previous || *h == hash);
+                self.tasks.entry(hash).or_insert(bytes);
+                self.task_key = Some(key);
+                hash
+            }
+        };
         let indices: Vec<u32> = jobs.keys().copied().collect();
         self.dispatch.start_with(self.round(), &indices);
         self.generation = Generation {

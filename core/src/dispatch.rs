@@ -278,6 +278,21 @@ impl Dispatch {
     /// in flight elsewhere, oldest first, up to `max_copies` each.
     pub fn assign(&mut self, now: u64) -> Vec<Assignment> {
         let mut out = Vec::new();
+        // The batches that may still be copied to an idle worker (in flight,
+        // not done, fewer than `max_copies` copies out), with their copies,
+        // kept up to date as batches go out. Built only once the queue runs
+        // dry. At the end of a generation, with every batch at its copies,
+        // it is empty, and nothing can be given: every result then frees a
+        // worker, and listing the free ones for nothing cost a quarter of
+        // the coordinator's decisions with 64 workers.
+        let mut flight: Option<BTreeMap<u64, usize>> = None;
+        if self.queue.is_empty() && self.check_queue.is_empty() {
+            let f = self.copyable();
+            if f.is_empty() {
+                return out;
+            }
+            flight = Some(f);
+        }
         // Only workers with free credit (after a result, usually one).
         let ids: Vec<String> = self
             .workers
@@ -288,14 +303,8 @@ impl Dispatch {
         if ids.is_empty() {
             return out;
         }
-        // The batches that may still be copied to an idle worker (in flight,
-        // not done, fewer than `max_copies` copies out), with their copies,
-        // kept up to date as batches go out. Built only once the queue runs
-        // dry; at the end of a generation, with every batch at its copies,
-        // it is empty and idle workers cost nothing. (Counting holders of
-        // every batch for every idle worker once cost more than the rest of
-        // the coordinator with 64 workers.)
-        let mut flight: Option<BTreeMap<u64, usize>> = None;
+        // (Counting holders of every batch for every idle worker once cost
+        // more than the rest of the coordinator with 64 workers.)
         let mut progress = true;
         while progress {
             progress = false;

@@ -133,6 +133,19 @@ pub enum Phase {
     },
 }
 
+/// See [`Engine::task_key`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TaskKey {
+    /// The module.
+    pub module: usize,
+    /// The stage.
+    pub stage: usize,
+    /// A validation round.
+    pub validation: bool,
+    /// The generated family's epoch (0 without one, and when validating).
+    pub epoch: u32,
+}
+
 /// The run's summary (`summary.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -575,6 +588,27 @@ impl Engine {
     /// The evaluation task of the current round.
     pub fn task(&self) -> &Task {
         &self.task
+    }
+
+    /// What the current round's task is made from besides the experiment
+    /// (see `round_task`): its module, its stage, whether it validates, and
+    /// for training on a generated family, the family's epoch. Rounds with
+    /// equal keys have equal tasks, so a caller may encode and hash a task
+    /// once per key; a changed key does not promise a changed task.
+    pub fn task_key(&self) -> TaskKey {
+        let (m, st, g) = (self.state.module, self.state.stage, self.state.generation);
+        let stage = &self.exp.modules()[m].stages[st];
+        let (validation, epoch) = match (&self.state.phase, &stage.arenas) {
+            (Phase::Validate { .. }, _) => (true, 0),
+            (Phase::Train, Arenas::Generated(f)) => (false, g / f.every),
+            (Phase::Train, Arenas::Files) => (false, 0),
+        };
+        TaskKey {
+            module: m,
+            stage: st,
+            validation,
+            epoch,
+        }
     }
 
     /// Takes the fitness of genome `index` of `(module, stage, generation)`

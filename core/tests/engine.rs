@@ -619,3 +619,36 @@ fn a_module_started_from_another_gives_the_same_summary_for_1_and_3_evaluators_a
         summary_of(run_local(&mut Engine::new(chained(""), "r"), 1, |_, _| {}).unwrap())
     );
 }
+
+#[test]
+fn rounds_with_equal_task_keys_have_equal_tasks() {
+    use cambrain_eval::spec::TaskSpec;
+    let mut e = Engine::new(generated(3, ""), "r");
+    // Stage 0 clears its target at once (a validation round); stage 1
+    // trains through three epochs of its family (every 2 generations), then
+    // clears its target and validates.
+    let mut seen = Vec::new();
+    while !e.done() {
+        seen.push((e.task_key(), TaskSpec::of(e.brain(), e.task()).hash()));
+        feed(&mut e, |j| {
+            let train = j.generation & VALIDATION_ROUND == 0;
+            if j.stage == 1 && train && j.generation < 4 {
+                0.0
+            } else {
+                0.95
+            }
+        });
+        assert!(seen.len() < 50, "the run ends");
+    }
+    for (i, a) in seen.iter().enumerate() {
+        for b in &seen[i + 1..] {
+            if a.0 == b.0 {
+                assert_eq!(a.1, b.1, "equal keys {:?}, different tasks", a.0);
+            }
+        }
+    }
+    let keys: std::collections::BTreeSet<String> = seen.iter().map(|s| format!("{:?}", s.0)).collect();
+    let tasks: std::collections::BTreeSet<[u8; 32]> = seen.iter().map(|s| s.1).collect();
+    assert!(seen.iter().any(|s| s.0.validation) && seen.iter().any(|s| s.0.epoch == 2));
+    assert_eq!(keys.len(), tasks.len(), "every key of this run has a task of its own");
+}

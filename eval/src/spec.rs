@@ -60,7 +60,14 @@ impl TaskSpec {
 
     /// SHA-256 of [`TaskSpec::to_bytes`].
     pub fn hash(&self) -> [u8; 32] {
-        Sha256::digest(self.to_bytes()).into()
+        self.encoded().1
+    }
+
+    /// [`TaskSpec::to_bytes`] and [`TaskSpec::hash`], encoding once.
+    pub fn encoded(&self) -> (Vec<u8>, [u8; 32]) {
+        let bytes = self.to_bytes();
+        let hash = Sha256::digest(&bytes).into();
+        (bytes, hash)
     }
 
     /// Reads spec bytes, checking them against `hash`.

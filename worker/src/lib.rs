@@ -28,6 +28,7 @@ use cambrain_protocol::{decode, encode, hex, keys, Batch, Hash, Message, Ready, 
 use thiserror::Error;
 use tokio::sync::Semaphore;
 use tracing::{debug, error, info, warn};
+use zenoh::key_expr::KeyExpr;
 use zenoh::qos::CongestionControl;
 use zenoh::Session;
 
@@ -164,6 +165,13 @@ pub async fn run(
         .declare_subscriber(keys::batch(&opts.run, &opts.id))
         .await
         .map_err(z)?;
+    // Declared once: zenoh then routes every result by a numeric id and a
+    // route it has cached, where a plain key is parsed and matched against
+    // every subscription on each put.
+    let fitness_key = session
+        .declare_keyexpr(keys::fitness(&opts.run, &opts.id))
+        .await
+        .map_err(z)?;
     let ready = encode(&Message::Ready(Ready {
         worker: opts.id.clone(),
         // One batch queued behind each running one: the next is already here
@@ -243,7 +251,8 @@ pub async fn run(
                 // most (its batches are sent again), never every batch after.
                 arrivals += 1;
                 let (arrival, key) = (arrivals, batch.round.order());
-                let (session, cache, stats, id) = (session.clone(), cache.clone(), stats.clone(), opts.id.clone());
+                let (session, cache, stats, id, fitness_key) =
+                    (session.clone(), cache.clone(), stats.clone(), opts.id.clone(), fitness_key.clone());
                 let (lie_by, null_eval, pace, pool, newest) = (opts.lie_by, opts.null_eval, opts.pace, pool.clone(), newest.clone());
                 let limits = opts.limits;
                 running.spawn(async move {
@@ -275,7 +284,7 @@ pub async fn run(
                     if !pace.is_zero() {
                         tokio::time::sleep(pace).await;
                     }
-                    match answer(&session, &id, batch, task, lie_by, null_eval).await {
+                    match answer(&session, &fitness_key, &id, batch, task, lie_by, null_eval).await {
                         Ok(()) => stats.lock().expect("stats").batches += 1,
                         Err(e) => warn!(error = %e, "batch not answered; the coordinator will send it again"),
                     }
@@ -353,6 +362,7 @@ async fn fetch_task(
 
 async fn answer(
     session: &Session,
+    key: &KeyExpr<'static>,
     id: &str,
     batch: Batch,
     task: Arc<(BrainConfig, Task)>,
@@ -379,7 +389,7 @@ async fn answer(
     // congested link loses its copy; were it the coordinator's, the
     // batch's lease sends it again.
     session
-        .put(keys::fitness(&batch.run, id), encode(&Message::Results(results)))
+        .put(key, encode(&Message::Results(results)))
         .congestion_control(CongestionControl::Drop)
         .await
         .map_err(|e| format!("publishing results: {e}"))

@@ -68,7 +68,7 @@ fn main() {
     // Batches sent and not yet answered, answered in the order sent, as
     // equally fast workers would.
     let mut inbox: VecDeque<(String, Vec<u8>)> = VecDeque::new();
-    let (mut generations, mut genomes, mut checkpoint_bytes) = (0usize, 0u64, 0usize);
+    let (mut generations, mut evaluations, mut answered, mut checkpoint_bytes) = (0usize, 0u64, 0u64, 0usize);
     let mut started = None;
     let mut now = 0u64;
     loop {
@@ -79,23 +79,25 @@ fn main() {
                     let n = serde_json::to_vec(&*cp).expect("a checkpoint encodes").len();
                     checkpoint_bytes = checkpoint_bytes.max(n);
                 }
-                Effect::Progress(_) => {
+                Effect::Progress(p) => {
                     generations += 1;
-                    // The first generation's close starts the clock, as the
-                    // bench counts from its first progress line.
+                    // Evaluations as the bench counts them (each genome
+                    // once, copies not), from the first generation's close.
+                    evaluations = p.evaluations;
                     if started.is_none() {
-                        started = Some((Instant::now(), genomes));
+                        started = Some((Instant::now(), evaluations));
                     }
                 }
                 Effect::Finished(_) => {
                     let (t0, g0) = started.expect("a generation closed before the end");
                     let secs = t0.elapsed().as_secs_f64();
-                    let n = (genomes - g0) as f64;
+                    let n = (evaluations - g0) as f64;
                     println!(
-                        "{workers} workers, {pop} genomes a generation, batches of {batch}{}: {:.0} genomes/s, {:.3} us a genome ({generations} generations{})",
+                        "{workers} workers, {pop} genomes a generation, batches of {batch}{}: {:.0} genomes/s, {:.3} us a genome, {:.2} answers a genome ({generations} generations{})",
                         if json { ", checkpoint JSON" } else { "" },
                         n / secs,
                         secs / n * 1e6,
+                        answered as f64 / evaluations as f64,
                         if json { format!(", checkpoints of up to {checkpoint_bytes} bytes") } else { String::new() },
                     );
                     return;
@@ -109,7 +111,7 @@ fn main() {
         let Ok(Message::Batch(b)) = decode(&bytes) else {
             panic!("a batch effect holds a batch")
         };
-        genomes += b.genomes.len() as u64;
+        answered += b.genomes.len() as u64;
         let answer = encode(&Message::Results(Results {
             run: b.run,
             batch: b.batch,

@@ -22,13 +22,6 @@ use cambrain_core::ga;
 use cambrain_eval::generate::{generate, ArenaKind, TRAINING_SEED_BIT};
 use cambrain_eval::{evaluate, run_trials, BrainDriver, Evaluation, Metrics, StartPoses, Task};
 
-fn unhex(s: &str) -> Vec<u8> {
-    (0..s.len())
-        .step_by(2)
-        .map(|i| u8::from_str_radix(&s[i..i + 2], 16).expect("hex"))
-        .collect()
-}
-
 /// The share of the tuning lamp arenas' start poses a genome reaches.
 fn tuning_reach(brain: &cambrain_brain::BrainConfig, c: &Chromosome, task: &Task) -> f64 {
     let mut d = BrainDriver::new(brain, c, task.inputs, true).expect("a brain");
@@ -76,7 +69,7 @@ fn main() {
         let pop: Vec<Chromosome> = cp
             .population
             .iter()
-            .map(|h| Chromosome::from_segments(module.brain.space().expect("a space"), unhex(h)).expect("a genome"))
+            .map(|g| Chromosome::from_segments(module.brain.space().expect("a space"), g.to_vec()).expect("a genome"))
             .collect();
         let train: Vec<f64> = training.iter().map(|&b| f64::from_bits(b)).collect();
         let mut task = stage.task.clone();
@@ -117,7 +110,8 @@ fn main() {
         let artifact = cambrain_eval::artifact::find_module(&Path::new(&dir).join("artifacts"), &module.name)
             .expect("the artifacts folder")
             .expect("the module's artifact");
-        let same = artifact.chromosome == cp.population[chosen];
+        let same = cp.population.get(chosen).map(cambrain_protocol::hex_bytes).as_deref()
+            == Some(artifact.chromosome.as_str());
         println!(
             "{dir} | {} | {}",
             cells.join(" | "),

@@ -177,8 +177,8 @@ pub struct Checkpoint {
     pub stage: usize,
     /// Current generation.
     pub generation: u32,
-    /// The current generation's genomes, hex.
-    pub population: Vec<String>,
+    /// The current generation's genomes (hex strings in JSON).
+    pub population: Genomes,
     /// Training or validation round.
     #[serde(default)]
     pub phase: Phase,
@@ -195,6 +195,59 @@ pub struct Checkpoint {
     pub finished: BTreeMap<String, ModuleSummary>,
     /// Whether the run is over.
     pub done: bool,
+}
+
+/// A generation's genomes as a checkpoint holds them: each one's segments,
+/// shared between the engine and the checkpoints it hands out, and hexed
+/// only when a checkpoint is written (on the service's writer thread, not
+/// on the coordinator's loop, where hexing 4,096 genomes every generation
+/// cost half of breeding them). In JSON, a list of hex strings.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Genomes(std::sync::Arc<Vec<Vec<u8>>>);
+
+impl Genomes {
+    /// The genomes' segments.
+    pub fn new(segments: Vec<Vec<u8>>) -> Self {
+        Self(std::sync::Arc::new(segments))
+    }
+
+    /// How many.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// None.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// Genome `i`'s segments.
+    pub fn get(&self, i: usize) -> Option<&[u8]> {
+        self.0.get(i).map(Vec::as_slice)
+    }
+
+    /// Every genome's segments, in order.
+    pub fn iter(&self) -> impl Iterator<Item = &[u8]> {
+        self.0.iter().map(Vec::as_slice)
+    }
+}
+
+impl Serialize for Genomes {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(self.0.iter().map(|g| hex(g)))
+    }
+}
+
+impl<'de> Deserialize<'de> for Genomes {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let hexed = Vec::<String>::deserialize(d)?;
+        let segments = hexed
+            .iter()
+            .enumerate()
+            .map(|(i, h)| unhex(h).ok_or_else(|| serde::de::Error::custom(format!("genome {i} is not hex"))))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self::new(segments))
+    }
 }
 
 /// The run engine.
@@ -339,7 +392,7 @@ impl Engine {
                 module: 0,
                 stage: 0,
                 generation: 0,
-                population: Vec::new(),
+                population: Genomes::default(),
                 phase: Phase::Train,
                 fitness: Vec::new(),
                 evaluations: 0,
@@ -391,10 +444,7 @@ impl Engine {
         let population = cp
             .population
             .iter()
-            .map(|h| {
-                let bytes = unhex(h).ok_or("a genome in the checkpoint is not hex")?;
-                Chromosome::from_segments(dims, bytes).map_err(|e| e.to_string())
-            })
+            .map(|g| Chromosome::from_segments(dims, g.to_vec()).map_err(|e| e.to_string()))
             .collect::<Result<Vec<_>, String>>()?;
         let stage = module
             .stages
@@ -507,7 +557,7 @@ impl Engine {
     }
 
     fn set_population(&mut self, pop: Vec<Chromosome>) {
-        self.state.population = pop.iter().map(|c| hex(c.segments())).collect();
+        self.state.population = Genomes::new(pop.iter().map(|c| c.segments().to_vec()).collect());
         self.state.fitness = vec![None; pop.len()];
         self.state.phase = Phase::Train;
         self.population = pop;
@@ -819,7 +869,7 @@ impl Engine {
         }
         self.state.done = true;
         self.state.fitness.clear();
-        self.state.population.clear();
+        self.state.population = Genomes::default();
         self.population.clear();
         let summary = self.summary().expect("the run is over");
         Advance::Finished(report, Box::new(artifact), summary)

@@ -652,3 +652,24 @@ fn rounds_with_equal_task_keys_have_equal_tasks() {
     assert!(seen.iter().any(|s| s.0.validation) && seen.iter().any(|s| s.0.epoch == 2));
     assert_eq!(keys.len(), tasks.len(), "every key of this run has a task of its own");
 }
+
+#[test]
+fn a_checkpoint_writes_its_genomes_as_hex_and_reads_them_back() {
+    let mut e = Engine::new(quick(5), "r");
+    feed(&mut e, |_| 0.5);
+    let json = serde_json::to_value(e.checkpoint()).unwrap();
+    let mut jobs = e.pending();
+    jobs.sort_by_key(|j| j.index);
+    assert_eq!(jobs.len(), 8);
+    let hexed: Vec<String> = jobs
+        .iter()
+        .map(|j| cambrain_protocol::hex_bytes(j.chromosome.segments()))
+        .collect();
+    assert_eq!(json["population"], serde_json::json!(hexed));
+    let back: Checkpoint = serde_json::from_value(json.clone()).unwrap();
+    assert_eq!(&back, e.checkpoint());
+    let mut bad = json;
+    bad["population"][3] = "0g".into();
+    let err = serde_json::from_value::<Checkpoint>(bad).unwrap_err().to_string();
+    assert!(err.contains("genome 3 is not hex"), "{err}");
+}

@@ -275,7 +275,7 @@ impl Dispatch {
 
     /// Hands out batches to workers with free credit, at time `now`: queued
     /// batches first, then (when the queue is empty) copies of batches still
-    /// in flight elsewhere, oldest first, up to `max_copies` each.
+    /// in flight elsewhere, newest first, up to `max_copies` each.
     pub fn assign(&mut self, now: u64) -> Vec<Assignment> {
         let mut out = Vec::new();
         // The batches that may still be copied to an idle worker (in flight,
@@ -400,10 +400,16 @@ impl Dispatch {
         f
     }
 
-    /// The oldest batch of `copyable` that `worker` does not hold.
+    /// The newest batch of `copyable` that `worker` does not hold. Batches
+    /// go out in id order, and a worker evaluates them in the order they
+    /// came, so the newest is the likeliest to be queued behind another at
+    /// its holder: a copy of it can finish a generation a batch sooner,
+    /// where a copy of a batch its holder is evaluating finishes with it.
+    /// (Against oldest first, `cambrain bench --only two-workers`, 12
+    /// rounds alternating: faster in 9, median 1.02; a small gain.)
     fn straggler_for(&self, worker: &str, copyable: &BTreeMap<u64, usize>) -> Option<u64> {
         let holding = &self.workers[worker].holding;
-        copyable.keys().find(|b| !holding.contains_key(b)).copied()
+        copyable.keys().rev().find(|b| !holding.contains_key(b)).copied()
     }
 
     /// Takes the result of `batch` from `worker`: `(genome index, fitness)`.
@@ -843,6 +849,33 @@ mod tests {
             (0, 1),
             "a late copy is not an error"
         );
+    }
+
+    #[test]
+    fn the_newest_batch_in_flight_is_copied_first() {
+        let mut d = Dispatch::new(DispatchParams {
+            batch_size: 2,
+            ..Default::default()
+        });
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 0,
+            },
+            6,
+        );
+        // "a" takes the first two batches (one evaluating, one queued
+        // behind it), "b" the third.
+        d.worker_ready("a", 2);
+        let to_a = d.assign(0);
+        d.worker_ready("b", 1);
+        let to_b = d.assign(0);
+        assert_eq!((to_a.len(), to_b.len()), (2, 1));
+        d.complete("b", to_b[0].batch, &fit(&to_b[0].genomes));
+        // "b" gets a copy of the batch queued at "a", not of the one "a" is on.
+        let copy = d.assign(1);
+        assert_eq!(copy.len(), 1);
+        assert_eq!(copy[0].batch, to_a[1].batch);
     }
 
     #[test]

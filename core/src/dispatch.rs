@@ -388,16 +388,20 @@ impl Dispatch {
     /// The batches of this generation in flight, not done, with fewer than
     /// `max_copies` copies out: their copies.
     fn copyable(&self) -> BTreeMap<u64, usize> {
-        let mut f: BTreeMap<u64, usize> = BTreeMap::new();
-        for w in self.workers.values() {
-            for b in w.holding.keys() {
-                if self.batches.contains_key(b) && !self.done.contains(b) {
-                    *f.entry(*b).or_default() += 1;
-                }
+        // Sorted and counted in a plain list, then looked up once a batch:
+        // this runs for every result at a generation's end, and a map
+        // entry per holding cost 60,000 instructions a call with 64
+        // workers.
+        let mut held: Vec<u64> = self.workers.values().flat_map(|w| w.holding.keys().copied()).collect();
+        held.sort_unstable();
+        let mut f = Vec::new();
+        for run in held.chunk_by(|a, b| a == b) {
+            let b = run[0];
+            if run.len() < self.params.max_copies && self.batches.contains_key(&b) && !self.done.contains(&b) {
+                f.push((b, run.len()));
             }
         }
-        f.retain(|_, n| *n < self.params.max_copies);
-        f
+        f.into_iter().collect()
     }
 
     /// The newest batch of `copyable` that `worker` does not hold. Batches

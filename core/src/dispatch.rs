@@ -659,10 +659,11 @@ mod tests {
         got.values().copied().collect()
     }
 
-    #[test]
-    fn credits_limit_batches_in_flight() {
+    /// A dispatcher with batches of `batch_size` (other settings default),
+    /// at generation 0 of stage 0 with `genomes` genomes.
+    fn generation_zero(batch_size: usize, genomes: usize) -> Dispatch {
         let mut d = Dispatch::new(DispatchParams {
-            batch_size: 2,
+            batch_size,
             ..Default::default()
         });
         d.start_generation(
@@ -670,8 +671,14 @@ mod tests {
                 stage: 0,
                 generation: 0,
             },
-            10,
+            genomes,
         );
+        d
+    }
+
+    #[test]
+    fn credits_limit_batches_in_flight() {
+        let mut d = generation_zero(2, 10);
         d.worker_ready("a", 2);
         d.worker_ready("b", 1);
         let first = d.assign(0);
@@ -685,17 +692,7 @@ mod tests {
 
     #[test]
     fn only_a_worker_a_batch_was_sent_to_can_complete_it_and_only_with_finite_values() {
-        let mut d = Dispatch::new(DispatchParams {
-            batch_size: 2,
-            ..Default::default()
-        });
-        d.start_generation(
-            Round {
-                stage: 0,
-                generation: 0,
-            },
-            4,
-        );
+        let mut d = generation_zero(2, 4);
         d.worker_ready("a", 1);
         d.worker_ready("b", 1);
         let sent = d.assign(0);
@@ -758,17 +755,7 @@ mod tests {
 
     #[test]
     fn a_worker_that_leaves_loses_nothing() {
-        let mut d = Dispatch::new(DispatchParams {
-            batch_size: 2,
-            ..Default::default()
-        });
-        d.start_generation(
-            Round {
-                stage: 0,
-                generation: 0,
-            },
-            8,
-        );
+        let mut d = generation_zero(2, 8);
         d.worker_ready("a", 2);
         d.worker_ready("b", 2);
         let sent = d.assign(0);
@@ -816,17 +803,7 @@ mod tests {
 
     #[test]
     fn stragglers_are_copied_and_the_first_result_wins() {
-        let mut d = Dispatch::new(DispatchParams {
-            batch_size: 2,
-            ..Default::default()
-        });
-        d.start_generation(
-            Round {
-                stage: 0,
-                generation: 0,
-            },
-            4,
-        );
+        let mut d = generation_zero(2, 4);
         d.worker_ready("a", 1);
         d.worker_ready("b", 1);
         let sent = d.assign(0);
@@ -857,17 +834,7 @@ mod tests {
 
     #[test]
     fn the_newest_batch_in_flight_is_copied_first() {
-        let mut d = Dispatch::new(DispatchParams {
-            batch_size: 2,
-            ..Default::default()
-        });
-        d.start_generation(
-            Round {
-                stage: 0,
-                generation: 0,
-            },
-            6,
-        );
+        let mut d = generation_zero(2, 6);
         // "a" takes the first two batches (one evaluating, one queued
         // behind it), "b" the third.
         d.worker_ready("a", 2);

@@ -16,7 +16,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use cambrain_core::coordinator::{Coordinator, Effect, Event, Limits, Options};
+use cambrain_core::coordinator::{Coordinator, Effect, Event, Limits, Options, Truth};
 use cambrain_core::dispatch::DispatchParams;
 use cambrain_core::engine::{Checkpoint, Engine, Summary};
 use cambrain_protocol::keys;
@@ -417,7 +417,7 @@ async fn carry_out(
                 let Some(tx) = truths.cloned() else { continue };
                 tokio::task::spawn_blocking(move || {
                     let truth = cambrain_eval::evaluate(&d.brain, &d.chromosome, &d.task, d.seed)
-                        .map(|e| e.fitness)
+                        .map(|e| Truth::of(&e))
                         .map_err(|e| e.to_string());
                     let _ = tx.send(Event::CheckTruth { check: d.check, truth });
                 });

@@ -26,6 +26,7 @@ fn main() {
     let (workers, pop, gens, batch) = (arg(0, 64), arg(1, 4096), arg(2, 30), arg(3, 16));
     let json = args.iter().any(|a| a == "json");
     let exp = Experiment::bench(pop, gens as u32 + 1, 10, 1);
+    let trials = exp.modules()[0].stages[0].task.trials as usize;
     let mut core = Coordinator::new(
         Engine::new(exp, "flow"),
         Options {
@@ -118,6 +119,7 @@ fn main() {
             round: b.round,
             worker: worker.clone(),
             fitness: b.genomes.iter().map(|g| (g.index, 0.0)).collect(),
+            trials: vec![0.0; b.genomes.len() * trials],
         }));
         now += 1;
         effects.extend(core.handle(

@@ -55,7 +55,10 @@ fn main() {
             &std::fs::read_to_string(Path::new(&dir).join("checkpoint.prev")).expect("checkpoint.prev"),
         )
         .expect("a checkpoint");
-        let Phase::Validate { candidates, training } = &cp.phase else {
+        let Phase::Validate {
+            candidates, training, ..
+        } = &cp.phase
+        else {
             panic!("{dir}: checkpoint.prev is not of a validation round");
         };
         let seed = cp.seed.expect("a seed");

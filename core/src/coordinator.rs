@@ -112,9 +112,29 @@ pub enum Event {
     CheckTruth {
         /// The check id.
         check: u64,
-        /// Its fitness, or why the evaluation failed.
-        truth: Result<f64, String>,
+        /// Its fitness and trial scores, or why the evaluation failed.
+        truth: Result<Truth, String>,
     },
+}
+
+/// A genome's fitness and its trial scores, as the coordinator's own
+/// evaluation finds them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Truth {
+    /// The fitness.
+    pub fitness: f64,
+    /// Each trial's score.
+    pub trials: Vec<f64>,
+}
+
+impl Truth {
+    /// The truth of an evaluation.
+    pub fn of(e: &cambrain_eval::Evaluation) -> Self {
+        Self {
+            fitness: e.fitness,
+            trials: e.trial_scores(),
+        }
+    }
 }
 
 /// A spot check two workers disagree on, to evaluate off the event loop.
@@ -490,12 +510,16 @@ impl Coordinator {
         if self.heard.contains_key(&r.worker) {
             self.heard.insert(r.worker.clone(), now);
         }
-        match self.dispatch.complete(&r.worker, r.batch, &r.fitness) {
+        let per = self.engine.task().trials as usize;
+        match self
+            .dispatch
+            .complete_trials(&r.worker, r.batch, &r.fitness, &r.trials, per)
+        {
             Outcome::Accepted => {
                 let cp = self.engine.checkpoint();
                 let (m, stage, g) = (cp.module, cp.stage, self.engine.round());
-                for &(i, f) in &r.fitness {
-                    self.engine.record(m, stage, g, i as usize, f);
+                for (&(i, f), trials) in r.fitness.iter().zip(r.trials.chunks_exact(per)) {
+                    self.engine.record_trials(m, stage, g, i as usize, f, trials);
                 }
             }
             Outcome::Stale | Outcome::Duplicate => {
@@ -506,6 +530,8 @@ impl Coordinator {
             Outcome::Excluded => debug!(worker = %r.worker, "result from an excluded worker; dropped"),
             Outcome::NotSent => warn!(worker = %r.worker, batch = r.batch, reason = "not_sent",
                 "a result for a batch this worker was never sent; dropped"),
+            Outcome::Mismatch(why) => warn!(worker = %r.worker, batch = r.batch, %why,
+                "a result that does not fit its batch; dropped, and the batch goes out again"),
             other => warn!(worker = %r.worker, batch = r.batch, outcome = ?other, "result dropped"),
         }
     }
@@ -532,7 +558,7 @@ impl Coordinator {
 
     /// Whoever reported something other than the truth is excluded; what
     /// they reported this generation is redone.
-    fn on_truth(&mut self, check: u64, truth: Result<f64, String>) {
+    fn on_truth(&mut self, check: u64, truth: Result<Truth, String>) {
         let truth = match truth {
             Ok(t) => t,
             Err(e) => {
@@ -541,7 +567,7 @@ impl Coordinator {
                 return;
             }
         };
-        let res = self.dispatch.resolve(check, truth);
+        let res = self.dispatch.resolve_trials(check, truth.fitness, &truth.trials);
         let cp = self.engine.checkpoint();
         let (m, stage, g) = (cp.module, cp.stage, self.engine.round());
         for &i in &res.redo {
@@ -549,7 +575,7 @@ impl Coordinator {
         }
         for w in &res.excluded {
             self.heard.remove(w);
-            error!(worker = %w, coordinator_value = truth, genomes_redone = res.redo.len(),
+            error!(worker = %w, coordinator_value = truth.fitness, genomes_redone = res.redo.len(),
                 "worker excluded from the run: it reported fitness that the coordinator's own evaluation contradicts");
         }
     }
@@ -705,7 +731,19 @@ mod tests {
     use crate::local::run_local;
 
     fn tiny(seed: u64) -> Experiment {
-        let text = format!(
+        Experiment::parse(&tiny_text(seed), "tiny.toml", None).unwrap()
+    }
+
+    /// [`tiny`] of 3 trials a genome, parents chosen by lexicase.
+    fn tiny_lexicase(seed: u64) -> Experiment {
+        let text = tiny_text(seed)
+            .replace("population = 8", "population = 8\nselection = \"lexicase\"")
+            .replace("trials = 1", "trials = 3");
+        Experiment::parse(&text, "tiny.toml", None).unwrap()
+    }
+
+    fn tiny_text(seed: u64) -> String {
+        format!(
             r#"
 name = "tiny"
 seed = {seed}
@@ -738,8 +776,7 @@ trials = 1
 target = 2.0
 max_generations = 2
 "#
-        );
-        Experiment::parse(&text, "tiny.toml", None).unwrap()
+        )
     }
 
     fn reference(exp: &Experiment) -> Summary {
@@ -783,19 +820,44 @@ max_generations = 2
         }))
     }
 
-    fn results(b: &Batch, worker: &str, fitness: Vec<(u32, f64)>) -> Vec<u8> {
+    /// A batch's answer: each genome's fitness, and each genome's trial
+    /// scores.
+    type Answer = Vec<((u32, f64), Vec<f64>)>;
+
+    fn results(b: &Batch, worker: &str, answer: Answer) -> Vec<u8> {
         encode(&Message::Results(Results {
             run: b.run.clone(),
             batch: b.batch,
             round: b.round,
             worker: worker.into(),
-            fitness,
+            fitness: answer.iter().map(|a| a.0).collect(),
+            trials: answer.into_iter().flat_map(|a| a.1).collect(),
         }))
     }
 
-    /// The fitness an honest worker computes for `b`, from the task the
-    /// coordinator serves.
-    fn evaluate_batch(core: &Coordinator, b: &Batch) -> Vec<(u32, f64)> {
+    /// An answer of `per` trials a genome, each trial scoring what
+    /// `score(genome index)` says, the fitness their mean: what a liar that
+    /// knows the protocol sends.
+    fn forged(genomes: &[u32], per: usize, score: impl Fn(u32) -> f64) -> Answer {
+        genomes
+            .iter()
+            .map(|&i| {
+                let t = vec![score(i); per];
+                ((i, cambrain_eval::mean_of_trials(&t)), t)
+            })
+            .collect()
+    }
+
+    /// The trials a genome of `b` is evaluated over.
+    fn trials_of(core: &Coordinator, b: &Batch) -> usize {
+        let bytes = core.task(&hex(&b.task)).expect("the batch's task is served");
+        let (_, task) = TaskSpec::from_bytes(bytes, &b.task).unwrap().build().unwrap();
+        task.trials as usize
+    }
+
+    /// What an honest worker answers to `b`, from the task the coordinator
+    /// serves.
+    fn evaluate_batch(core: &Coordinator, b: &Batch) -> Answer {
         let bytes = core.task(&hex(&b.task)).expect("the batch's task is served");
         let (brain, task) = TaskSpec::from_bytes(bytes, &b.task).unwrap().build().unwrap();
         let dims = brain.space().unwrap();
@@ -803,19 +865,27 @@ max_generations = 2
             .iter()
             .map(|g| {
                 let c = Chromosome::from_segments(dims, g.segments.clone()).unwrap();
-                (
-                    g.index,
-                    cambrain_eval::evaluate(&brain, &c, &task, g.seed).unwrap().fitness,
-                )
+                let e = cambrain_eval::evaluate(&brain, &c, &task, g.seed).unwrap();
+                ((g.index, e.fitness), e.trial_scores())
             })
             .collect()
+    }
+
+    /// `a` with `by` added to every trial score, the fitness their mean.
+    fn inflate(a: &mut Answer, by: f64) {
+        for ((_, f), t) in a.iter_mut() {
+            t.iter_mut().for_each(|s| *s += by);
+            *f = cambrain_eval::mean_of_trials(t);
+        }
     }
 
     /// Who answers batches, and how.
     struct Cluster<'a> {
         /// Honest workers (token, ready).
         honest: &'a [&'a str],
-        /// A worker that adds this much to every fitness it reports.
+        /// A worker that adds this much to every trial score it reports (0:
+        /// it swaps each genome's first two trial scores instead, which
+        /// leaves their mean as it was).
         liar: Option<(&'a str, f64)>,
         /// Before each honest answer, forged messages of every kind.
         attack: bool,
@@ -867,7 +937,7 @@ max_generations = 2
                 Some(Effect::Evaluate(d)) => {
                     disputes += 1;
                     let truth = cambrain_eval::evaluate(&d.brain, &d.chromosome, &d.task, d.seed)
-                        .map(|e| e.fitness)
+                        .map(|e| Truth::of(&e))
                         .map_err(|e| e.to_string());
                     if cluster.hold_truth {
                         held.push(Event::CheckTruth { check: d.check, truth });
@@ -888,14 +958,21 @@ max_generations = 2
                 None => {
                     if let Some((to, b)) = inbox.pop_front() {
                         if cluster.attack {
-                            for (sender, bytes) in forgeries(&b, &to) {
+                            for (sender, bytes) in forgeries(&b, &to, trials_of(&core, &b)) {
                                 effects.extend(core.handle(Event::Results { sender, payload: bytes }, now));
                             }
                         }
                         let mut f = evaluate_batch(&core, &b);
                         if let Some((liar, by)) = cluster.liar {
-                            if to == liar {
-                                f.iter_mut().for_each(|x| x.1 += by);
+                            if to == liar && by != 0.0 {
+                                inflate(&mut f, by);
+                            } else if to == liar {
+                                // a + b is b + a to the bit: the mean, and so
+                                // the fitness, stay the truth's.
+                                for ((_, fit), t) in f.iter_mut() {
+                                    t.swap(0, 1);
+                                    assert_eq!(fit.to_bits(), cambrain_eval::mean_of_trials(t).to_bits());
+                                }
                             }
                         }
                         let payload = results(&b, &to, f);
@@ -913,10 +990,19 @@ max_generations = 2
         panic!("the run did not finish");
     }
 
-    /// Forged answers to batch `b`, sent to `to`: (key sender, payload).
-    fn forgeries(b: &Batch, to: &str) -> Vec<(String, Vec<u8>)> {
-        let ones: Vec<(u32, f64)> = b.genomes.iter().map(|g| (g.index, 1.0)).collect();
-        let with = |v: f64| -> Vec<(u32, f64)> { b.genomes.iter().map(|g| (g.index, v)).collect() };
+    /// Forged answers to batch `b`, sent to `to`, of `per` trials a genome:
+    /// (key sender, payload).
+    fn forgeries(b: &Batch, to: &str, per: usize) -> Vec<(String, Vec<u8>)> {
+        let indices: Vec<u32> = b.genomes.iter().map(|g| g.index).collect();
+        let with = |v: f64| forged(&indices, per, |_| v);
+        let ones = with(1.0);
+        // A fitness that is not its trials' mean, and a trial too few.
+        let mut misfit = with(0.5);
+        misfit.iter_mut().for_each(|a| a.0 .1 = 0.75);
+        let mut short = with(0.5);
+        short.iter_mut().for_each(|a| {
+            a.1.pop();
+        });
         let mut later = b.clone();
         later.round.generation += 1;
         let mut other_run = b.clone();
@@ -939,17 +1025,25 @@ max_generations = 2
             (to.into(), vec![0xff, 0, 0x13]),
             (to.into(), ready(to)),
             // The wrong genomes.
-            (to.into(), results(b, to, vec![(9999, 0.5)])),
+            (to.into(), results(b, to, forged(&[9999], per, |_| 0.5))),
+            // Trial scores that do not fit the fitness.
+            (to.into(), results(b, to, misfit)),
+            (to.into(), results(b, to, short)),
         ]
     }
 
     #[test]
     fn honest_workers_reproduce_the_engine_alone() {
-        let exp = tiny(3);
-        let (want, rounds) = reference_and_rounds(&exp);
+        honest_clusters_reproduce(&tiny(3));
+    }
+
+    /// One honest worker and three give the engine's own summary, refuse
+    /// nothing, and publish a progress line a round.
+    fn honest_clusters_reproduce(exp: &Experiment) {
+        let (want, rounds) = reference_and_rounds(exp);
         for honest in [&["a"][..], &["a", "b", "c"]] {
             let got = drive(
-                coordinator(&exp, 0.0),
+                coordinator(exp, 0.0),
                 Cluster {
                     honest,
                     liar: None,
@@ -997,6 +1091,7 @@ max_generations = 2
             "malformed",
             "wrong_kind",
             "wrong_genomes",
+            "trials_mismatch",
         ] {
             assert!(r.get(reason).copied().unwrap_or(0) > 0, "{reason} in {r:?}");
         }
@@ -1023,6 +1118,29 @@ max_generations = 2
         assert!(got.disputes >= 1);
         assert_eq!(got.core.excluded().iter().collect::<Vec<_>>(), ["liar"]);
         assert!(got.progress.last().unwrap().spot_check_failures >= 1);
+    }
+
+    /// Lexicase selection over the trial scores workers send: any number of
+    /// honest workers reproduce the engine alone, and a worker that moves a
+    /// genome's trial scores about (their mean as good as the truth's) is
+    /// caught by a spot check and excluded, its work redone.
+    #[test]
+    fn trial_scores_reach_lexicase_unchanged_and_a_worker_that_moves_them_is_excluded() {
+        let exp = tiny_lexicase(3);
+        let want = reference(&exp);
+        assert_ne!(want, reference(&tiny(3)), "lexicase chose other parents");
+        honest_clusters_reproduce(&exp);
+        let got = drive(
+            coordinator(&exp, 0.5),
+            Cluster {
+                honest: &["a", "b"],
+                liar: Some(("liar", 0.0)),
+                attack: false,
+                hold_truth: false,
+            },
+        );
+        assert_eq!(got.summary, want, "the liar's values were all redone");
+        assert_eq!(got.core.excluded().iter().collect::<Vec<_>>(), ["liar"]);
     }
 
     #[test]
@@ -1077,7 +1195,7 @@ max_generations = 2
         while let Some((to, b)) = sent.pop_front() {
             let mut f = evaluate_batch(&core, &b);
             if to == "b" {
-                f.iter_mut().for_each(|x| x.1 += 1.0);
+                inflate(&mut f, 1.0);
             }
             let payload = results(&b, &to, f);
             take(
@@ -1096,9 +1214,7 @@ max_generations = 2
             take(core.handle(Event::Tick, t), &mut sent, &mut disputes);
         }
         let d = disputes.pop().unwrap();
-        let truth = cambrain_eval::evaluate(&d.brain, &d.chromosome, &d.task, d.seed)
-            .unwrap()
-            .fitness;
+        let truth = Truth::of(&cambrain_eval::evaluate(&d.brain, &d.chromosome, &d.task, d.seed).unwrap());
         let mut effects: VecDeque<Effect> = core
             .handle(
                 Event::CheckTruth {

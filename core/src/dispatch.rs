@@ -124,8 +124,19 @@ struct Check {
     genome: u32,
     first_worker: String,
     value: f64,
-    /// Who ran it, once it came back with a different value.
+    /// The first worker's trial scores (compared too: a worker that kept a
+    /// genome's mean but moved its trial scores about would steer lexicase
+    /// selection unseen).
+    trials: Vec<f64>,
+    /// Who ran it, once it came back with a different value or trials.
     failed_by: Option<(String, f64)>,
+    /// The trial scores that worker reported.
+    failed_trials: Vec<f64>,
+}
+
+/// Whether two lists of values are the same to the bit.
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 #[derive(Clone, Debug)]
@@ -416,8 +427,26 @@ impl Dispatch {
         copyable.keys().rev().find(|b| !holding.contains_key(b)).copied()
     }
 
-    /// Takes the result of `batch` from `worker`: `(genome index, fitness)`.
+    /// Takes the result of `batch` from `worker`: `(genome index, fitness)`,
+    /// with no trial scores (see [`Dispatch::complete_trials`]).
     pub fn complete(&mut self, worker: &str, batch: u64, fitness: &[(u32, f64)]) -> Outcome {
+        self.complete_trials(worker, batch, fitness, &[], 0)
+    }
+
+    /// Takes the result of `batch` from `worker`: `(genome index, fitness)`,
+    /// and `per` trial scores a genome in `trials` (genome after genome),
+    /// whose mean must be the genome's fitness to the bit. A result whose
+    /// trial scores do not fit is refused (`trials_mismatch`) and its batch
+    /// goes out again; a spot check compares the trial scores as well as
+    /// the fitness.
+    pub fn complete_trials(
+        &mut self,
+        worker: &str,
+        batch: u64,
+        fitness: &[(u32, f64)],
+        trials: &[f64],
+        per: usize,
+    ) -> Outcome {
         if self.excluded.contains(worker) {
             self.reject("excluded_worker");
             return Outcome::Excluded;
@@ -441,6 +470,14 @@ impl Dispatch {
             }
             return Outcome::Mismatch(why);
         }
+        if let Some(why) = trials_misfit(fitness, trials, per) {
+            self.reject("trials_mismatch");
+            let why = format!("batch {batch}: {why}");
+            if current && !self.done.contains(&batch) {
+                self.requeue_front(batch);
+            }
+            return Outcome::Mismatch(why);
+        }
         if let Some(c) = self.checks.get_mut(&batch) {
             let ok = fitness.len() == 1 && fitness[0].0 == c.genome;
             if !ok {
@@ -454,13 +491,14 @@ impl Dispatch {
                 return Outcome::Duplicate;
             }
             let v = fitness[0].1;
-            if v.to_bits() == c.value.to_bits() {
+            if v.to_bits() == c.value.to_bits() && same_bits(trials, &c.trials) {
                 self.checks.remove(&batch);
                 self.check_queue.retain(|b| *b != batch);
                 self.checks_passed += 1;
                 return Outcome::CheckPassed;
             }
             c.failed_by = Some((worker.to_string(), v));
+            c.failed_trials = trials.to_vec();
             self.checks_failed += 1;
             let failure = CheckFailure {
                 check: batch,
@@ -498,7 +536,7 @@ impl Dispatch {
         }
         // The values themselves are the caller's to record (the engine holds
         // fitness); a check keeps the one value it compares against.
-        for &(i, f) in fitness {
+        for (k, &(i, f)) in fitness.iter().enumerate() {
             if self.checked(i) {
                 let id = self.next_id;
                 self.next_id += 1;
@@ -508,7 +546,9 @@ impl Dispatch {
                         genome: i,
                         first_worker: worker.to_string(),
                         value: f,
+                        trials: trials[k * per..(k + 1) * per].to_vec(),
                         failed_by: None,
+                        failed_trials: Vec::new(),
                     },
                 );
                 self.check_queue.push_back(id);
@@ -522,17 +562,23 @@ impl Dispatch {
     /// anything else are excluded, and what they reported in this generation
     /// is done again.
     pub fn resolve(&mut self, check: u64, truth: f64) -> Resolution {
+        self.resolve_trials(check, truth, &[])
+    }
+
+    /// [`Dispatch::resolve`] with the truth's trial scores: a worker whose
+    /// fitness or trial scores differ from them is excluded.
+    pub fn resolve_trials(&mut self, check: u64, truth: f64, truth_trials: &[f64]) -> Resolution {
         let mut res = Resolution::default();
         let Some(c) = self.checks.remove(&check) else {
             return res;
         };
         self.check_queue.retain(|b| *b != check);
         let mut liars = Vec::new();
-        if c.value.to_bits() != truth.to_bits() {
+        if c.value.to_bits() != truth.to_bits() || !same_bits(&c.trials, truth_trials) {
             liars.push(c.first_worker.clone());
         }
         if let Some((w, v)) = &c.failed_by {
-            if v.to_bits() != truth.to_bits() {
+            if v.to_bits() != truth.to_bits() || !same_bits(&c.failed_trials, truth_trials) {
                 liars.push(w.clone());
             }
         }
@@ -631,6 +677,37 @@ impl Dispatch {
             self.checks_skipped += 1;
         }
     }
+}
+
+/// Why `per` trial scores a genome in `trials` do not fit `fitness`, if
+/// they do not: too many or too few, one not finite, or a mean that is not
+/// the genome's fitness to the bit.
+fn trials_misfit(fitness: &[(u32, f64)], trials: &[f64], per: usize) -> Option<String> {
+    if trials.len() != fitness.len() * per {
+        return Some(format!(
+            "{} trial scores for {} genomes of {per} trials",
+            trials.len(),
+            fitness.len()
+        ));
+    }
+    if per == 0 {
+        return None;
+    }
+    for (&(i, f), scores) in fitness.iter().zip(trials.chunks_exact(per)) {
+        if let Some(t) = scores.iter().position(|s| !s.is_finite()) {
+            return Some(format!(
+                "genome {i}: trial {t} has score {}, not a finite number",
+                scores[t]
+            ));
+        }
+        let mean = cambrain_eval::mean_of_trials(scores);
+        if mean.to_bits() != f.to_bits() {
+            return Some(format!(
+                "genome {i}: fitness {f} is not the mean of its trial scores ({mean})"
+            ));
+        }
+    }
+    None
 }
 
 #[cfg(test)]

@@ -130,7 +130,17 @@ pub enum Phase {
         candidates: Vec<usize>,
         /// The generation's training fitness (bits), kept to breed from.
         training: Vec<u64>,
+        /// Its trial scores (bits), kept to breed from when the module
+        /// selects by lexicase; empty otherwise.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        training_trials: Vec<Vec<u64>>,
     },
+}
+
+/// The bits of the mean of trial scores given as bits.
+fn mean_bits(trials: &[u64]) -> u64 {
+    let v: Vec<f64> = trials.iter().map(|b| f64::from_bits(*b)).collect();
+    cambrain_eval::mean_of_trials(&v).to_bits()
 }
 
 /// See [`Engine::task_key`].
@@ -185,6 +195,11 @@ pub struct Checkpoint {
     /// Fitness received so far for the current round (bits): one per genome
     /// in training, one per candidate in validation.
     pub fitness: Vec<Option<u64>>,
+    /// Trial scores received so far (bits), beside `fitness`, when the
+    /// module selects parents by lexicase in a training round: an empty
+    /// list for a genome not yet evaluated. Empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub trials: Vec<Vec<u64>>,
     /// Evaluations so far.
     pub evaluations: u64,
     /// The history hash so far, hex.
@@ -395,6 +410,7 @@ impl Engine {
                 population: Genomes::default(),
                 phase: Phase::Train,
                 fitness: Vec::new(),
+                trials: Vec::new(),
                 evaluations: 0,
                 history: hex(&[0; 32]),
                 stage_results: Vec::new(),
@@ -481,17 +497,40 @@ impl Engine {
                 f64::from_bits(*bad)
             ));
         }
+        let lexicase = module.ga.selection == ga::Selection::Lexicase;
+        let per = stage.task.trials as usize;
+        let trials_fit = |trials: &[Vec<u64>], fitness: &[Option<u64>]| {
+            trials.len() == fitness.len()
+                && trials.iter().zip(fitness).all(|(t, f)| match f {
+                    Some(f) => t.len() == per && t.iter().all(|b| f64::from_bits(*b).is_finite()) && mean_bits(t) == *f,
+                    None => t.is_empty(),
+                })
+        };
         let want = match &cp.phase {
             Phase::Train => population.len(),
-            Phase::Validate { candidates, training } => {
+            Phase::Validate {
+                candidates,
+                training,
+                training_trials,
+            } => {
                 if training.len() != population.len() || candidates.iter().any(|&c| c >= population.len()) {
                     return Err("the checkpoint's validation round does not fit its population".into());
+                }
+                let fitness: Vec<Option<u64>> = training.iter().copied().map(Some).collect();
+                if !cp.done && lexicase && !trials_fit(training_trials, &fitness) {
+                    return Err("the checkpoint's trial scores for breeding do not fit its training fitness".into());
                 }
                 candidates.len()
             }
         };
         if !cp.done && want != cp.fitness.len() {
             return Err("the checkpoint's population and fitness lists differ in length".into());
+        }
+        let train = matches!(cp.phase, Phase::Train);
+        if !cp.done && lexicase && train && !trials_fit(&cp.trials, &cp.fitness) {
+            return Err(format!(
+                "the checkpoint's trial scores do not fit its fitness (the module selects by lexicase over {per} trials)"
+            ));
         }
         let mut e = Self {
             task: stage.task.clone(),
@@ -548,8 +587,8 @@ impl Engine {
                 ga::initial(dims, &self.exp.modules()[module].ga, seed)
             }
         };
-        self.set_population(pop);
         self.state.module = module;
+        self.set_population(pop);
         self.state.stage = 0;
         self.state.generation = 0;
         self.state.stage_results.clear();
@@ -559,8 +598,19 @@ impl Engine {
     fn set_population(&mut self, pop: Vec<Chromosome>) {
         self.state.population = Genomes::new(pop.iter().map(|c| c.segments().to_vec()).collect());
         self.state.fitness = vec![None; pop.len()];
+        self.state.trials = if self.keeps_trials(self.state.module) {
+            vec![Vec::new(); pop.len()]
+        } else {
+            Vec::new()
+        };
         self.state.phase = Phase::Train;
         self.population = pop;
+    }
+
+    /// Whether module `m` selects by lexicase, so that training rounds keep
+    /// every genome's trial scores.
+    fn keeps_trials(&self, m: usize) -> bool {
+        self.exp.modules()[m].ga.selection == ga::Selection::Lexicase
     }
 
     /// The task of the current round: the stage's, with a generated
@@ -664,17 +714,48 @@ impl Engine {
     /// Takes the fitness of genome `index` of `(module, stage, generation)`
     /// (`generation` as in [`Engine::round`]). A result for another round,
     /// a second result for a genome, or a value that is not finite is
-    /// refused (`false`) and changes nothing.
+    /// refused (`false`) and changes nothing. For a module that selects by
+    /// lexicase use [`Engine::record_trials`]: a training round refuses a
+    /// fitness without its trial scores.
     pub fn record(&mut self, module: usize, stage: usize, generation: u32, index: usize, fitness: f64) -> bool {
+        self.record_trials(module, stage, generation, index, fitness, &[])
+    }
+
+    /// [`Engine::record`] with the scores of the evaluation's trials, of
+    /// which `fitness` is the mean ([`cambrain_eval::mean_of_trials`]). They
+    /// are kept, and must be there, in number the task's trials and each
+    /// finite, when the module selects by lexicase and the round trains;
+    /// otherwise they are not looked at.
+    pub fn record_trials(
+        &mut self,
+        module: usize,
+        stage: usize,
+        generation: u32,
+        index: usize,
+        fitness: f64,
+        trials: &[f64],
+    ) -> bool {
         let round = self.round();
+        let per = self.task.trials as usize;
         let s = &mut self.state;
         // NaN would rank best and +inf end a stage; neither is a fitness.
         if s.done || !fitness.is_finite() || (module, stage, generation) != (s.module, s.stage, round) {
             return false;
         }
+        let keep = !s.trials.is_empty() && matches!(s.phase, Phase::Train);
+        if keep
+            && (trials.len() != per
+                || !trials.iter().all(|t| t.is_finite())
+                || cambrain_eval::mean_of_trials(trials).to_bits() != fitness.to_bits())
+        {
+            return false;
+        }
         match s.fitness.get_mut(index) {
             Some(slot @ None) => {
                 *slot = Some(fitness.to_bits());
+                if keep {
+                    s.trials[index] = trials.iter().map(|t| t.to_bits()).collect();
+                }
                 s.evaluations = s.evaluations.saturating_add(1);
                 true
             }
@@ -693,6 +774,9 @@ impl Engine {
         match s.fitness.get_mut(index) {
             Some(slot @ Some(_)) => {
                 *slot = None;
+                if let Some(t) = s.trials.get_mut(index) {
+                    t.clear();
+                }
                 s.evaluations = s.evaluations.saturating_sub(1);
                 true
             }
@@ -731,6 +815,10 @@ impl Engine {
         let (target, capped) = (stage.target, g + 1 >= stage.max_generations);
         let last_stage = st + 1 == self.exp.modules()[m].stages.len();
         let validation_trials = stage.validation_trials;
+        let trials: Vec<Vec<f64>> = std::mem::take(&mut self.state.trials)
+            .into_iter()
+            .map(|t| t.into_iter().map(f64::from_bits).collect())
+            .collect();
         match std::mem::take(&mut self.state.phase) {
             Phase::Train => {
                 let report = self.report(&values, None);
@@ -743,6 +831,7 @@ impl Engine {
                     self.state.phase = Phase::Validate {
                         candidates,
                         training: values.iter().map(|f| f.to_bits()).collect(),
+                        training_trials: trials.iter().map(|t| t.iter().map(|v| v.to_bits()).collect()).collect(),
                     };
                     self.task = self.round_task();
                     return Advance::Generation(report);
@@ -751,10 +840,14 @@ impl Engine {
                     let champion = ga::ranking(&values)[0];
                     return self.end_stage(report, &values, champion, None);
                 }
-                self.breed(&values);
+                self.breed(&values, &trials);
                 Advance::Generation(report)
             }
-            Phase::Validate { candidates, training } => {
+            Phase::Validate {
+                candidates,
+                training,
+                training_trials,
+            } => {
                 let training: Vec<f64> = training.into_iter().map(f64::from_bits).collect();
                 // The best on validation (ties: the better on training).
                 let k = ga::ranking(&values)[0];
@@ -769,7 +862,11 @@ impl Engine {
                     };
                     return self.end_stage(report, &training, candidates[k], Some(validation));
                 }
-                self.breed(&training);
+                let trials: Vec<Vec<f64>> = training_trials
+                    .into_iter()
+                    .map(|t| t.into_iter().map(f64::from_bits).collect())
+                    .collect();
+                self.breed(&training, &trials);
                 Advance::Generation(report)
             }
         }
@@ -794,12 +891,14 @@ impl Engine {
         }
     }
 
-    /// The next generation of the same stage.
-    fn breed(&mut self, fitness: &[f64]) {
+    /// The next generation of the same stage (`trials`: each genome's trial
+    /// scores, for lexicase, or empty).
+    fn breed(&mut self, fitness: &[f64], trials: &[Vec<f64>]) {
         let (m, st, g) = (self.state.module, self.state.stage, self.state.generation);
-        let next = ga::next_generation(
+        let next = ga::next_generation_by(
             &self.population,
             fitness,
+            trials,
             &self.exp.modules()[m].ga,
             self.exp.spec().seed,
             stage_key(m, st),
@@ -869,6 +968,7 @@ impl Engine {
         }
         self.state.done = true;
         self.state.fitness.clear();
+        self.state.trials.clear();
         self.state.population = Genomes::default();
         self.population.clear();
         let summary = self.summary().expect("the run is over");

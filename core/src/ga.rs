@@ -1,5 +1,6 @@
-//! The genetic algorithm (spec 5.9): generational, tournament selection,
-//! elitism, two-point crossover, bit-flip mutation.
+//! The genetic algorithm (spec 5.9): generational, tournament selection
+//! (or epsilon-lexicase selection over a round's trials), elitism, two-point
+//! crossover, bit-flip mutation.
 //!
 //! A genome is a [`Chromosome`]: one segment per cell. Crossover cuts between
 //! segments; mutation flips each *used* bit of a segment with probability
@@ -44,6 +45,37 @@ pub struct GaParams {
     /// Candidates re-evaluated on the validation trials: the best of every
     /// island and the best overall, this many in all at least. Default 5.
     pub validate_top: usize,
+    /// How parents are chosen. Default `tournament`. Left out of the
+    /// settings when it is the default, so experiments from before it keep
+    /// their settings hash (and their checkpoints resume).
+    #[serde(skip_serializing_if = "Selection::is_tournament")]
+    pub selection: Selection,
+}
+
+/// How parents are chosen (`selection` in `[ga]` or `[module.ga]`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Selection {
+    /// The fittest of `tournament` genomes drawn at random, by mean fitness.
+    #[default]
+    Tournament,
+    /// Epsilon-lexicase selection over the round's trials (La Cava, Spector
+    /// and McPhee 2016; spec/evolution.md, item 6): the trials in a random
+    /// order, keeping at each the genomes within epsilon of the best of
+    /// those left, epsilon the median absolute deviation of that trial's
+    /// scores over the island. Every genome of a round meets the same trials
+    /// (common random numbers), so trial `t` is the same case for all. A
+    /// genome that does well from a few start poses nobody else manages
+    /// stays a parent even when its mean is middling; elites, migrants, the
+    /// carried share and validation still go by the mean.
+    Lexicase,
+}
+
+impl Selection {
+    /// Whether this is the default, tournament selection.
+    pub fn is_tournament(&self) -> bool {
+        *self == Selection::Tournament
+    }
 }
 
 impl Default for GaParams {
@@ -60,6 +92,7 @@ impl Default for GaParams {
             migration_interval: 10,
             migrants: 1,
             validate_top: 5,
+            selection: Selection::Tournament,
         }
     }
 }
@@ -99,6 +132,9 @@ pub struct GaOverrides {
     /// Candidates re-evaluated on the validation trials.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub validate_top: Option<usize>,
+    /// How parents are chosen.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub selection: Option<Selection>,
 }
 
 impl GaOverrides {
@@ -116,6 +152,7 @@ impl GaOverrides {
             migration_interval: self.migration_interval.unwrap_or(base.migration_interval),
             migrants: self.migrants.unwrap_or(base.migrants),
             validate_top: self.validate_top.unwrap_or(base.validate_top),
+            selection: self.selection.unwrap_or(base.selection),
         }
     }
 }
@@ -263,6 +300,7 @@ fn crossover(a: &Chromosome, b: &Chromosome, r: &mut Pcg64Mcg) -> Chromosome {
 
 /// The next generation from `pop` and its `fitness`: each island bred on its
 /// own (one island: the whole population), then migration between them.
+/// Tournament selection only; see [`next_generation_by`].
 pub fn next_generation(
     pop: &[Chromosome],
     fitness: &[f64],
@@ -271,10 +309,37 @@ pub fn next_generation(
     stage: u32,
     generation: u32,
 ) -> Vec<Chromosome> {
+    next_generation_by(pop, fitness, &[], params, seed, stage, generation)
+}
+
+/// [`next_generation`] with each genome's trial scores (`trials[i]`, the
+/// same number for every genome), which [`Selection::Lexicase`] chooses
+/// parents by. Without them (empty), parents are chosen by tournament
+/// whatever `params.selection` says.
+pub fn next_generation_by(
+    pop: &[Chromosome],
+    fitness: &[f64],
+    trials: &[Vec<f64>],
+    params: &GaParams,
+    seed: u64,
+    stage: u32,
+    generation: u32,
+) -> Vec<Chromosome> {
     assert_eq!(pop.len(), fitness.len(), "one fitness per genome");
+    assert!(
+        trials.is_empty() || trials.len() == pop.len(),
+        "trial scores for every genome or none"
+    );
+    let trials_of = |r: std::ops::Range<usize>| if trials.is_empty() { &trials[..0] } else { &trials[r] };
     let ranges = islands(pop.len(), params);
     if ranges.len() == 1 {
-        return breed(pop, fitness, params, &mut rng(seed, stage, generation, Purpose::Breed));
+        return breed(
+            pop,
+            fitness,
+            trials,
+            params,
+            &mut rng(seed, stage, generation, Purpose::Breed),
+        );
     }
     let mut next = Vec::with_capacity(pop.len());
     for (k, r) in ranges.iter().enumerate() {
@@ -284,7 +349,13 @@ pub fn next_generation(
             ..*params
         };
         let mut rg = Pcg64Mcg::seed_from_u64(stream_seed(seed, stage, generation, Purpose::Breed, 1 + k as u64));
-        next.extend(breed(&pop[r.clone()], &fitness[r.clone()], &p, &mut rg));
+        next.extend(breed(
+            &pop[r.clone()],
+            &fitness[r.clone()],
+            trials_of(r.clone()),
+            &p,
+            &mut rg,
+        ));
     }
     let interval = params.migration_interval;
     if interval > 0 && (generation + 1) % interval == 0 {
@@ -303,15 +374,26 @@ pub fn next_generation(
     next
 }
 
-/// One population bred into the next: elites, then tournament children.
-fn breed(pop: &[Chromosome], fitness: &[f64], params: &GaParams, r: &mut Pcg64Mcg) -> Vec<Chromosome> {
+/// One population bred into the next: elites, then children of parents
+/// chosen by tournament or, with trial scores, by lexicase.
+fn breed(
+    pop: &[Chromosome],
+    fitness: &[f64],
+    trials: &[Vec<f64>],
+    params: &GaParams,
+    r: &mut Pcg64Mcg,
+) -> Vec<Chromosome> {
     let rank = ranking(fitness);
     let mut next: Vec<Chromosome> = rank
         .iter()
         .take(params.elitism.min(pop.len()))
         .map(|&i| pop[i].clone())
         .collect();
+    let lexicase = (params.selection == Selection::Lexicase && !trials.is_empty()).then(|| Lexicase::new(trials));
     let pick = |r: &mut Pcg64Mcg| -> usize {
+        if let Some(l) = &lexicase {
+            return l.pick(r);
+        }
         (0..params.tournament.max(1))
             .map(|_| r.random_range(0..pop.len()))
             .reduce(|a, b| {
@@ -334,6 +416,64 @@ fn breed(pop: &[Chromosome], fitness: &[f64], params: &GaParams, r: &mut Pcg64Mc
         next.push(mutate(&child, params.mutation, r));
     }
     next
+}
+
+/// Epsilon-lexicase selection over one island's trial scores.
+struct Lexicase<'a> {
+    trials: &'a [Vec<f64>],
+    /// Per trial, the median absolute deviation of its scores.
+    epsilon: Vec<f64>,
+}
+
+impl<'a> Lexicase<'a> {
+    fn new(trials: &'a [Vec<f64>]) -> Self {
+        let cases = trials[0].len();
+        assert!(
+            trials.iter().all(|t| t.len() == cases),
+            "every genome has the same number of trial scores"
+        );
+        let epsilon = (0..cases)
+            .map(|t| {
+                let column: Vec<f64> = trials.iter().map(|g| g[t]).collect();
+                let m = median(column.clone());
+                median(column.into_iter().map(|v| (v - m).abs()).collect())
+            })
+            .collect();
+        Self { trials, epsilon }
+    }
+
+    /// One parent: the trials in a random order, each keeping the genomes
+    /// within epsilon of the best still in; then one of those left at random.
+    fn pick(&self, r: &mut Pcg64Mcg) -> usize {
+        let mut order: Vec<usize> = (0..self.epsilon.len()).collect();
+        // Fisher-Yates, drawn here so that the stream is ours to pin.
+        for i in (1..order.len()).rev() {
+            order.swap(i, r.random_range(0..=i));
+        }
+        let mut pool: Vec<usize> = (0..self.trials.len()).collect();
+        for &t in &order {
+            if pool.len() == 1 {
+                break;
+            }
+            let best = pool
+                .iter()
+                .map(|&g| self.trials[g][t])
+                .fold(f64::NEG_INFINITY, f64::max);
+            pool.retain(|&g| self.trials[g][t] >= best - self.epsilon[t]);
+        }
+        pool[r.random_range(0..pool.len())]
+    }
+}
+
+/// The median of `v` (the mean of the middle two for an even length).
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
 }
 
 /// The first population of stage `stage` from the final population of the
@@ -505,7 +645,7 @@ mod tests {
         let one = GaParams { islands: 1, ..p };
         assert_eq!(
             next_generation(&pop, &fit, &one, 4, 0, 0),
-            breed(&pop, &fit, &one, &mut rng(4, 0, 0, Purpose::Breed))
+            breed(&pop, &fit, &[], &one, &mut rng(4, 0, 0, Purpose::Breed))
         );
     }
 
@@ -559,5 +699,63 @@ mod tests {
         assert!((rate - 0.005).abs() < 0.0004, "rate {rate}");
         assert_eq!(mutate(&c, 0.0, &mut r).segments(), c.segments());
         assert!(mutate(&c, 1.0, &mut r).segments().iter().all(|&s| s == used));
+    }
+
+    /// Four specialists, each the only one to score on one trial, and four
+    /// generalists with a better mean: lexicase chooses only specialists
+    /// (each first on about a quarter of the draws), where tournaments by
+    /// the mean prefer the generalists.
+    #[test]
+    fn lexicase_keeps_the_specialists_that_the_mean_would_drop() {
+        let trials: Vec<Vec<f64>> = (0..8)
+            .map(|g| {
+                (0..4)
+                    .map(|t| if g < 4 { (g == t) as u8 as f64 } else { 0.3 })
+                    .collect()
+            })
+            .collect();
+        let l = Lexicase::new(&trials);
+        assert_eq!(l.epsilon, vec![0.15; 4], "the median absolute deviation of each trial");
+        let mut r = Pcg64Mcg::seed_from_u64(7);
+        let mut picked = [0u32; 8];
+        for _ in 0..4000 {
+            picked[l.pick(&mut r)] += 1;
+        }
+        assert_eq!(&picked[4..], &[0; 4], "{picked:?}");
+        for n in &picked[..4] {
+            assert!((800..1200).contains(n), "{picked:?}");
+        }
+        // Within epsilon of the best all stay in: one trial alone ties all.
+        let flat = vec![vec![0.5], vec![0.5], vec![0.4]];
+        let l = Lexicase::new(&flat);
+        let mut seen = [0u32; 3];
+        for _ in 0..300 {
+            seen[l.pick(&mut r)] += 1;
+        }
+        assert!(seen[0] > 100 && seen[1] > 100 && seen[2] == 0, "{seen:?}");
+        // Breeding with it is deterministic, and differs from tournaments.
+        let p = GaParams {
+            population: 8,
+            selection: Selection::Lexicase,
+            ..GaParams::default()
+        };
+        let pop = initial(dims(), &p, 4);
+        let fit: Vec<f64> = trials.iter().map(|t| t.iter().sum::<f64>() / 4.0).collect();
+        let a = next_generation_by(&pop, &fit, &trials, &p, 4, 0, 1);
+        assert_eq!(a, next_generation_by(&pop, &fit, &trials, &p, 4, 0, 1));
+        assert_ne!(a, next_generation(&pop, &fit, &p, 4, 0, 1));
+        // Without trial scores, or with tournaments, it is the tournament GA.
+        assert_eq!(
+            next_generation_by(&pop, &fit, &[], &p, 4, 0, 1),
+            next_generation(&pop, &fit, &p, 4, 0, 1)
+        );
+        let t = GaParams {
+            selection: Selection::Tournament,
+            ..p
+        };
+        assert_eq!(
+            next_generation_by(&pop, &fit, &trials, &t, 4, 0, 1),
+            next_generation(&pop, &fit, &t, 4, 0, 1)
+        );
     }
 }

@@ -29,7 +29,7 @@ pub fn run_local(
                 s.spawn(move || loop {
                     let job = jobs.lock().expect("job queue").pop();
                     let Some(job) = job else { break };
-                    let out = evaluate(&brain, &job.chromosome, task, job.seed).map(|e| e.fitness);
+                    let out = evaluate(&brain, &job.chromosome, task, job.seed);
                     if tx.send((job, out)).is_err() {
                         break;
                     }
@@ -38,8 +38,15 @@ pub fn run_local(
         });
         drop(tx);
         for (job, out) in rx {
-            let f = out.map_err(|e| e.to_string())?;
-            engine.record(job.module, job.stage, job.generation, job.index, f);
+            let e = out.map_err(|e| e.to_string())?;
+            engine.record_trials(
+                job.module,
+                job.stage,
+                job.generation,
+                job.index,
+                e.fitness,
+                &e.trial_scores(),
+            );
         }
         let adv = engine.advance();
         on_advance(engine, &adv);

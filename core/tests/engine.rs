@@ -673,3 +673,93 @@ fn a_checkpoint_writes_its_genomes_as_hex_and_reads_them_back() {
     let err = serde_json::from_value::<Checkpoint>(bad).unwrap_err().to_string();
     assert!(err.contains("genome 3 is not hex"), "{err}");
 }
+
+/// [`generated`] with parents chosen by lexicase over the family's 3 trials.
+fn lexicase(seed: u64) -> Experiment {
+    generated(seed, "")
+        .with_spec(|s| s.ga.selection = cambrain_core::ga::Selection::Lexicase)
+        .unwrap()
+}
+
+/// Runs `exp` on this thread, recording the first half of every round's
+/// results, then the rest; returns the summary and the checkpoint JSON taken
+/// between the halves of every round.
+fn halves(exp: Experiment) -> (Summary, Vec<String>) {
+    let mut e = Engine::new(exp, "r");
+    let mut saved = Vec::new();
+    loop {
+        let jobs = e.pending();
+        let evals: Vec<_> = jobs
+            .iter()
+            .map(|j| evaluate(e.brain(), &j.chromosome, e.task(), j.seed).unwrap())
+            .collect();
+        for (k, (j, ev)) in jobs.iter().zip(&evals).enumerate() {
+            if k == jobs.len() / 2 {
+                saved.push(serde_json::to_string(e.checkpoint()).unwrap());
+            }
+            assert!(e.record_trials(j.module, j.stage, j.generation, j.index, ev.fitness, &ev.trial_scores()));
+        }
+        if let Advance::Finished(_, _, s) = e.advance() {
+            return (s, saved);
+        }
+    }
+}
+
+#[test]
+fn lexicase_selection_gives_the_same_summary_for_1_and_3_evaluators_and_after_restarts_mid_generation() {
+    let run = |exp: Experiment, threads| summary_of(run_local(&mut Engine::new(exp, "r"), threads, |_, _| {}).unwrap());
+    let one = run(lexicase(8), 1);
+    assert_eq!(one, run(lexicase(8), 3));
+    assert_ne!(
+        one,
+        run(generated(8, ""), 1),
+        "lexicase chose other parents than tournaments"
+    );
+    let (same, saved) = halves(lexicase(8));
+    assert_eq!(same, one);
+    // Checkpoints taken halfway through a training round hold the trial
+    // scores so far, and resume to the same run.
+    let mut with_trials = 0;
+    for (k, text) in saved.iter().enumerate() {
+        let cp: Checkpoint = serde_json::from_str(text).unwrap();
+        with_trials += cp.trials.iter().any(|t| !t.is_empty()) as usize;
+        let mut resumed = Engine::restore(lexicase(8), cp).unwrap();
+        assert_eq!(
+            summary_of(run_local(&mut resumed, 2, |_, _| {}).unwrap()),
+            one,
+            "restart from checkpoint {k}"
+        );
+    }
+    assert!(with_trials >= 3, "{with_trials} checkpoints hold trial scores");
+    // Tournaments keep no trial scores: their checkpoints are as before.
+    let (_, plain) = halves(generated(8, ""));
+    assert!(plain.iter().all(|t| !t.contains("\"trials\"")));
+}
+
+#[test]
+fn a_lexicase_round_takes_a_fitness_only_with_trial_scores_that_fit_it() {
+    let mut e = Engine::new(lexicase(3), "r");
+    let j = e.pending().remove(0);
+    let f = evaluate(e.brain(), &j.chromosome, e.task(), j.seed).unwrap();
+    let (m, s, g, i) = (j.module, j.stage, j.generation, j.index);
+    assert!(!e.record(m, s, g, i, f.fitness), "no trial scores");
+    assert!(
+        !e.record_trials(m, s, g, i, f.fitness, &[f.fitness, f.fitness]),
+        "one trial in this stage, not two"
+    );
+    assert!(
+        !e.record_trials(m, s, g, i, f.fitness + 0.5, &f.trial_scores()),
+        "not their mean"
+    );
+    assert!(!e.record_trials(m, s, g, i, f64::NAN, &[f64::NAN]));
+    assert!(e.record_trials(m, s, g, i, f.fitness, &f.trial_scores()));
+    // A hand-edited checkpoint whose trial scores do not fit is refused,
+    // and says why.
+    let mut cp = e.checkpoint().clone();
+    cp.trials[i] = vec![(f.fitness + 1.0).to_bits()];
+    let err = Engine::restore(lexicase(3), cp.clone()).unwrap_err();
+    assert!(err.contains("trial scores"), "{err}");
+    cp.trials.pop();
+    assert!(Engine::restore(lexicase(3), cp).is_err());
+    assert!(Engine::restore(lexicase(3), e.checkpoint().clone()).is_ok());
+}

@@ -370,6 +370,14 @@ pub struct Evaluation {
     pub trials: Vec<TrialReport>,
 }
 
+impl Evaluation {
+    /// Each trial's score, in trial order ([`mean_of_trials`] of them is
+    /// the fitness).
+    pub fn trial_scores(&self) -> Vec<f64> {
+        self.trials.iter().map(|t| t.fitness).collect()
+    }
+}
+
 /// What a module did over the trials of an evaluation, as `module test` and
 /// `study` report it.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -550,8 +558,16 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
         rep.mean_speed = speed / task.steps as f64;
         out.trials.push(rep);
     }
-    out.fitness = out.trials.iter().map(|r| r.fitness).sum::<f64>() / task.trials as f64;
+    out.fitness = mean_of_trials(&out.trial_scores());
     Ok(out)
+}
+
+/// An evaluation's fitness from its trials' scores: their mean, summed in
+/// trial order. The coordinator checks a worker's fitness against the
+/// trial scores it sent with this same function, so the two agree to the
+/// bit when the worker is honest.
+pub fn mean_of_trials(scores: &[f64]) -> f64 {
+    scores.iter().sum::<f64>() / scores.len() as f64
 }
 
 /// [`Fitness::ReachLight`] multiplies a trial's score by the share of

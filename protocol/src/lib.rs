@@ -20,8 +20,9 @@ use thiserror::Error;
 pub mod keys;
 pub mod report;
 
-/// The protocol version; a peer with another version is refused.
-pub const PROTOCOL_VERSION: u16 = 1;
+/// The protocol version; a peer with another version is refused. Version 2
+/// added the trial scores to [`Results`].
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// The largest encoded message accepted (bytes).
 pub const MAX_MESSAGE_BYTES: usize = 16 << 20;
@@ -210,6 +211,11 @@ pub struct Results {
     pub worker: String,
     /// `(genome index, fitness)`, in batch order.
     pub fitness: Vec<(u32, f64)>,
+    /// Every genome's trial scores, genome after genome in batch order:
+    /// the task's `trials` values each, their mean the genome's fitness
+    /// (`cambrain_eval::mean_of_trials`, to the bit). Lexicase selection
+    /// chooses parents by them, and spot checks compare them.
+    pub trials: Vec<f64>,
 }
 
 /// Everything on the wire.
@@ -368,7 +374,10 @@ mod tests {
             })
         );
         let e = decode(&bytes).unwrap_err().to_string();
-        assert!(e.contains("version 7") && e.contains("version 1"), "{e}");
+        assert!(
+            e.contains("version 7") && e.contains(&format!("version {PROTOCOL_VERSION}")),
+            "{e}"
+        );
     }
 
     #[test]

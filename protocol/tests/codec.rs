@@ -41,14 +41,16 @@ fn message() -> impl Strategy<Value = Message> {
             "[a-z0-9-]{1,12}",
             any::<u64>(),
             any::<u32>(),
-            proptest::collection::vec((any::<u32>(), -1e9f64..1e9), 0..50)
+            proptest::collection::vec((any::<u32>(), -1e9f64..1e9), 0..50),
+            proptest::collection::vec(-1e9f64..1e9, 0..100)
         )
-            .prop_map(|(run, batch, generation, fitness)| Message::Results(Results {
+            .prop_map(|(run, batch, generation, fitness, trials)| Message::Results(Results {
                 run,
                 batch,
                 round: Round { stage: 1, generation },
                 worker: "w".into(),
-                fitness
+                fitness,
+                trials
             })),
     ]
 }

@@ -309,6 +309,7 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_summary() {
                 round: b.round,
                 worker: to.clone(),
                 fitness: b.genomes.iter().map(|g| (g.index, 1.0)).collect(),
+                trials: vec![1.0; b.genomes.len()],
             };
             (
                 format!("cambrain/e2e-11/fitness/{to}"),
@@ -438,7 +439,7 @@ async fn client(ep: &str) -> zenoh::Session {
     zenoh::open(c).await.unwrap()
 }
 
-/// A `Results` message of one genome with fitness 1.0.
+/// A `Results` message of one genome with fitness 1.0, of one trial.
 fn forged_result(run: &str, batch: u64, stage: u32, worker: &str) -> Vec<u8> {
     cambrain_protocol::encode(&cambrain_protocol::Message::Results(cambrain_protocol::Results {
         run: run.into(),
@@ -446,6 +447,7 @@ fn forged_result(run: &str, batch: u64, stage: u32, worker: &str) -> Vec<u8> {
         round: cambrain_protocol::Round { stage, generation: 0 },
         worker: worker.into(),
         fitness: vec![(0, 1.0)],
+        trials: vec![1.0],
     }))
 }
 
@@ -500,6 +502,7 @@ async fn answer_every_batch(ep: String) {
                 round: b.round,
                 worker: worker.to_string(),
                 fitness: b.genomes.iter().map(|g| (g.index, value)).collect(),
+                trials: vec![value; b.genomes.len()],
             }))
         };
         for (key, bytes) in [

@@ -370,8 +370,12 @@ async fn answer(
     null_eval: bool,
 ) -> Result<(), String> {
     let genomes = batch.genomes.clone();
-    let fitness = if null_eval {
-        genomes.iter().map(|g| (g.index, 0.0)).collect()
+    let (fitness, trials) = if null_eval {
+        let n = task.1.trials as usize;
+        (
+            genomes.iter().map(|g| (g.index, 0.0)).collect(),
+            vec![0.0; n * genomes.len()],
+        )
     } else {
         evaluate_batch(task, genomes, lie_by).await?
     };
@@ -381,6 +385,7 @@ async fn answer(
         round: batch.round,
         worker: id.to_string(),
         fitness,
+        trials,
     };
     // Drop, not Block: a router forwards a put with its sender's congestion
     // control, so with Block anyone subscribed to `cambrain/**` who stops
@@ -395,23 +400,34 @@ async fn answer(
         .map_err(|e| format!("publishing results: {e}"))
 }
 
-/// Evaluates a batch's genomes on the blocking pool, off zenoh's threads.
+/// A batch's fitness, `(genome index, fitness)`, and all its trial scores.
+type Scores = (Vec<(u32, f64)>, Vec<f64>);
+
+/// Evaluates a batch's genomes on the blocking pool, off zenoh's threads:
+/// each genome's fitness, and all their trial scores in one list. A liar
+/// (`lie_by`, for tests) adds to every trial score and reports their mean,
+/// so only a spot check can tell.
 async fn evaluate_batch(
     task: Arc<(BrainConfig, Task)>,
     genomes: Vec<cambrain_protocol::Genome>,
     lie_by: Option<f64>,
-) -> Result<Vec<(u32, f64)>, String> {
-    tokio::task::spawn_blocking(move || -> Result<Vec<(u32, f64)>, String> {
+) -> Result<Scores, String> {
+    tokio::task::spawn_blocking(move || -> Result<Scores, String> {
         let (brain, task) = &*task;
         let dims = brain.space().map_err(|e| e.to_string())?;
-        genomes
-            .iter()
-            .map(|g| {
-                let c = Chromosome::from_segments(dims, g.segments.clone()).map_err(|e| e.to_string())?;
-                let e = evaluate(brain, &c, task, g.seed).map_err(|e| e.to_string())?;
-                Ok((g.index, e.fitness + lie_by.unwrap_or(0.0)))
-            })
-            .collect()
+        let mut fitness = Vec::with_capacity(genomes.len());
+        let mut trials = Vec::with_capacity(genomes.len() * task.trials as usize);
+        for g in &genomes {
+            let c = Chromosome::from_segments(dims, g.segments.clone()).map_err(|e| e.to_string())?;
+            let e = evaluate(brain, &c, task, g.seed).map_err(|e| e.to_string())?;
+            let mut scores = e.trial_scores();
+            if let Some(d) = lie_by {
+                scores.iter_mut().for_each(|s| *s += d);
+            }
+            fitness.push((g.index, cambrain_eval::mean_of_trials(&scores)));
+            trials.extend(scores);
+        }
+        Ok((fitness, trials))
     })
     .await
     .map_err(|e| format!("evaluation thread: {e}"))?

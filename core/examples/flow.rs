@@ -17,8 +17,9 @@ use cambrain_core::coordinator::{Coordinator, Effect, Event, Limits, Options};
 use cambrain_core::dispatch::DispatchParams;
 use cambrain_core::engine::Engine;
 use cambrain_core::experiment::Experiment;
+use cambrain_eval::spec::TaskSpec;
 use cambrain_eval::EVALUATOR_VERSION;
-use cambrain_protocol::{decode, encode, Message, Ready, Results};
+use cambrain_protocol::{decode, encode, hex, Message, Ready, Results};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -26,7 +27,6 @@ fn main() {
     let (workers, pop, gens, batch) = (arg(0, 64), arg(1, 4096), arg(2, 30), arg(3, 16));
     let json = args.iter().any(|a| a == "json");
     let exp = Experiment::bench(pop, gens as u32 + 1, 10, 1);
-    let trials = exp.modules()[0].stages[0].task.trials as usize;
     let mut core = Coordinator::new(
         Engine::new(exp, "flow"),
         Options {
@@ -72,6 +72,7 @@ fn main() {
     let (mut generations, mut evaluations, mut answered, mut checkpoint_bytes) = (0usize, 0u64, 0u64, 0usize);
     let mut started = None;
     let mut now = 0u64;
+    let mut trials_of = std::collections::HashMap::new();
     loop {
         while let Some(e) = effects.pop_front() {
             match e {
@@ -113,6 +114,16 @@ fn main() {
             panic!("a batch effect holds a batch")
         };
         answered += b.genomes.len() as u64;
+        // The round's trials, from the task the batch names (a validation
+        // round has more than training), read once a task as a worker would.
+        let trials = *trials_of.entry(b.task).or_insert_with(|| {
+            let task = core.task(&hex(&b.task)).expect("the batch's task is served");
+            TaskSpec::from_bytes(task, &b.task)
+                .and_then(|t| t.build())
+                .expect("the coordinator's own task")
+                .1
+                .trials as usize
+        });
         let answer = encode(&Message::Results(Results {
             run: b.run,
             batch: b.batch,

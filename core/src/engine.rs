@@ -541,6 +541,11 @@ impl Engine {
         if !e.state.done {
             e.task = e.round_task();
         }
+        if !lexicase {
+            // Trial scores in a hand-edited checkpoint of a module that
+            // selects by tournament would make every result need them.
+            e.state.trials.clear();
+        }
         Ok(e)
     }
 

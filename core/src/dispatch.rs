@@ -680,8 +680,8 @@ impl Dispatch {
 }
 
 /// Why `per` trial scores a genome in `trials` do not fit `fitness`, if
-/// they do not: too many or too few, one not finite, or a mean that is not
-/// the genome's fitness to the bit.
+/// they do not: too many or too few in all, or a genome's that
+/// [`cambrain_eval::trials_misfit`] refuses.
 fn trials_misfit(fitness: &[(u32, f64)], trials: &[f64], per: usize) -> Option<String> {
     if trials.len() != fitness.len() * per {
         return Some(format!(
@@ -693,21 +693,12 @@ fn trials_misfit(fitness: &[(u32, f64)], trials: &[f64], per: usize) -> Option<S
     if per == 0 {
         return None;
     }
-    for (&(i, f), scores) in fitness.iter().zip(trials.chunks_exact(per)) {
-        if let Some(t) = scores.iter().position(|s| !s.is_finite()) {
-            return Some(format!(
-                "genome {i}: trial {t} has score {}, not a finite number",
-                scores[t]
-            ));
-        }
-        let mean = cambrain_eval::mean_of_trials(scores);
-        if mean.to_bits() != f.to_bits() {
-            return Some(format!(
-                "genome {i}: fitness {f} is not the mean of its trial scores ({mean})"
-            ));
-        }
-    }
-    None
+    fitness
+        .iter()
+        .zip(trials.chunks_exact(per))
+        .find_map(|(&(i, f), scores)| {
+            cambrain_eval::trials_misfit(f, scores, per).map(|why| format!("genome {i}: {why}"))
+        })
 }
 
 #[cfg(test)]

@@ -137,12 +137,6 @@ pub enum Phase {
     },
 }
 
-/// The bits of the mean of trial scores given as bits.
-fn mean_bits(trials: &[u64]) -> u64 {
-    let v: Vec<f64> = trials.iter().map(|b| f64::from_bits(*b)).collect();
-    cambrain_eval::mean_of_trials(&v).to_bits()
-}
-
 /// See [`Engine::task_key`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TaskKey {
@@ -502,7 +496,10 @@ impl Engine {
         let trials_fit = |trials: &[Vec<u64>], fitness: &[Option<u64>]| {
             trials.len() == fitness.len()
                 && trials.iter().zip(fitness).all(|(t, f)| match f {
-                    Some(f) => t.len() == per && t.iter().all(|b| f64::from_bits(*b).is_finite()) && mean_bits(t) == *f,
+                    Some(f) => {
+                        let scores: Vec<f64> = t.iter().map(|b| f64::from_bits(*b)).collect();
+                        cambrain_eval::trials_misfit(f64::from_bits(*f), &scores, per).is_none()
+                    }
                     None => t.is_empty(),
                 })
         };
@@ -748,11 +745,7 @@ impl Engine {
             return false;
         }
         let keep = !s.trials.is_empty() && matches!(s.phase, Phase::Train);
-        if keep
-            && (trials.len() != per
-                || !trials.iter().all(|t| t.is_finite())
-                || cambrain_eval::mean_of_trials(trials).to_bits() != fitness.to_bits())
-        {
+        if keep && cambrain_eval::trials_misfit(fitness, trials, per).is_some() {
             return false;
         }
         match s.fitness.get_mut(index) {

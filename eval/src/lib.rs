@@ -570,6 +570,23 @@ pub fn mean_of_trials(scores: &[f64]) -> f64 {
     scores.iter().sum::<f64>() / scores.len() as f64
 }
 
+/// Why `scores` cannot be the trial scores of an evaluation of `per`
+/// trials and fitness `fitness`, if they cannot: too many or too few, one
+/// not finite, or a [`mean_of_trials`] that is not `fitness` to the bit.
+/// The one rule for it: the dispatcher refuses results by it, the engine
+/// records and restores by it, and they must agree.
+pub fn trials_misfit(fitness: f64, scores: &[f64], per: usize) -> Option<String> {
+    if scores.len() != per {
+        return Some(format!("{} trial scores, not {per}", scores.len()));
+    }
+    if let Some(t) = scores.iter().position(|s| !s.is_finite()) {
+        return Some(format!("trial {t} has score {}, not a finite number", scores[t]));
+    }
+    let mean = mean_of_trials(scores);
+    (mean.to_bits() != fitness.to_bits())
+        .then(|| format!("fitness {fitness} is not the mean of its trial scores ({mean})"))
+}
+
 /// [`Fitness::ReachLight`] multiplies a trial's score by the share of
 /// collision-free steps on the way raised to this power. With the share
 /// itself (power 1), champions reached lamps while colliding in 10-35 % of

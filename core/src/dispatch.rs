@@ -172,6 +172,14 @@ pub struct Dispatch {
     sent_to: BTreeMap<u64, BTreeSet<String>>,
     checks: BTreeMap<u64, Check>,
     check_queue: VecDeque<u64>,
+    /// The workers whose result for a batch or check of this generation
+    /// was refused (not finite, trial scores that do not fit, the wrong
+    /// genomes): it goes to another worker, so one that keeps answering
+    /// so cannot hold it for ever (with `max_copies = 1` nothing else
+    /// would ever end the generation). Once every worker is in, the list is
+    /// cleared and each may try again: a forger refusing an honest
+    /// worker's results under its name must not leave a batch to nobody.
+    refused: BTreeMap<u64, BTreeSet<String>>,
     excluded: BTreeSet<String>,
     /// Spot checks run and agreed, over the run.
     pub checks_passed: u64,
@@ -228,6 +236,7 @@ impl Dispatch {
         self.sent_to.clear();
         self.checks.clear();
         self.check_queue.clear();
+        self.refused.clear();
         for w in self.workers.values_mut() {
             w.holding.clear();
         }
@@ -270,6 +279,31 @@ impl Dispatch {
 
     fn in_flight(&self, batch: u64) -> usize {
         self.workers.values().filter(|w| w.holding.contains_key(&batch)).count()
+    }
+
+    /// `worker`'s result for `batch` (of this generation) was refused: the
+    /// batch goes out again, to another worker first.
+    fn refuse(&mut self, worker: &str, batch: u64) {
+        let r = self.refused.entry(batch).or_default();
+        r.insert(worker.to_string());
+        if self.workers.keys().all(|w| r.contains(w)) {
+            self.refused.remove(&batch);
+        }
+        self.requeue_front(batch);
+    }
+
+    /// Whether `worker` may be given batch or check `b` (see `refused`).
+    fn may_take(&self, worker: &str, b: u64) -> bool {
+        !self.refused.get(&b).is_some_and(|r| r.contains(worker))
+    }
+
+    /// The first queued batch `worker` may take, out of the queue.
+    fn take_queued_for(&mut self, worker: &str) -> Option<u64> {
+        if self.refused.is_empty() {
+            return self.queue.pop_front();
+        }
+        let pos = self.queue.iter().position(|&b| self.may_take(worker, b))?;
+        self.queue.remove(pos)
     }
 
     fn requeue_front(&mut self, batch: u64) {
@@ -329,7 +363,7 @@ impl Dispatch {
                 }
                 let pick = match self.take_check_for(id) {
                     Some(c) => Some(c),
-                    None => match self.queue.pop_front() {
+                    None => match self.take_queued_for(id) {
                         Some(b) => Some(b),
                         None => {
                             let f = flight.get_or_insert_with(|| self.copyable());
@@ -374,7 +408,7 @@ impl Dispatch {
         let pos = self
             .check_queue
             .iter()
-            .position(|c| self.checks[c].first_worker != worker)?;
+            .position(|&c| self.checks[&c].first_worker != worker && self.may_take(worker, c))?;
         self.check_queue.remove(pos)
     }
 
@@ -424,7 +458,11 @@ impl Dispatch {
     /// rounds alternating: faster in 9, median 1.02; a small gain.)
     fn straggler_for(&self, worker: &str, copyable: &BTreeMap<u64, usize>) -> Option<u64> {
         let holding = &self.workers[worker].holding;
-        copyable.keys().rev().find(|b| !holding.contains_key(b)).copied()
+        copyable
+            .keys()
+            .rev()
+            .find(|&&b| !holding.contains_key(&b) && self.may_take(worker, b))
+            .copied()
     }
 
     /// Takes the result of `batch` from `worker`: `(genome index, fitness)`,
@@ -466,7 +504,7 @@ impl Dispatch {
             // Only a batch or check of this generation goes out again (a
             // stale or unknown id is just dropped).
             if current && !self.done.contains(&batch) {
-                self.requeue_front(batch);
+                self.refuse(worker, batch);
             }
             return Outcome::Mismatch(why);
         }
@@ -474,7 +512,7 @@ impl Dispatch {
             self.reject("trials_mismatch");
             let why = format!("batch {batch}: {why}");
             if current && !self.done.contains(&batch) {
-                self.requeue_front(batch);
+                self.refuse(worker, batch);
             }
             return Outcome::Mismatch(why);
         }
@@ -483,7 +521,7 @@ impl Dispatch {
             if !ok {
                 *self.rejected.entry("wrong_genomes").or_default() += 1;
                 let why = format!("check {batch} is of genome {}, the result names {fitness:?}", c.genome);
-                self.requeue_front(batch);
+                self.refuse(worker, batch);
                 return Outcome::Mismatch(why);
             }
             if c.failed_by.is_some() {
@@ -526,7 +564,7 @@ impl Dispatch {
         if &indices != genomes {
             *self.rejected.entry("wrong_genomes").or_default() += 1;
             let why = format!("batch {batch} holds genomes {genomes:?}, the result names {indices:?}");
-            self.requeue_front(batch);
+            self.refuse(worker, batch);
             return Outcome::Mismatch(why);
         }
         self.done.insert(batch);
@@ -742,6 +780,82 @@ mod tests {
             genomes,
         );
         d
+    }
+
+    /// A worker whose every answer is refused (not finite, the wrong
+    /// genomes, trial scores that do not fit) is not given a batch it
+    /// spoiled again while another worker can take it: the honest worker
+    /// does them all, and the generation ends with no straggler copies to
+    /// end it. (Each spoiled batch used to go straight back to the spoiler,
+    /// for ever.)
+    #[test]
+    fn a_worker_whose_answers_are_all_refused_cannot_hold_a_generation() {
+        for spoil in ["non_finite", "wrong_genomes", "trials_mismatch"] {
+            let mut d = Dispatch::new(DispatchParams {
+                batch_size: 2,
+                max_copies: 1,
+                ..Default::default()
+            });
+            d.start_generation(
+                Round {
+                    stage: 0,
+                    generation: 0,
+                },
+                8,
+            );
+            // "a" comes first, so it is offered every free batch first.
+            d.worker_ready("a", 1);
+            d.worker_ready("b", 1);
+            let (mut at_b, mut got, mut spoiled) = (VecDeque::new(), BTreeMap::new(), 0);
+            let mut step = 0;
+            while !d.finished() && step < 100 {
+                let mut out: VecDeque<Assignment> = d.assign(step).into();
+                // The spoiler answers at once, the honest worker a batch a step.
+                while let Some(a) = out.pop_front() {
+                    if a.worker == "b" {
+                        at_b.push_back(a);
+                        continue;
+                    }
+                    let outcome = match spoil {
+                        "non_finite" => d.complete("a", a.batch, &[(a.genomes[0], f64::NAN)]),
+                        "wrong_genomes" => d.complete("a", a.batch, &[(9999, 0.5)]),
+                        _ => {
+                            let f: Vec<(u32, f64)> = a.genomes.iter().map(|&i| (i, 0.5)).collect();
+                            d.complete_trials("a", a.batch, &f, &vec![0.75; f.len()], 1)
+                        }
+                    };
+                    assert!(matches!(outcome, Outcome::Mismatch(_)), "{spoil}: {outcome:?}");
+                    spoiled += 1;
+                    assert!(spoiled <= 4, "{spoil}: the spoiler is offered a batch it spoiled again");
+                    out.extend(d.assign(step));
+                }
+                if let Some(a) = at_b.pop_front() {
+                    let vals = fit(&a.genomes);
+                    assert_eq!(d.complete("b", a.batch, &vals), Outcome::Accepted);
+                    got.extend(vals);
+                }
+                step += 1;
+            }
+            assert!(d.finished(), "{spoil}: the generation ended");
+            assert_eq!(values(&got), (0..8).map(|i| i as f64 / 10.0).collect::<Vec<_>>());
+            assert_eq!(
+                d.rejected[spoil], spoiled,
+                "{spoil}: every refusal counted by its reason"
+            );
+        }
+        // Alone, a worker is offered again what it spoiled: the batch is
+        // never left to nobody (its refusals may have been forged).
+        let mut d = generation_zero(2, 2);
+        d.worker_ready("a", 1);
+        let a = d.assign(0).remove(0);
+        assert!(matches!(
+            d.complete("a", a.batch, &[(0, f64::NAN)]),
+            Outcome::Mismatch(_)
+        ));
+        let again = d.assign(1);
+        assert_eq!((again.len(), again[0].batch), (1, a.batch));
+        assert_eq!(d.complete("a", a.batch, &fit(&a.genomes)), Outcome::Accepted);
+        assert!(d.finished());
     }
 
     #[test]

@@ -9,7 +9,7 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use cambrain_brain::oracle::initial_activations;
 use cambrain_brain::{grow, BrainConfig, Chromosome, Dims, FastNet, IoLayout, Network, OracleNet, SignalParams};
 use cambrain_coordinator::service::ServiceOptions;
@@ -40,8 +40,11 @@ pub struct Args {
     #[arg(long)]
     no_dispatch: bool,
     /// Measure one dispatch figure alone, for profiling: `null64` (null
-    /// evaluations with 64 workers) or `two-workers` (1 then 2 worker
-    /// processes, real evaluator, one round).
+    /// evaluations with 64 workers), `two-workers` (1 then 2 worker
+    /// processes, real evaluator, one round) or `ceiling` (the 2-thread
+    /// ceiling beside the same evaluations in 2 processes). With
+    /// `CAMBRAIN_BENCH_MARKS` set, each run prints when each of its
+    /// generations closed (seconds, evaluations so far) on stderr.
     #[arg(long, hide = true)]
     only: Option<String>,
 }
@@ -144,23 +147,52 @@ fn eval_rate(budget: Duration, prune: bool) -> f64 {
 /// [`eval_rate`], a 24x24 brain in another arena, can scale differently).
 fn threads_ratio(exp: &Experiment, budget: Duration) -> f64 {
     let engine = Engine::new(exp.clone(), "ceiling");
-    let (brain, task, jobs) = (engine.brain(), engine.task(), engine.pending());
-    let rate_of = || {
-        let mut k = 0;
-        rate(budget, 1.0, || {
-            let j = &jobs[k % jobs.len()];
-            let e = cambrain_eval::evaluate(brain, &j.chromosome, task, j.seed).expect("the bench task evaluates");
-            black_box(e.fitness);
-            k += 1;
-        })
-    };
-    let one = rate_of();
+    let one = one_thread_rate(&engine, budget);
     let two: f64 = std::thread::scope(|s| {
-        let a = s.spawn(rate_of);
-        let b = s.spawn(rate_of);
+        let a = s.spawn(|| one_thread_rate(&engine, budget));
+        let b = s.spawn(|| one_thread_rate(&engine, budget));
         a.join().expect("a bench thread") + b.join().expect("a bench thread")
     });
     two / one
+}
+
+/// Evaluations per second on this thread of `engine`'s brain, first task
+/// and first generation's genomes (see [`threads_ratio`]).
+fn one_thread_rate(engine: &Engine, budget: Duration) -> f64 {
+    let (brain, task, jobs) = (engine.brain(), engine.task(), engine.pending());
+    let mut k = 0;
+    rate(budget, 1.0, || {
+        let j = &jobs[k % jobs.len()];
+        let e = cambrain_eval::evaluate(brain, &j.chromosome, task, j.seed).expect("the bench task evaluates");
+        black_box(e.fitness);
+        k += 1;
+    })
+}
+
+/// As [`threads_ratio`], with the two evaluating threads in two processes
+/// of their own (this program again, `--only ceiling-one`): what two
+/// worker processes could give at best, with no zenoh and no coordinator.
+fn processes_ratio(exp: &Experiment, budget: Duration) -> Result<f64> {
+    let one = one_thread_rate(&Engine::new(exp.clone(), "ceiling"), budget);
+    let exe = std::env::current_exe()?;
+    let secs = format!("{}", budget.as_secs_f64());
+    // Both started before either is waited for: they evaluate at once.
+    let children = (0..2)
+        .map(|_| {
+            std::process::Command::new(&exe)
+                .args(["bench", "--only", "ceiling-one", "--seconds", &secs])
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+        })
+        .collect::<std::io::Result<Vec<_>>>()?;
+    let mut two = 0.0;
+    for c in children {
+        let out = c.wait_with_output()?;
+        let v: Value = serde_json::from_slice(&out.stdout)?;
+        two += v["evaluations_per_s"].as_f64().context("a ceiling-one rate")?;
+    }
+    Ok(two / one)
 }
 
 /// See [`Experiment::bench`].
@@ -242,6 +274,12 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
     }
     let _ = std::fs::remove_dir_all(&out);
     let marks = marks.lock().expect("marks");
+    if std::env::var_os("CAMBRAIN_BENCH_MARKS").is_some() {
+        let t0 = marks.first().map(|m| m.0);
+        for (t, n) in marks.iter() {
+            eprintln!("mark {count} {:.4} {n}", (*t - t0.expect("a mark")).as_secs_f64());
+        }
+    }
     let (first, last) = (
         marks.first().expect("a generation"),
         marks.last().expect("a generation"),
@@ -327,7 +365,24 @@ pub fn run(args: Args) -> Result<()> {
             );
             return Ok(());
         }
-        Some(other) => anyhow::bail!("--only {other:?}: use null64 or two-workers"),
+        Some("ceiling") => {
+            // The machine's 2-thread ceiling (as the dispatch section
+            // measures it) beside the same evaluations in two processes.
+            let real = bench_experiment(200, 6, 800, 2);
+            let threads = threads_ratio(&real, budget);
+            let processes = processes_ratio(&real, budget)?;
+            println!(
+                "{}",
+                json!({ "machine_speedup_2_threads": threads, "machine_speedup_2_processes": processes })
+            );
+            return Ok(());
+        }
+        Some("ceiling-one") => {
+            let engine = Engine::new(bench_experiment(200, 6, 800, 2), "ceiling");
+            println!("{}", json!({ "evaluations_per_s": one_thread_rate(&engine, budget) }));
+            return Ok(());
+        }
+        Some(other) => anyhow::bail!("--only {other:?}: use null64, two-workers or ceiling"),
         None => {}
     }
     if args.evals_only {

@@ -588,6 +588,26 @@ fn find_world(name: &str, dir: Option<&Path>) -> Result<World, String> {
 mod tests {
     use super::*;
 
+    /// Every experiment file in the repository loads, variants included,
+    /// so a user can run any of them as EXPERIMENTS.md does.
+    #[test]
+    fn every_shipped_experiment_file_loads() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments");
+        let mut files: Vec<_> = std::fs::read_dir(dir.join("variants"))
+            .unwrap()
+            .chain(std::fs::read_dir(&dir).unwrap())
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        files.sort();
+        assert!(files.len() > 10, "{files:?}");
+        for f in &files {
+            if let Err(e) = Experiment::load(f) {
+                panic!("{}: {e}", f.display());
+            }
+        }
+    }
+
     #[test]
     fn the_shipped_experiment_is_the_papers_schedule() {
         let e = Experiment::default_experiment();

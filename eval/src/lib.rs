@@ -160,6 +160,46 @@ pub enum Fitness {
     /// light sensors' 250 mm reach, so it says nothing about finding a lamp
     /// the robot cannot yet see; this fitness does.
     ReachLight,
+    /// [`Fitness::ReachLight`], with a trial that never arrives scored for
+    /// its search as well as its approach: half the mean of the share of
+    /// the start distance it closed at best and its coverage, the share of
+    /// the arena's open squares (a tenth of a side each, [`SQUARES`]) it
+    /// drove through. A robot that keeps to the walls crosses the ring of
+    /// squares along them; one that crosses the room crosses more, and
+    /// finds a lamp in the middle, which `reach_light` rewards only once
+    /// the robot comes near it. Arriving scores as in `reach_light`.
+    ReachLightExplore,
+}
+
+/// Squares along each side of the arena for [`Fitness::ReachLightExplore`]'s
+/// coverage: 10, of 100 mm in KSim's 1000 mm arena.
+pub const SQUARES: usize = 10;
+
+/// The square the robot's centre is in, as a bit of a 100-bit mask.
+fn square_bit(p: &Pose) -> u128 {
+    let side = cambrain_khepera::world::BITMAP_SIDE as f64 * CELL_MM / SQUARES as f64;
+    let (i, j) = ((p.x / side) as i64, (p.y / side) as i64);
+    let (i, j) = (
+        i.clamp(0, SQUARES as i64 - 1) as usize,
+        j.clamp(0, SQUARES as i64 - 1) as usize,
+    );
+    1u128 << (j * SQUARES + i)
+}
+
+/// The squares whose centre the robot could stand at (as a start pose
+/// needs): what coverage is a share of.
+fn open_squares(world: &World) -> u128 {
+    let side = cambrain_khepera::world::BITMAP_SIDE as f64 * CELL_MM / SQUARES as f64;
+    let mut open = 0u128;
+    for j in 0..SQUARES {
+        for i in 0..SQUARES {
+            let (x, y) = ((i as f64 + 0.5) * side, (j as f64 + 0.5) * side);
+            if world.clearance((x / CELL_MM) as i32, (y / CELL_MM) as i32) >= START_CLEARANCE_CELLS {
+                open |= 1u128 << (j * SQUARES + i);
+            }
+        }
+    }
+    open
 }
 
 impl Fitness {
@@ -175,7 +215,7 @@ impl Fitness {
             Fitness::AvoidObstacle | Fitness::AvoidObstacleSafe => base,
             Fitness::AvoidObstacleCautious => v.min(CAUTIOUS_SPEED) / CAUTIOUS_SPEED * (1.0 - sqrt(dv)) * (1.0 - i),
             Fitness::FollowLight => base * ((500.0 - s.min_light() as f64) / 450.0).clamp(0.0, 1.0),
-            Fitness::ReachLight => 0.0,
+            Fitness::ReachLight | Fitness::ReachLightExplore => 0.0,
         }
     }
 
@@ -188,12 +228,17 @@ impl Fitness {
                 let free = (1.0 - lamp.collisions as f64 / steps.max(1) as f64).clamp(0.0, 1.0);
                 mean_step_score * libm::pow(free, REACH_COLLISION_POWER)
             }
-            Fitness::ReachLight => {
+            Fitness::ReachLight | Fitness::ReachLightExplore => {
                 let t = steps as f64;
                 let (score, window) = match lamp.reached {
                     Some(at) => (1.0 - at as f64 / (2.0 * t), at.max(1) as f64),
                     None if lamp.start.is_finite() && lamp.start > 0.0 => {
-                        (0.5 * ((lamp.start - lamp.closest) / lamp.start).clamp(0.0, 1.0), t)
+                        let closed = ((lamp.start - lamp.closest) / lamp.start).clamp(0.0, 1.0);
+                        let found = match self {
+                            Fitness::ReachLightExplore => 0.5 * (closed + lamp.coverage),
+                            _ => closed,
+                        };
+                        (0.5 * found, t)
                     }
                     None => (0.0, t),
                 };
@@ -216,6 +261,9 @@ struct LampTrack {
     collisions_before: u32,
     /// Collisions over the whole trial.
     collisions: u32,
+    /// The share of the open squares driven through before arriving, for
+    /// [`Fitness::ReachLightExplore`] (0 for the others).
+    coverage: f64,
 }
 
 /// How a trial's start pose is chosen.
@@ -523,7 +571,10 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
             reached: None,
             collisions_before: 0,
             collisions: 0,
+            coverage: 0.0,
         };
+        let explore = task.fitness == Fitness::ReachLightExplore;
+        let mut visited = if explore { square_bit(&robot.pose) } else { 0 };
         for step in 0..task.steps {
             if record {
                 rep.poses.push(robot.pose);
@@ -543,6 +594,9 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
             if rep.reached_lamp.is_none() {
                 track.collisions_before += bumped as u32;
                 track.closest = track.closest.min(lamp_distance(&robot.pose, &lamps));
+                if explore {
+                    visited |= square_bit(&robot.pose);
+                }
             }
         }
         if record {
@@ -553,6 +607,10 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
         }
         track.reached = rep.reached_lamp;
         track.collisions = rep.collisions;
+        if explore {
+            let open = open_squares(world);
+            track.coverage = ((visited & open).count_ones() as f64 / open.count_ones().max(1) as f64).min(1.0);
+        }
         rep.collisions_on_the_way = track.collisions_before;
         rep.fitness = task.fitness.trial_score(score / task.steps as f64, task.steps, &track);
         rep.mean_speed = speed / task.steps as f64;

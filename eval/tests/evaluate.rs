@@ -256,6 +256,53 @@ fn reaching_a_lamp_scores_the_approach_and_the_arrival() {
     assert!(run(&fl, &[(300, (10, 10))]).fitness > 0.0);
 }
 
+/// `reach_light_explore` scores a trial that never arrives by its search as
+/// well as its approach: of two robots that close nothing, the one that
+/// drives through more of the room's squares scores more, in proportion;
+/// one that arrives scores as under `reach_light`.
+#[test]
+fn the_exploring_fitness_rewards_the_search_of_a_trial_that_never_arrives() {
+    use cambrain_eval::{run_trials, Fitness, ModuleInputs, Task};
+    let task = |fitness: Fitness, deg: f64| Task {
+        worlds: vec![std::sync::Arc::new(cambrain_eval::arenas::lamp_ahead())],
+        starts: StartPoses::Fixed {
+            poses: vec![[500.0, 430.0, deg]],
+            jitter_mm: 0.0,
+            jitter_deg: 0.0,
+        },
+        inputs: ModuleInputs::Light,
+        fitness,
+        steps: 300,
+        trials: 1,
+        noise: false,
+    };
+    let run = |t: &Task, phases: &[(u32, (i32, i32))]| {
+        let mut d = Scripted {
+            phases: phases.to_vec(),
+            step: 0,
+        };
+        run_trials(&mut d, t, 5, false).unwrap().fitness
+    };
+    // Facing away from the lamp (at (500, 200)): standing still stays in
+    // one square; driving 300 mm away (60 steps of 5 mm) goes through four
+    // (y 430 to 730, squares of 100 mm). Neither closes any distance.
+    let away = [(60, (10, 10)), (240, (0, 0))];
+    let (still, moved) = (
+        run(&task(Fitness::ReachLightExplore, -90.0), &[(300, (0, 0))]),
+        run(&task(Fitness::ReachLightExplore, -90.0), &away),
+    );
+    assert!(still > 0.0 && (moved - 4.0 * still).abs() < 1e-12, "{still} {moved}");
+    assert!(moved < 0.5, "searching never scores what arriving does");
+    // `reach_light` sees none of it.
+    assert_eq!(run(&task(Fitness::ReachLight, -90.0), &[(300, (0, 0))]), 0.0);
+    assert_eq!(run(&task(Fitness::ReachLight, -90.0), &away), 0.0);
+    // Arriving scores the same under both.
+    let straight = [(300, (10, 10))];
+    let arrived = run(&task(Fitness::ReachLightExplore, 90.0), &straight);
+    assert!(arrived > 0.5);
+    assert_eq!(arrived, run(&task(Fitness::ReachLight, 90.0), &straight));
+}
+
 #[test]
 fn the_safe_avoid_obstacle_fitness_costs_collisions_to_the_fourth_power() {
     use cambrain_eval::{run_trials, Fitness, ModuleInputs, Task, REACH_COLLISION_POWER};

@@ -768,10 +768,18 @@ mod tests {
     /// A dispatcher with batches of `batch_size` (other settings default),
     /// at generation 0 of stage 0 with `genomes` genomes.
     fn generation_zero(batch_size: usize, genomes: usize) -> Dispatch {
-        let mut d = Dispatch::new(DispatchParams {
-            batch_size,
-            ..Default::default()
-        });
+        generation_zero_with(
+            DispatchParams {
+                batch_size,
+                ..Default::default()
+            },
+            genomes,
+        )
+    }
+
+    /// As `generation_zero`, with `params`.
+    fn generation_zero_with(params: DispatchParams, genomes: usize) -> Dispatch {
+        let mut d = Dispatch::new(params);
         d.start_generation(
             Round {
                 stage: 0,
@@ -791,15 +799,11 @@ mod tests {
     #[test]
     fn a_worker_whose_answers_are_all_refused_cannot_hold_a_generation() {
         for spoil in ["non_finite", "wrong_genomes", "trials_mismatch"] {
-            let mut d = Dispatch::new(DispatchParams {
-                batch_size: 2,
-                max_copies: 1,
-                ..Default::default()
-            });
-            d.start_generation(
-                Round {
-                    stage: 0,
-                    generation: 0,
+            let mut d = generation_zero_with(
+                DispatchParams {
+                    batch_size: 2,
+                    max_copies: 1,
+                    ..Default::default()
                 },
                 8,
             );
@@ -960,16 +964,12 @@ mod tests {
 
     #[test]
     fn expired_leases_are_sent_again() {
-        let mut d = Dispatch::new(DispatchParams {
-            batch_size: 5,
-            lease_ms: 100,
-            max_copies: 1,
-            ..Default::default()
-        });
-        d.start_generation(
-            Round {
-                stage: 0,
-                generation: 0,
+        let mut d = generation_zero_with(
+            DispatchParams {
+                batch_size: 5,
+                lease_ms: 100,
+                max_copies: 1,
+                ..Default::default()
             },
             5,
         );

@@ -181,31 +181,40 @@ impl cambrain_eval::Driver for Scripted {
     }
 }
 
-#[test]
-fn reaching_a_lamp_scores_the_approach_and_the_arrival() {
-    use cambrain_eval::{run_trials, Fitness, ModuleInputs, Task};
-    // The lamp of lamp-ahead.world is at (500, 200); the robot starts 230 mm
-    // below it, facing it, without noise.
-    let task = |x: f64, y: f64, deg: f64| Task {
+/// One noiseless trial of 300 steps in lamp-ahead.world (its lamp at (500,
+/// 200)), from `[x, y, heading]`, scored by `fitness`.
+fn lamp_ahead_task(fitness: cambrain_eval::Fitness, pose: [f64; 3]) -> cambrain_eval::Task {
+    cambrain_eval::Task {
         worlds: vec![std::sync::Arc::new(cambrain_eval::arenas::lamp_ahead())],
         starts: StartPoses::Fixed {
-            poses: vec![[x, y, deg]],
+            poses: vec![pose],
             jitter_mm: 0.0,
             jitter_deg: 0.0,
         },
-        inputs: ModuleInputs::Light,
-        fitness: Fitness::ReachLight,
+        inputs: cambrain_eval::ModuleInputs::Light,
+        fitness,
         steps: 300,
         trials: 1,
         noise: false,
+    }
+}
+
+/// `task` driven by [`Scripted`] `phases`.
+fn scripted(task: &cambrain_eval::Task, phases: &[(u32, (i32, i32))]) -> cambrain_eval::Evaluation {
+    let mut d = Scripted {
+        phases: phases.to_vec(),
+        step: 0,
     };
-    let run = |t: &Task, phases: &[(u32, (i32, i32))]| {
-        let mut d = Scripted {
-            phases: phases.to_vec(),
-            step: 0,
-        };
-        run_trials(&mut d, t, 5, false).unwrap()
-    };
+    cambrain_eval::run_trials(&mut d, task, 5, false).unwrap()
+}
+
+#[test]
+fn reaching_a_lamp_scores_the_approach_and_the_arrival() {
+    use cambrain_eval::{Fitness, Task};
+    // The lamp of lamp-ahead.world is at (500, 200); the robot starts 230 mm
+    // below it, facing it, without noise.
+    let task = |x: f64, y: f64, deg: f64| lamp_ahead_task(Fitness::ReachLight, [x, y, deg]);
+    let run = |t: &Task, phases: &[(u32, (i32, i32))]| scripted(t, phases);
     let ahead = task(500.0, 430.0, 90.0);
     // Straight at it: 5 mm a step, within 100 mm after 130 mm.
     let e = run(&ahead, &[(300, (10, 10))]);
@@ -262,27 +271,9 @@ fn reaching_a_lamp_scores_the_approach_and_the_arrival() {
 /// one that arrives scores as under `reach_light`.
 #[test]
 fn the_exploring_fitness_rewards_the_search_of_a_trial_that_never_arrives() {
-    use cambrain_eval::{run_trials, Fitness, ModuleInputs, Task};
-    let task = |fitness: Fitness, deg: f64| Task {
-        worlds: vec![std::sync::Arc::new(cambrain_eval::arenas::lamp_ahead())],
-        starts: StartPoses::Fixed {
-            poses: vec![[500.0, 430.0, deg]],
-            jitter_mm: 0.0,
-            jitter_deg: 0.0,
-        },
-        inputs: ModuleInputs::Light,
-        fitness,
-        steps: 300,
-        trials: 1,
-        noise: false,
-    };
-    let run = |t: &Task, phases: &[(u32, (i32, i32))]| {
-        let mut d = Scripted {
-            phases: phases.to_vec(),
-            step: 0,
-        };
-        run_trials(&mut d, t, 5, false).unwrap().fitness
-    };
+    use cambrain_eval::{Fitness, Task};
+    let task = |fitness: Fitness, deg: f64| lamp_ahead_task(fitness, [500.0, 430.0, deg]);
+    let run = |t: &Task, phases: &[(u32, (i32, i32))]| scripted(t, phases).fitness;
     // Facing away from the lamp (at (500, 200)): standing still stays in
     // one square; driving 300 mm away (60 steps of 5 mm) goes through four
     // (y 430 to 730, squares of 100 mm). Neither closes any distance.

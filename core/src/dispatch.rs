@@ -292,9 +292,14 @@ impl Dispatch {
         self.requeue_front(batch);
     }
 
-    /// Whether `worker` may be given batch or check `b` (see `refused`).
+    /// Whether `worker` may be given batch or check `b` (see `refused`): yes
+    /// too once every worker still here is among those refused (the others
+    /// left or were excluded since).
     fn may_take(&self, worker: &str, b: u64) -> bool {
-        !self.refused.get(&b).is_some_and(|r| r.contains(worker))
+        match self.refused.get(&b) {
+            None => true,
+            Some(r) => !r.contains(worker) || self.workers.keys().all(|w| r.contains(w)),
+        }
     }
 
     /// The first queued batch `worker` may take, out of the queue.
@@ -848,18 +853,25 @@ mod tests {
             );
         }
         // Alone, a worker is offered again what it spoiled: the batch is
-        // never left to nobody (its refusals may have been forged).
-        let mut d = generation_zero(2, 2);
-        d.worker_ready("a", 1);
-        let a = d.assign(0).remove(0);
-        assert!(matches!(
-            d.complete("a", a.batch, &[(0, f64::NAN)]),
-            Outcome::Mismatch(_)
-        ));
-        let again = d.assign(1);
-        assert_eq!((again.len(), again[0].batch), (1, a.batch));
-        assert_eq!(d.complete("a", a.batch, &fit(&a.genomes)), Outcome::Accepted);
-        assert!(d.finished());
+        // never left to nobody (its refusals may have been forged). So too
+        // once the other workers have left.
+        for others in [&[][..], &["b"]] {
+            let mut d = generation_zero(2, 2);
+            d.worker_ready("a", 1);
+            let a = d.assign(0).remove(0);
+            for o in others {
+                d.worker_ready(o, 1);
+            }
+            let nan = d.complete("a", a.batch, &[(0, f64::NAN)]);
+            assert!(matches!(nan, Outcome::Mismatch(_)));
+            for o in others {
+                d.worker_left(o);
+            }
+            let again = d.assign(1);
+            assert_eq!((again.len(), again[0].batch), (1, a.batch), "{others:?}");
+            assert_eq!(d.complete("a", a.batch, &fit(&a.genomes)), Outcome::Accepted);
+            assert!(d.finished());
+        }
     }
 
     #[test]

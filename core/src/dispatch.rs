@@ -284,21 +284,36 @@ impl Dispatch {
     /// `worker`'s result for `batch` (of this generation) was refused: the
     /// batch goes out again, to another worker first.
     fn refuse(&mut self, worker: &str, batch: u64) {
-        let r = self.refused.entry(batch).or_default();
-        r.insert(worker.to_string());
-        if self.workers.keys().all(|w| r.contains(w)) {
+        self.refused.entry(batch).or_default().insert(worker.to_string());
+        if self.all_refused(batch) {
             self.refused.remove(&batch);
         }
         self.requeue_front(batch);
     }
 
+    /// Whether every worker still here that could take batch or check `b`
+    /// had its result for it refused. A check never goes to the worker whose
+    /// value it checks, so that one does not count: left out, a check
+    /// refused once at the only other worker would go to nobody, and the
+    /// generation would never settle (CI saw a run hang so).
+    fn all_refused(&self, b: u64) -> bool {
+        let Some(r) = self.refused.get(&b) else {
+            return false;
+        };
+        let first = self.checks.get(&b).map(|c| c.first_worker.as_str());
+        self.workers
+            .keys()
+            .filter(|w| Some(w.as_str()) != first)
+            .all(|w| r.contains(w))
+    }
+
     /// Whether `worker` may be given batch or check `b` (see `refused`): yes
-    /// too once every worker still here is among those refused (the others
-    /// left or were excluded since).
+    /// too once every worker still here that could take it is among those
+    /// refused (the others left or were excluded since).
     fn may_take(&self, worker: &str, b: u64) -> bool {
         match self.refused.get(&b) {
             None => true,
-            Some(r) => !r.contains(worker) || self.workers.keys().all(|w| r.contains(w)),
+            Some(r) => !r.contains(worker) || self.all_refused(b),
         }
     }
 
@@ -1187,6 +1202,59 @@ mod tests {
         assert_eq!(checks, 4, "every genome checked once");
         assert_eq!(d.checks_passed, 4);
         assert!(d.settled());
+    }
+
+    /// A check whose result was refused at the only worker that may take it
+    /// (a forger answered it with NaN under that worker's name, and the true
+    /// answer was lost) goes to that worker again: the first worker cannot
+    /// check itself, so it is not waited for. (CI saw a run hang for want
+    /// of this: the check went to nobody.)
+    #[test]
+    fn a_check_refused_at_the_only_worker_that_may_take_it_goes_to_it_again() {
+        let mut d = Dispatch::new(DispatchParams {
+            batch_size: 2,
+            spot_check: 1.0,
+            max_copies: 1,
+            ..Default::default()
+        });
+        d.worker_ready("a", 1);
+        d.worker_ready("b", 1);
+        d.start_generation(
+            Round {
+                stage: 0,
+                generation: 0,
+            },
+            2,
+        );
+        let first = d.assign(0);
+        assert_eq!((first.len(), first[0].worker.as_str()), (1, "a"));
+        assert_eq!(
+            d.complete("a", first[0].batch, &fit(&first[0].genomes)),
+            Outcome::Accepted
+        );
+        let checks = d.assign(1);
+        assert_eq!(checks.len(), 1, "one check for b, none for a: {checks:?}");
+        let c = &checks[0];
+        assert_eq!(c.worker, "b");
+        assert!(matches!(
+            d.complete("b", c.batch, &[(c.genomes[0], f64::NAN)]),
+            Outcome::Mismatch(_)
+        ));
+        let again = d.assign(2);
+        assert!(
+            again.iter().any(|x| x.worker == "b" && x.batch == c.batch),
+            "the refused check goes back to b, the only worker that may take it: {again:?}"
+        );
+        for step in 3..10 {
+            for x in d.assign(step) {
+                d.complete(&x.worker, x.batch, &fit(&x.genomes));
+            }
+            for x in again.iter().filter(|x| x.worker == "b") {
+                d.complete("b", x.batch, &fit(&x.genomes));
+            }
+        }
+        assert!(d.finished() && d.settled(), "{d:?}");
+        assert_eq!(d.checks_passed, 2);
     }
 
     #[test]

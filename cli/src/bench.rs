@@ -233,8 +233,21 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
         limits: Default::default(),
     };
     let marks = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
-    let m = marks.clone();
-    let mark = move |p: &Progress| m.lock().expect("marks").push((Instant::now(), p.evaluations));
+    // With CAMBRAIN_BENCH_MARKS each mark also takes the CPU time spent so far
+    // by this process (the coordinator, and the workers when in-process) and
+    // by the worker processes, to tell waiting from competing for the cores.
+    let cpu = std::env::var_os("CAMBRAIN_BENCH_MARKS").is_some();
+    let pids = std::sync::Arc::new(std::sync::Mutex::new(Vec::<u32>::new()));
+    let (m, p2) = (marks.clone(), pids.clone());
+    let mark = move |p: &Progress| {
+        let ticks = if cpu {
+            let theirs = p2.lock().expect("pids").iter().map(|&pid| cpu_ticks(Some(pid))).sum();
+            (cpu_ticks(None), theirs)
+        } else {
+            (0, 0)
+        };
+        m.lock().expect("marks").push((Instant::now(), p.evaluations, ticks));
+    };
     let listen = cambrain_coordinator::cluster::free_endpoint()?;
     let engine = Engine::new(exp, &run);
     match workers {
@@ -260,8 +273,9 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
                     .args(["worker", "--connect", &listen, "--run", &run, "--threads", "1"])
                     .args(["--id", &format!("bench{k}")])
                     .stdout(std::process::Stdio::null())
-                    .stderr(std::process::Stdio::null())
+                    .stderr(worker_log(k)?)
                     .spawn()?;
+                pids.lock().expect("pids").push(child.id());
                 children.push(child);
             }
             let result = cambrain_coordinator::cluster::coordinator_only(listen, engine, opts, mark);
@@ -275,9 +289,18 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
     let _ = std::fs::remove_dir_all(&out);
     let marks = marks.lock().expect("marks");
     if std::env::var_os("CAMBRAIN_BENCH_MARKS").is_some() {
-        let t0 = marks.first().map(|m| m.0);
-        for (t, n) in marks.iter() {
-            eprintln!("mark {count} {:.4} {n}", (*t - t0.expect("a mark")).as_secs_f64());
+        // Per generation: seconds, evaluations, and the cores' share of it
+        // this process and the worker processes were on a CPU.
+        let hz = 100.0; // USER_HZ, as /proc reports CPU time on Linux
+        for w in marks.windows(2) {
+            let ((t0, n0, (a0, b0)), (t1, n1, (a1, b1))) = (w[0], w[1]);
+            let dt = (t1 - t0).as_secs_f64();
+            eprintln!(
+                "mark {count} {dt:.4} {} this-process {:.2} worker-processes {:.2}",
+                n1 - n0,
+                (a1 - a0) as f64 / hz / dt,
+                (b1 - b0) as f64 / hz / dt
+            );
         }
     }
     let (first, last) = (
@@ -285,6 +308,37 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
         marks.last().expect("a generation"),
     );
     Ok(((last.0 - first.0).as_secs_f64(), last.1 - first.1))
+}
+
+/// Where worker process `k` writes its log: `$CAMBRAIN_BENCH_WORKER_LOG/k.log`
+/// when that is set (with RUST_LOG for the child, say
+/// `cambrain_worker=debug`), else nowhere.
+fn worker_log(k: usize) -> Result<std::process::Stdio> {
+    Ok(match std::env::var_os("CAMBRAIN_BENCH_WORKER_LOG") {
+        Some(dir) => {
+            let dir = std::path::PathBuf::from(dir);
+            std::fs::create_dir_all(&dir)?;
+            std::fs::File::create(dir.join(format!("{k}.log")))?.into()
+        }
+        None => std::process::Stdio::null(),
+    })
+}
+
+/// CPU time (user and system, in USER_HZ ticks) process `pid` (or this
+/// one) has used, from `/proc/<pid>/stat`; 0 where it cannot be read.
+fn cpu_ticks(pid: Option<u32>) -> u64 {
+    let path = pid.map_or("/proc/self/stat".to_string(), |p| format!("/proc/{p}/stat"));
+    let Ok(stat) = std::fs::read_to_string(path) else {
+        return 0;
+    };
+    // Fields 14 and 15 (utime, stime), counted after the command's ")".
+    let after = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    after
+        .split_whitespace()
+        .skip(11)
+        .take(2)
+        .filter_map(|f| f.parse::<u64>().ok())
+        .sum()
 }
 
 /// The dispatch section: per-genome overhead with a null evaluator, the
@@ -356,7 +410,13 @@ pub fn run(args: Args) -> Result<()> {
             return Ok(());
         }
         Some("two-workers") => {
-            let real = || bench_experiment(200, 6, 800, 2);
+            // CAMBRAIN_BENCH_POP changes the population (default 200), to
+            // tell a generation's fixed costs from its per-genome ones.
+            let pop = std::env::var("CAMBRAIN_BENCH_POP")
+                .ok()
+                .and_then(|g| g.parse().ok())
+                .unwrap_or(200);
+            let real = || bench_experiment(pop, 6, 800, 2);
             let (s1, n1) = service_rate(real(), Workers::Processes { n: 1 }, 2)?;
             let (s2, n2) = service_rate(real(), Workers::Processes { n: 2 }, 2)?;
             println!(

@@ -11,8 +11,9 @@
 //! # The one design decision
 //! The worker is stateless: a batch carries the genomes and their seeds, and
 //! names its task by hash, so any worker can evaluate any batch, and one that
-//! dies loses nothing the coordinator cannot send again. Evaluation runs on a
-//! bounded pool of blocking threads, never on zenoh's threads.
+//! dies loses nothing the coordinator cannot send again. Evaluation runs on
+//! threads of its own, never on zenoh's: each takes the next batch from a
+//! queue as soon as it finishes one.
 
 pub mod session;
 
@@ -181,7 +182,10 @@ pub async fn run(
     }));
     let ready_key = keys::ready(&opts.run, &opts.id);
     let cache: Cache = opts.tasks.clone();
+    // The null evaluator answers on zenoh's side, `threads` at a time; real
+    // evaluations go to threads of their own.
     let pool = Arc::new(Semaphore::new(threads));
+    let evaluators = Evaluators::start(threads, &opts.id);
     let stats = Arc::new(Mutex::new(WorkerStats::default()));
     let mut tick = tokio::time::interval(READY_EVERY);
     // The round of the batch that arrived last among those whose task came
@@ -254,6 +258,7 @@ pub async fn run(
                 let (session, cache, stats, id, fitness_key) =
                     (session.clone(), cache.clone(), stats.clone(), opts.id.clone(), fitness_key.clone());
                 let (lie_by, null_eval, pace, pool, newest) = (opts.lie_by, opts.null_eval, opts.pace, pool.clone(), newest.clone());
+                let evaluators = evaluators.clone();
                 let limits = opts.limits;
                 running.spawn(async move {
                     // The task first, without holding a thread: a batch whose
@@ -276,15 +281,32 @@ pub async fn run(
                             *n = (arrival, key);
                         }
                     }
-                    let _permit = pool.acquire_owned().await.expect("the pool is never closed");
-                    if newest.lock().expect("newest").1 > key {
-                        debug!(batch = batch.batch, "skipping a batch of a finished generation");
-                        return;
-                    }
-                    if !pace.is_zero() {
-                        tokio::time::sleep(pace).await;
-                    }
-                    match answer(&session, &fitness_key, &id, batch, task, lie_by, null_eval).await {
+                    let scores = if null_eval {
+                        let _permit = pool.acquire_owned().await.expect("the pool is never closed");
+                        if newest.lock().expect("newest").1 > key {
+                            debug!(batch = batch.batch, "skipping a batch of a finished generation");
+                            return;
+                        }
+                        if !pace.is_zero() {
+                            tokio::time::sleep(pace).await;
+                        }
+                        let n = task.1.trials as usize;
+                        Ok((batch.genomes.iter().map(|g| (g.index, 0.0)).collect(), vec![0.0; n * batch.genomes.len()]))
+                    } else {
+                        let job = Job { batch: batch.batch, genomes: batch.genomes.clone(), task, lie_by, pace, newest, key };
+                        match evaluators.run(job).await {
+                            Some(scores) => scores,
+                            None => {
+                                debug!(batch = batch.batch, "skipping a batch of a finished generation");
+                                return;
+                            }
+                        }
+                    };
+                    let answered = match scores {
+                        Ok(scores) => answer(&session, &fitness_key, &id, batch, scores).await,
+                        Err(e) => Err(e),
+                    };
+                    match answered {
                         Ok(()) => stats.lock().expect("stats").batches += 1,
                         Err(e) => warn!(error = %e, "batch not answered; the coordinator will send it again"),
                     }
@@ -365,20 +387,9 @@ async fn answer(
     key: &KeyExpr<'static>,
     id: &str,
     batch: Batch,
-    task: Arc<(BrainConfig, Task)>,
-    lie_by: Option<f64>,
-    null_eval: bool,
+    scores: Scores,
 ) -> Result<(), String> {
-    let genomes = batch.genomes.clone();
-    let (fitness, trials) = if null_eval {
-        let n = task.1.trials as usize;
-        (
-            genomes.iter().map(|g| (g.index, 0.0)).collect(),
-            vec![0.0; n * genomes.len()],
-        )
-    } else {
-        evaluate_batch(task, genomes, lie_by).await?
-    };
+    let (fitness, trials) = scores;
     let results = Results {
         run: batch.run.clone(),
         batch: batch.batch,
@@ -403,34 +414,103 @@ async fn answer(
 /// A batch's fitness, `(genome index, fitness)`, and all its trial scores.
 type Scores = (Vec<(u32, f64)>, Vec<f64>);
 
-/// Evaluates a batch's genomes on the blocking pool, off zenoh's threads:
-/// each genome's fitness, and all their trial scores in one list. A liar
-/// (`lie_by`, for tests) adds to every trial score and reports their mean,
-/// so only a spot check can tell.
-async fn evaluate_batch(
-    task: Arc<(BrainConfig, Task)>,
+/// One batch for an evaluation thread.
+struct Job {
+    batch: u64,
     genomes: Vec<cambrain_protocol::Genome>,
+    task: Arc<(BrainConfig, Task)>,
     lie_by: Option<f64>,
-) -> Result<Scores, String> {
-    tokio::task::spawn_blocking(move || -> Result<Scores, String> {
-        let (brain, task) = &*task;
-        let dims = brain.space().map_err(|e| e.to_string())?;
-        let mut fitness = Vec::with_capacity(genomes.len());
-        let mut trials = Vec::with_capacity(genomes.len() * task.trials as usize);
-        for g in &genomes {
-            let c = Chromosome::from_segments(dims, g.segments.clone()).map_err(|e| e.to_string())?;
-            let e = evaluate(brain, &c, task, g.seed).map_err(|e| e.to_string())?;
-            let mut scores = e.trial_scores();
-            if let Some(d) = lie_by {
-                scores.iter_mut().for_each(|s| *s += d);
-            }
-            fitness.push((g.index, cambrain_eval::mean_of_trials(&scores)));
-            trials.extend(scores);
+    pace: Duration,
+    /// The worker's newest round (see `run`), and this batch's: a batch of
+    /// an earlier round than the newest is skipped when its turn comes.
+    newest: Arc<Mutex<(u64, u64)>>,
+    key: u64,
+}
+
+/// The worker's evaluation threads, fed from one queue in arrival order.
+///
+/// Each takes its next batch the moment it finishes one, with no hand-over
+/// through the async runtime: a batch went from a blocking thread to a
+/// runtime thread (to answer), to another (to take the freed slot) and to
+/// a blocking thread again, three wake-ups in turn during which the core
+/// could sit idle. `cambrain bench --only two-workers` found each of two
+/// worker processes evaluating 99 % of the time by the clock but on a CPU
+/// only 85-90 % of it, the machine 10-17 % idle (EXPERIMENTS, section 4).
+#[derive(Clone)]
+struct Evaluators {
+    queue: std::sync::mpsc::Sender<(Job, Reply)>,
+}
+
+/// Where an evaluation thread sends a batch's scores, `None` if skipped.
+type Reply = tokio::sync::oneshot::Sender<Option<Result<Scores, String>>>;
+
+impl Evaluators {
+    fn start(threads: usize, id: &str) -> Self {
+        let (queue, rx) = std::sync::mpsc::channel::<(Job, Reply)>();
+        let rx = Arc::new(Mutex::new(rx));
+        for k in 0..threads {
+            let rx = rx.clone();
+            std::thread::Builder::new()
+                .name(format!("eval-{k}"))
+                .spawn(move || loop {
+                    // Ends when the worker has stopped and the queue is empty.
+                    let Ok((job, reply)) = rx.lock().expect("queue").recv() else {
+                        return;
+                    };
+                    let scores = Self::evaluate(job, &reply);
+                    let _ = reply.send(scores);
+                })
+                .unwrap_or_else(|e| panic!("worker {id}: starting an evaluation thread: {e}"));
         }
-        Ok((fitness, trials))
-    })
-    .await
-    .map_err(|e| format!("evaluation thread: {e}"))?
+        Evaluators { queue }
+    }
+
+    /// Evaluates `job` in its turn: `None` if it was skipped (a finished
+    /// generation's, or no longer waited for).
+    async fn run(&self, job: Job) -> Option<Result<Scores, String>> {
+        let (tx, rx) = tokio::sync::oneshot::channel();
+        if self.queue.send((job, tx)).is_err() {
+            return Some(Err("the evaluation threads have stopped".into()));
+        }
+        rx.await
+            .unwrap_or_else(|_| Some(Err("an evaluation thread stopped".into())))
+    }
+
+    /// A batch's fitness and trial scores. A liar (`lie_by`, for tests)
+    /// adds to every trial score and reports their mean, so only a spot
+    /// check can tell.
+    fn evaluate(job: Job, reply: &Reply) -> Option<Result<Scores, String>> {
+        // A batch whose worker stopped, or of an earlier round than one that
+        // arrived after it, is not evaluated.
+        if reply.is_closed() || job.newest.lock().expect("newest").1 > job.key {
+            return None;
+        }
+        if !job.pace.is_zero() {
+            std::thread::sleep(job.pace);
+        }
+        // With RUST_LOG=cambrain_worker=debug, when each batch starts and
+        // ends on its thread: where a worker's time goes.
+        debug!(batch = job.batch, genomes = job.genomes.len(), "evaluating");
+        let (brain, task) = &*job.task;
+        let scores = (|| {
+            let dims = brain.space().map_err(|e| e.to_string())?;
+            let mut fitness = Vec::with_capacity(job.genomes.len());
+            let mut trials = Vec::with_capacity(job.genomes.len() * task.trials as usize);
+            for g in &job.genomes {
+                let c = Chromosome::from_segments(dims, g.segments.clone()).map_err(|e| e.to_string())?;
+                let e = evaluate(brain, &c, task, g.seed).map_err(|e| e.to_string())?;
+                let mut scores = e.trial_scores();
+                if let Some(d) = job.lie_by {
+                    scores.iter_mut().for_each(|s| *s += d);
+                }
+                fitness.push((g.index, cambrain_eval::mean_of_trials(&scores)));
+                trials.extend(scores);
+            }
+            Ok((fitness, trials))
+        })();
+        debug!(batch = job.batch, "evaluated");
+        Some(scores)
+    }
 }
 
 #[cfg(test)]

@@ -1211,21 +1211,15 @@ mod tests {
     /// of this: the check went to nobody.)
     #[test]
     fn a_check_refused_at_the_only_worker_that_may_take_it_goes_to_it_again() {
-        let mut d = Dispatch::new(DispatchParams {
+        let params = DispatchParams {
             batch_size: 2,
             spot_check: 1.0,
             max_copies: 1,
             ..Default::default()
-        });
+        };
+        let mut d = generation_zero_with(params, 2);
         d.worker_ready("a", 1);
         d.worker_ready("b", 1);
-        d.start_generation(
-            Round {
-                stage: 0,
-                generation: 0,
-            },
-            2,
-        );
         let first = d.assign(0);
         assert_eq!((first.len(), first[0].worker.as_str()), (1, "a"));
         assert_eq!(

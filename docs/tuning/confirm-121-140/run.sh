@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# The confirmatory run written down in EXPERIMENTS.md section 5 ("The two
+# leads together, and the confirmatory run"): tuning seeds 121-140, the three
+# settings in turn, seed by seed. Each finished run's one-row study.csv is
+# kept here as <setting>/seed-N.csv; a seed already kept is not run again,
+# so the run can go on across sessions and machines.
+#
+#   bash docs/tuning/confirm-121-140/run.sh [OUT]     (OUT: the run folders, default out/confirm)
+#
+# Nothing is decided on part of the twenty triples.
+set -u
+here="$(cd "$(dirname "$0")" && pwd)"
+root="$(cd "$here/../../.." && pwd)"
+out="${1:-$root/out/confirm}"
+cambrain="${CAMBRAIN:-$root/target/release/cambrain}"
+mkdir -p "$out"
+[ -x "$cambrain" ] || (cd "$root" && cargo build --release -p cambrain) || exit 1
+for seed in $(seq 121 140); do
+  for x in fl-default fl-mut001 fl-direct-mut001; do
+    kept="$here/$x/seed-$seed.csv"
+    [ -f "$kept" ] && continue
+    mkdir -p "$here/$x"
+    echo "$(date +%T) seed $seed $x"
+    if nice -n 19 "$cambrain" study --seeds "$seed" --material tuning \
+        --experiment "$root/experiments/variants/$x.toml" --out "$out/$x" >"$out-$x.log" 2>&1; then
+      cp "$out/$x/study.csv" "$kept"
+    else
+      echo "seed $seed $x failed: see $out-$x.log" >&2
+    fi
+  done
+done

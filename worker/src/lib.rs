@@ -457,7 +457,10 @@ impl Evaluators {
                     let Ok((job, reply)) = rx.lock().expect("queue").recv() else {
                         return;
                     };
-                    let scores = Self::evaluate(job, &reply);
+                    // A panic is one batch's error, as on tokio's blocking
+                    // pool before: the thread goes on with the next batch.
+                    let scores = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| Self::evaluate(job, &reply)))
+                        .unwrap_or_else(|_| Some(Err("the evaluation panicked".into())));
                     let _ = reply.send(scores);
                 })
                 .unwrap_or_else(|e| panic!("worker {id}: starting an evaluation thread: {e}"));

@@ -261,6 +261,7 @@ pub async fn run(
                 let evaluators = evaluators.clone();
                 let limits = opts.limits;
                 running.spawn(async move {
+                    let mut batch = batch;
                     // The task first, without holding a thread: a batch whose
                     // task no coordinator answers holds no evaluation slot.
                     let task = match fetch_task(&session, &cache, &batch.run, batch.task, limits.max_task_bytes).await {
@@ -293,7 +294,9 @@ pub async fn run(
                         let n = task.1.trials as usize;
                         Ok((batch.genomes.iter().map(|g| (g.index, 0.0)).collect(), vec![0.0; n * batch.genomes.len()]))
                     } else {
-                        let job = Job { batch: batch.batch, genomes: batch.genomes.clone(), task, lie_by, pace, newest, key };
+                        // The answer needs only the batch's ids: the genomes move.
+                        let genomes = std::mem::take(&mut batch.genomes);
+                        let job = Job { batch: batch.batch, genomes, task, lie_by, pace, newest, key };
                         match evaluators.run(job).await {
                             Some(scores) => scores,
                             None => {
@@ -499,8 +502,8 @@ impl Evaluators {
             let dims = brain.space().map_err(|e| e.to_string())?;
             let mut fitness = Vec::with_capacity(job.genomes.len());
             let mut trials = Vec::with_capacity(job.genomes.len() * task.trials as usize);
-            for g in &job.genomes {
-                let c = Chromosome::from_segments(dims, g.segments.clone()).map_err(|e| e.to_string())?;
+            for g in job.genomes {
+                let c = Chromosome::from_segments(dims, g.segments).map_err(|e| e.to_string())?;
                 let e = evaluate(brain, &c, task, g.seed).map_err(|e| e.to_string())?;
                 let mut scores = e.trial_scores();
                 if let Some(d) = job.lie_by {
@@ -519,6 +522,56 @@ impl Evaluators {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A panic in an evaluation answers that batch with an error, and the
+    /// thread takes the next batch (the worker goes on serving). Without the
+    /// guard the one thread dies with the panic: the first batch's answer
+    /// would be "an evaluation thread stopped" and the second could not run.
+    #[tokio::test]
+    async fn an_evaluation_that_panics_is_its_batchs_error_and_the_thread_goes_on() {
+        let evaluators = Evaluators::start(1, "t");
+        let brain = BrainConfig::default();
+        let mut task = cambrain_eval::arenas::default_avoid_task();
+        (task.steps, task.trials) = (3, 1);
+        let cells = brain.space().unwrap().cells();
+        let task = Arc::new((brain, task));
+        let job = |newest| Job {
+            batch: 1,
+            genomes: vec![cambrain_protocol::Genome {
+                index: 4,
+                seed: 7,
+                segments: vec![0x41; cells],
+            }],
+            task: task.clone(),
+            lie_by: None,
+            pace: Duration::ZERO,
+            newest,
+            key: 0,
+        };
+        // A lock that a thread poisoned by panicking while it held it: the
+        // evaluation panics when it reads the newest round from it.
+        let poisoned = Arc::new(Mutex::new((0, 0)));
+        let p = poisoned.clone();
+        let _ = std::thread::spawn(move || {
+            let _held = p.lock().unwrap();
+            panic!("poisoning the lock, for the test");
+        })
+        .join();
+        assert!(poisoned.is_poisoned());
+        match evaluators.run(job(poisoned)).await {
+            Some(Err(e)) => assert_eq!(e, "the evaluation panicked"),
+            other => panic!("expected the batch's error, got {other:?}"),
+        }
+        match evaluators.run(job(Arc::new(Mutex::new((0, 0))))).await {
+            Some(Ok((fitness, trials))) => {
+                assert_eq!(fitness.len(), 1);
+                assert_eq!(fitness[0].0, 4);
+                assert!(fitness[0].1.is_finite());
+                assert_eq!(trials.len(), 1);
+            }
+            other => panic!("expected the next batch's scores, got {other:?}"),
+        }
+    }
 
     #[test]
     fn a_task_over_the_budget_or_a_batch_too_large_is_refused_and_says_why() {

@@ -200,10 +200,14 @@ fn bench_experiment(pop: usize, gens: u32, steps: u32, trials: u32) -> Experimen
     Experiment::bench(pop, gens, steps, trials)
 }
 
-/// Runs a bench experiment through the whole service path (an embedded
-/// router, `workers` worker sessions over loopback TCP); returns seconds and
-/// evaluations between the first and the last generation's progress, so
-/// start-up is left out.
+/// The real evaluator's experiment, one for the 2-worker figure and the
+/// machine's ceiling so that both time the same evaluations: `pop` genomes
+/// a generation (200 as shipped), 6 generations, `steps` steps (800), 2
+/// trials.
+fn real_experiment(pop: usize, steps: u32) -> Experiment {
+    bench_experiment(pop, 6, steps, 2)
+}
+
 /// How the bench's workers run.
 #[derive(Clone, Copy, Debug)]
 enum Workers {
@@ -213,6 +217,10 @@ enum Workers {
     Processes { n: usize },
 }
 
+/// Runs a bench experiment through the whole service path (the
+/// coordinator's router on loopback TCP, and `workers`); returns seconds and
+/// evaluations between the first and the last generation's progress, so
+/// start-up is left out.
 fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<(f64, u64)> {
     let count = match workers {
         Workers::InProcess { n, .. } | Workers::Processes { n } => n,
@@ -370,7 +378,7 @@ fn dispatch(say: &dyn Fn(&str), small: bool) -> Result<Vec<(&'static str, f64)>>
     // 1 and 2 workers alternate over five rounds and the median ratio is
     // reported, so both see the same load. (Worker sessions inside one
     // process, as `cambrain run` has them, scale worse: 1.4-1.8x here.)
-    let real = || bench_experiment(200 / k, 6, 800 / k as u32, 2);
+    let real = || real_experiment(200 / k, 800 / k as u32);
     // Each round also measures the machine's own ceiling: the same
     // evaluations on two threads against one, with no zenoh and no
     // coordinator. On a shared 2-core machine two busy cores rarely give
@@ -416,7 +424,7 @@ pub fn run(args: Args) -> Result<()> {
                 .ok()
                 .and_then(|g| g.parse().ok())
                 .unwrap_or(200);
-            let real = || bench_experiment(pop, 6, 800, 2);
+            let real = || real_experiment(pop, 800);
             let (s1, n1) = service_rate(real(), Workers::Processes { n: 1 }, 2)?;
             let (s2, n2) = service_rate(real(), Workers::Processes { n: 2 }, 2)?;
             println!(
@@ -428,7 +436,7 @@ pub fn run(args: Args) -> Result<()> {
         Some("ceiling") => {
             // The machine's 2-thread ceiling (as the dispatch section
             // measures it) beside the same evaluations in two processes.
-            let real = bench_experiment(200, 6, 800, 2);
+            let real = real_experiment(200, 800);
             let threads = threads_ratio(&real, budget);
             let processes = processes_ratio(&real, budget)?;
             println!(
@@ -438,7 +446,7 @@ pub fn run(args: Args) -> Result<()> {
             return Ok(());
         }
         Some("ceiling-one") => {
-            let engine = Engine::new(bench_experiment(200, 6, 800, 2), "ceiling");
+            let engine = Engine::new(real_experiment(200, 800), "ceiling");
             println!("{}", json!({ "evaluations_per_s": one_thread_rate(&engine, budget) }));
             return Ok(());
         }

@@ -131,7 +131,7 @@ pub enum Phase {
         /// The generation's training fitness (bits), kept to breed from.
         training: Vec<u64>,
         /// Its trial scores (bits), kept to breed from when the module
-        /// selects by lexicase; empty otherwise.
+        /// selects by them (lexicase, diversity); empty otherwise.
         #[serde(default, skip_serializing_if = "Vec::is_empty")]
         training_trials: Vec<Vec<u64>>,
     },
@@ -190,7 +190,8 @@ pub struct Checkpoint {
     /// in training, one per candidate in validation.
     pub fitness: Vec<Option<u64>>,
     /// Trial scores received so far (bits), beside `fitness`, when the
-    /// module selects parents by lexicase in a training round: an empty
+    /// module selects parents by them (lexicase, diversity) in a training
+    /// round: an empty
     /// list for a genome not yet evaluated. Empty otherwise.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub trials: Vec<Vec<u64>>,
@@ -491,7 +492,7 @@ impl Engine {
                 f64::from_bits(*bad)
             ));
         }
-        let lexicase = module.ga.selection == ga::Selection::Lexicase;
+        let by_trials = module.ga.selection.needs_trials();
         let per = stage.task.trials as usize;
         let trials_fit = |trials: &[Vec<u64>], fitness: &[Option<u64>]| {
             trials.len() == fitness.len()
@@ -514,7 +515,7 @@ impl Engine {
                     return Err("the checkpoint's validation round does not fit its population".into());
                 }
                 let fitness: Vec<Option<u64>> = training.iter().copied().map(Some).collect();
-                if !cp.done && lexicase && !trials_fit(training_trials, &fitness) {
+                if !cp.done && by_trials && !trials_fit(training_trials, &fitness) {
                     return Err("the checkpoint's trial scores for breeding do not fit its training fitness".into());
                 }
                 candidates.len()
@@ -524,9 +525,9 @@ impl Engine {
             return Err("the checkpoint's population and fitness lists differ in length".into());
         }
         let train = matches!(cp.phase, Phase::Train);
-        if !cp.done && lexicase && train && !trials_fit(&cp.trials, &cp.fitness) {
+        if !cp.done && by_trials && train && !trials_fit(&cp.trials, &cp.fitness) {
             return Err(format!(
-                "the checkpoint's trial scores do not fit its fitness (the module selects by lexicase over {per} trials)"
+                "the checkpoint's trial scores do not fit its fitness (the module selects by its trial scores, {per} a genome)"
             ));
         }
         let mut e = Self {
@@ -538,7 +539,7 @@ impl Engine {
         if !e.state.done {
             e.task = e.round_task();
         }
-        if !lexicase {
+        if !by_trials {
             // Trial scores in a hand-edited checkpoint of a module that
             // selects by tournament would make every result need them.
             e.state.trials.clear();
@@ -609,10 +610,10 @@ impl Engine {
         self.population = pop;
     }
 
-    /// Whether module `m` selects by lexicase, so that training rounds keep
-    /// every genome's trial scores.
+    /// Whether module `m` selects by its trial scores (lexicase, or
+    /// diversity), so that training rounds keep every genome's.
     fn keeps_trials(&self, m: usize) -> bool {
-        self.exp.modules()[m].ga.selection == ga::Selection::Lexicase
+        self.exp.modules()[m].ga.selection.needs_trials()
     }
 
     /// The task of the current round: the stage's, with a generated
@@ -717,7 +718,7 @@ impl Engine {
     /// (`generation` as in [`Engine::round`]). A result for another round,
     /// a second result for a genome, or a value that is not finite is
     /// refused (`false`) and changes nothing. For a module that selects by
-    /// lexicase use [`Engine::record_trials`]: a training round refuses a
+    /// trial scores use [`Engine::record_trials`]: a training round refuses a
     /// fitness without its trial scores.
     pub fn record(&mut self, module: usize, stage: usize, generation: u32, index: usize, fitness: f64) -> bool {
         self.record_trials(module, stage, generation, index, fitness, &[])
@@ -726,7 +727,7 @@ impl Engine {
     /// [`Engine::record`] with the scores of the evaluation's trials, of
     /// which `fitness` is the mean ([`cambrain_eval::mean_of_trials`]). They
     /// are kept, and must be there, in number the task's trials and each
-    /// finite, when the module selects by lexicase and the round trains;
+    /// finite, when the module selects by them and the round trains;
     /// otherwise they are not looked at.
     pub fn record_trials(
         &mut self,
@@ -890,7 +891,7 @@ impl Engine {
     }
 
     /// The next generation of the same stage (`trials`: each genome's trial
-    /// scores, for lexicase, or empty).
+    /// scores, for lexicase or diversity, or empty).
     fn breed(&mut self, fitness: &[f64], trials: &[Vec<f64>]) {
         let (m, st, g) = (self.state.module, self.state.stage, self.state.generation);
         let next = ga::next_generation_by(

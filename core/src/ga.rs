@@ -1,5 +1,6 @@
 //! The genetic algorithm (spec 5.9): generational, tournament selection
-//! (or epsilon-lexicase selection over a round's trials), elitism, two-point
+//! (or epsilon-lexicase selection over a round's trials, or crowded
+//! tournaments on fitness and behavioural diversity), elitism, two-point
 //! crossover, bit-flip mutation.
 //!
 //! A genome is a [`Chromosome`]: one segment per cell. Crossover cuts between
@@ -69,12 +70,31 @@ pub enum Selection {
     /// stays a parent even when its mean is middling; elites, migrants, the
     /// carried share and validation still go by the mean.
     Lexicase,
+    /// Fitness and behavioural diversity as two objectives (Mouret and
+    /// Doncieux 2012; spec/evolution.md, item 6). A genome's behaviour is
+    /// its vector of trial scores (every genome of a round meets the same
+    /// trials, so score `t` is how it did from the same start pose in the
+    /// same arena); its diversity is the mean Euclidean distance from that
+    /// vector to those of the rest of its island. Parents are chosen by
+    /// NSGA-II's crowded tournaments (Deb et al. 2002): of `tournament`
+    /// genomes drawn at random, the one on the better non-dominated front of
+    /// (mean fitness, diversity), then the one less crowded on it. A genome
+    /// that reaches lamps from start poses the others miss stays a parent
+    /// though its mean is lower; elites, migrants, the carried share and
+    /// validation still go by the mean.
+    Diversity,
 }
 
 impl Selection {
     /// Whether this is the default, tournament selection.
     pub fn is_tournament(&self) -> bool {
         *self == Selection::Tournament
+    }
+
+    /// Whether parents are chosen by the trial scores, so that a training
+    /// round must keep every genome's.
+    pub fn needs_trials(&self) -> bool {
+        matches!(self, Selection::Lexicase | Selection::Diversity)
     }
 }
 
@@ -390,6 +410,8 @@ fn breed(
         .map(|&i| pop[i].clone())
         .collect();
     let lexicase = (params.selection == Selection::Lexicase && !trials.is_empty()).then(|| Lexicase::new(trials));
+    let diversity =
+        (params.selection == Selection::Diversity && !trials.is_empty()).then(|| Crowding::new(fitness, trials));
     let pick = |r: &mut Pcg64Mcg| -> usize {
         if let Some(l) = &lexicase {
             return l.pick(r);
@@ -397,7 +419,11 @@ fn breed(
         (0..params.tournament.max(1))
             .map(|_| r.random_range(0..pop.len()))
             .reduce(|a, b| {
-                if fitness[b] > fitness[a] || (fitness[b] == fitness[a] && b < a) {
+                let b_wins = match &diversity {
+                    Some(c) => c.better(b, a),
+                    None => fitness[b] > fitness[a] || (fitness[b] == fitness[a] && b < a),
+                };
+                if b_wins {
                     b
                 } else {
                     a
@@ -462,6 +488,80 @@ impl<'a> Lexicase<'a> {
             pool.retain(|&g| self.trials[g][t] >= best - self.epsilon[t]);
         }
         pool[r.random_range(0..pool.len())]
+    }
+}
+
+/// One island's genomes placed for [`Selection::Diversity`]: each one's
+/// non-dominated front of (mean fitness, behavioural diversity), 0 the
+/// best, and its crowding distance on that front.
+struct Crowding {
+    front: Vec<usize>,
+    crowding: Vec<f64>,
+}
+
+impl Crowding {
+    fn new(fitness: &[f64], trials: &[Vec<f64>]) -> Self {
+        let n = fitness.len();
+        assert_eq!(trials.len(), n, "trial scores for every genome");
+        let distance = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+        let diversity: Vec<f64> = (0..n)
+            .map(|i| {
+                let sum: f64 = (0..n)
+                    .filter(|&j| j != i)
+                    .map(|j| distance(&trials[i], &trials[j]))
+                    .sum();
+                sum / (n.max(2) - 1) as f64
+            })
+            .collect();
+        let objectives: Vec<[f64; 2]> = (0..n).map(|i| [fitness[i], diversity[i]]).collect();
+        let dominates = |a: usize, b: usize| {
+            let (x, y) = (objectives[a], objectives[b]);
+            x[0] >= y[0] && x[1] >= y[1] && (x[0] > y[0] || x[1] > y[1])
+        };
+        // Fronts peeled one at a time: an island is a few dozen genomes.
+        let mut front = vec![usize::MAX; n];
+        let mut crowding = vec![0.0; n];
+        let mut left: Vec<usize> = (0..n).collect();
+        let mut k = 0;
+        while !left.is_empty() {
+            let (this, rest): (Vec<usize>, Vec<usize>) = left
+                .iter()
+                .copied()
+                .partition(|&i| !left.iter().any(|&j| dominates(j, i)));
+            for m in [0, 1] {
+                let mut by: Vec<usize> = this.clone();
+                by.sort_by(|&a, &b| objectives[a][m].total_cmp(&objectives[b][m]).then(a.cmp(&b)));
+                let (lo, hi) = (objectives[by[0]][m], objectives[by[by.len() - 1]][m]);
+                crowding[by[0]] = f64::INFINITY;
+                crowding[by[by.len() - 1]] = f64::INFINITY;
+                if hi > lo {
+                    for w in by.windows(3) {
+                        crowding[w[1]] += (objectives[w[2]][m] - objectives[w[0]][m]) / (hi - lo);
+                    }
+                }
+            }
+            for &i in &this {
+                front[i] = k;
+            }
+            left = rest;
+            k += 1;
+        }
+        Self { front, crowding }
+    }
+
+    /// Whether `a` wins a crowded tournament against `b`: a better front,
+    /// then a larger crowding distance, then the lower index.
+    fn better(&self, a: usize, b: usize) -> bool {
+        use std::cmp::Ordering::*;
+        match self.front[a].cmp(&self.front[b]) {
+            Less => true,
+            Greater => false,
+            Equal => match self.crowding[a].total_cmp(&self.crowding[b]) {
+                Greater => true,
+                Less => false,
+                Equal => a < b,
+            },
+        }
     }
 }
 
@@ -699,6 +799,58 @@ mod tests {
         assert!((rate - 0.005).abs() < 0.0004, "rate {rate}");
         assert_eq!(mutate(&c, 0.0, &mut r).segments(), c.segments());
         assert!(mutate(&c, 1.0, &mut r).segments().iter().all(|&s| s == used));
+    }
+
+    /// Four identical generalists (mean 0.5), a specialist that alone
+    /// scores on the first trial (mean 0.25) and a weak copy of the
+    /// generalists (0.2). The specialist's behaviour is far from the rest,
+    /// so it shares the first front with the generalists; the weak copy,
+    /// dominated by it, is on the second. In crowded tournaments of two the
+    /// specialist wins over twice as often as by the mean.
+    #[test]
+    fn diversity_keeps_a_distinct_behaviour_that_the_mean_would_drop() {
+        let mut trials = vec![vec![0.5; 4]; 4];
+        trials.push(vec![1.0, 0.0, 0.0, 0.0]);
+        trials.push(vec![0.2; 4]);
+        let fit: Vec<f64> = trials.iter().map(|t| t.iter().sum::<f64>() / 4.0).collect();
+        let c = Crowding::new(&fit, &trials);
+        assert_eq!(c.front, vec![0, 0, 0, 0, 0, 1]);
+        // The ends of a front are kept (infinitely uncrowded); the twins in
+        // its middle are not.
+        assert_eq!(c.crowding[4], f64::INFINITY);
+        assert_eq!((c.crowding[1], c.crowding[2]), (0.0, 0.0));
+        assert!(c.better(4, 5) && c.better(4, 1) && !c.better(5, 4));
+        assert!(c.better(0, 1) && !c.better(1, 1), "then the lower index, never itself");
+        let mut r = Pcg64Mcg::seed_from_u64(11);
+        let (mut crowded, mut by_mean) = (0u32, 0u32);
+        for _ in 0..6000 {
+            let (a, b) = (r.random_range(0..6), r.random_range(0..6));
+            crowded += (if c.better(b, a) { b } else { a } == 4) as u32;
+            let mean_wins = if fit[b] > fit[a] || (fit[b] == fit[a] && b < a) {
+                b
+            } else {
+                a
+            };
+            by_mean += (mean_wins == 4) as u32;
+        }
+        // Exactly: 7 of 36 pairs against 3 of 36 (about 1170 and 500).
+        assert!((1050..1300).contains(&crowded), "{crowded}");
+        assert!((400..600).contains(&by_mean), "{by_mean}");
+        // Breeding with it is deterministic, and differs from tournaments;
+        // without trial scores it is the tournament GA.
+        let p = GaParams {
+            population: 6,
+            selection: Selection::Diversity,
+            ..GaParams::default()
+        };
+        let pop = initial(dims(), &p, 5);
+        let a = next_generation_by(&pop, &fit, &trials, &p, 5, 0, 1);
+        assert_eq!(a, next_generation_by(&pop, &fit, &trials, &p, 5, 0, 1));
+        assert_ne!(a, next_generation(&pop, &fit, &p, 5, 0, 1));
+        assert_eq!(
+            next_generation_by(&pop, &fit, &[], &p, 5, 0, 1),
+            next_generation(&pop, &fit, &p, 5, 0, 1)
+        );
     }
 
     /// Four specialists, each the only one to score on one trial, and four

@@ -4,6 +4,7 @@
 
 use cambrain_core::engine::{Advance, Checkpoint, Engine, Summary, VALIDATION_ROUND};
 use cambrain_core::experiment::Experiment;
+use cambrain_core::ga::Selection;
 use cambrain_core::local::run_local;
 use cambrain_eval::evaluate;
 
@@ -676,9 +677,12 @@ fn a_checkpoint_writes_its_genomes_as_hex_and_reads_them_back() {
 
 /// [`generated`] with parents chosen by lexicase over the family's 3 trials.
 fn lexicase(seed: u64) -> Experiment {
-    generated(seed, "")
-        .with_spec(|s| s.ga.selection = cambrain_core::ga::Selection::Lexicase)
-        .unwrap()
+    selecting(seed, Selection::Lexicase)
+}
+
+/// [`generated`] with parents chosen by `how`.
+fn selecting(seed: u64, how: Selection) -> Experiment {
+    generated(seed, "").with_spec(|s| s.ga.selection = how).unwrap()
 }
 
 /// Runs `exp` on this thread, recording the first half of every round's
@@ -705,32 +709,34 @@ fn halves(exp: Experiment) -> (Summary, Vec<String>) {
     }
 }
 
+/// Lexicase and diversity selection, which breed from every genome's trial
+/// scores: the same summary on 1 and 3 evaluators and after a restart from
+/// any checkpoint, even one taken halfway through a round.
 #[test]
-fn lexicase_selection_gives_the_same_summary_for_1_and_3_evaluators_and_after_restarts_mid_generation() {
+fn selection_by_trial_scores_gives_the_same_summary_for_1_and_3_evaluators_and_after_restarts_mid_generation() {
     let run = |exp: Experiment, threads| summary_of(run_local(&mut Engine::new(exp, "r"), threads, |_, _| {}).unwrap());
-    let one = run(lexicase(8), 1);
-    assert_eq!(one, run(lexicase(8), 3));
-    assert_ne!(
-        one,
-        run(generated(8, ""), 1),
-        "lexicase chose other parents than tournaments"
-    );
-    let (same, saved) = halves(lexicase(8));
-    assert_eq!(same, one);
-    // Checkpoints taken halfway through a training round hold the trial
-    // scores so far, and resume to the same run.
-    let mut with_trials = 0;
-    for (k, text) in saved.iter().enumerate() {
-        let cp: Checkpoint = serde_json::from_str(text).unwrap();
-        with_trials += cp.trials.iter().any(|t| !t.is_empty()) as usize;
-        let mut resumed = Engine::restore(lexicase(8), cp).unwrap();
-        assert_eq!(
-            summary_of(run_local(&mut resumed, 2, |_, _| {}).unwrap()),
-            one,
-            "restart from checkpoint {k}"
-        );
+    let tournaments = run(generated(8, ""), 1);
+    for how in [Selection::Lexicase, Selection::Diversity] {
+        let one = run(selecting(8, how), 1);
+        assert_eq!(one, run(selecting(8, how), 3), "{how:?}");
+        assert_ne!(one, tournaments, "{how:?} chose other parents than tournaments");
+        let (same, saved) = halves(selecting(8, how));
+        assert_eq!(same, one, "{how:?}");
+        // Checkpoints taken halfway through a training round hold the trial
+        // scores so far, and resume to the same run.
+        let mut with_trials = 0;
+        for (k, text) in saved.iter().enumerate() {
+            let cp: Checkpoint = serde_json::from_str(text).unwrap();
+            with_trials += cp.trials.iter().any(|t| !t.is_empty()) as usize;
+            let mut resumed = Engine::restore(selecting(8, how), cp).unwrap();
+            assert_eq!(
+                summary_of(run_local(&mut resumed, 2, |_, _| {}).unwrap()),
+                one,
+                "{how:?}: restart from checkpoint {k}"
+            );
+        }
+        assert!(with_trials >= 3, "{how:?}: {with_trials} checkpoints hold trial scores");
     }
-    assert!(with_trials >= 3, "{with_trials} checkpoints hold trial scores");
     // Tournaments keep no trial scores: their checkpoints are as before.
     let (_, plain) = halves(generated(8, ""));
     assert!(plain.iter().all(|t| !t.contains("\"trials\"")));

@@ -1,0 +1,61 @@
+#!/usr/bin/env python3
+"""A Following Light screen's table: a variant's study.csv beside the control's.
+
+    python3 docs/tuning/compare.py docs/tuning/fl-default.csv VARIANT.csv
+
+Prints, in markdown, each seed's reach and collisions on the way for both,
+their mean reach (range), median reach and collisions, seeds at the bar
+(reach >= 80 %, collisions < 5 %), and the paired one-sided Wilcoxon
+signed-rank test of the variant's reach over the control's on the seeds
+both have (the exact test of `confirm-121-140/decide.py`, ties kept). The
+rule a screen is judged by is written down in EXPERIMENTS.md before its
+runs; this only computes.
+"""
+
+import statistics
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent / "confirm-121-140"))
+from decide import rows, signed_rank  # noqa: E402
+
+
+def pct(x):
+    return f"{100 * x:.1f} %"
+
+
+def main():
+    if len(sys.argv) != 3:
+        raise SystemExit(__doc__)
+    control, variant = rows(sys.argv[1]), rows(sys.argv[2])
+    seeds = sorted(set(control) & set(variant))
+    if not seeds:
+        raise SystemExit("the two tables share no seed")
+    name = Path(sys.argv[2]).stem
+    print(f"| run seed | control | `{name}` |")
+    print("|---|---|---|")
+    for n in seeds:
+        print(f"| {n} | {pct(control[n][0])} / {pct(control[n][1])} | {pct(variant[n][0])} / {pct(variant[n][1])} |")
+    cols = []
+    for t in (control, variant):
+        reach = [t[n][0] for n in seeds]
+        coll = [t[n][1] for n in seeds]
+        at_bar = sum(1 for n in seeds if t[n][0] >= 0.8 and t[n][1] < 0.05)
+        cols.append(
+            (
+                f"{pct(statistics.mean(reach))} ({100 * min(reach):.1f}-{100 * max(reach):.1f})",
+                f"{pct(statistics.median(reach))}; {pct(statistics.median(coll))}",
+                f"{at_bar} of {len(seeds)}",
+            )
+        )
+    for k, label in enumerate(["mean reach (range)", "median reach; median collisions", "seeds at the bar (>= 80 %, < 5 %)"]):
+        print(f"| {label} | {cols[0][k]} | {cols[1][k]} |")
+    diffs = [round(variant[n][0] - control[n][0], 9) for n in seeds]
+    w_plus, w_minus, p = signed_rank(diffs)
+    better = sum(1 for d in diffs if d > 0)
+    worse = sum(1 for d in diffs if d < 0)
+    print(f"| paired: better / worse; W+ / W-; one-sided p | | {better} / {worse}; {w_plus:g} / {w_minus:g}; **{p:.4g}** |")
+
+
+if __name__ == "__main__":
+    main()

@@ -550,11 +550,42 @@ pub fn evaluate_with(
     run_trials(&mut driver, task, seed, opts.record)
 }
 
+/// As [`evaluate`], but `stop` is asked before each trial, and once it says
+/// yes the evaluation ends with `None` (its result is no longer wanted: a
+/// worker's batch whose generation has closed). Until then every draw and
+/// sum is [`evaluate`]'s, so an evaluation that runs to its end gives the
+/// same result to the bit.
+pub fn evaluate_until(
+    brain: &BrainConfig,
+    chromo: &Chromosome,
+    task: &Task,
+    seed: u64,
+    stop: &dyn Fn() -> bool,
+) -> Result<Option<Evaluation>, EvalError> {
+    task.validate()?;
+    let mut driver = BrainDriver::new(brain, chromo, task.inputs, true)?;
+    run_trials_until(&mut driver, task, seed, false, stop)
+}
+
 /// Runs every trial of `task` with `driver` at the wheel.
 pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool) -> Result<Evaluation, EvalError> {
+    Ok(run_trials_until(driver, task, seed, record, &|| false)?.expect("never stopped"))
+}
+
+/// [`run_trials`], asking `stop` before each trial (see [`evaluate_until`]).
+fn run_trials_until(
+    driver: &mut dyn Driver,
+    task: &Task,
+    seed: u64,
+    record: bool,
+    stop: &dyn Fn() -> bool,
+) -> Result<Option<Evaluation>, EvalError> {
     task.validate()?;
     let mut out = Evaluation::default();
     for t in 0..task.trials {
+        if stop() {
+            return Ok(None);
+        }
         let world = task.world_of(t);
         let lamps: Vec<(f64, f64)> = world.lamps().iter().filter(|l| l.on).map(|l| (l.x, l.y)).collect();
         let pose = task.starts.draw(world, t, &mut stream(seed, t, Stream::Pose))?;
@@ -617,7 +648,7 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
         out.trials.push(rep);
     }
     out.fitness = mean_of_trials(&out.trial_scores());
-    Ok(out)
+    Ok(Some(out))
 }
 
 /// An evaluation's fitness from its trials' scores: their mean, summed in

@@ -39,6 +39,37 @@ fn same_inputs_same_fitness_bit_for_bit() {
     }
 }
 
+/// `evaluate_until` is `evaluate` while `stop` says no, to the bit, and
+/// asks it once before each trial; once it says yes the evaluation ends
+/// there with `None`.
+#[test]
+fn an_evaluation_stops_at_the_next_trial_once_asked_and_is_unchanged_otherwise() {
+    let mut task = default_avoid_task();
+    task.trials = 4;
+    let cfg = BrainConfig::default();
+    for c in chromosomes(3) {
+        let asked = std::cell::Cell::new(0);
+        let never = || {
+            asked.set(asked.get() + 1);
+            false
+        };
+        let whole = cambrain_eval::evaluate_until(&cfg, &c, &task, 99, &never)
+            .unwrap()
+            .unwrap();
+        assert_eq!(whole, evaluate(&cfg, &c, &task, 99).unwrap());
+        assert_eq!(asked.get(), 4, "once a trial");
+        for after in 0..4 {
+            let asked = std::cell::Cell::new(0);
+            let stop = || {
+                asked.set(asked.get() + 1);
+                asked.get() > after
+            };
+            assert_eq!(cambrain_eval::evaluate_until(&cfg, &c, &task, 99, &stop).unwrap(), None);
+            assert_eq!(asked.get(), after + 1, "stopped before trial {after}");
+        }
+    }
+}
+
 #[test]
 fn golden_fitness_values() {
     let task = default_avoid_task();

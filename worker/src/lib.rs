@@ -24,7 +24,7 @@ use std::time::Duration;
 
 use cambrain_brain::{BrainConfig, Chromosome};
 use cambrain_eval::spec::TaskSpec;
-use cambrain_eval::{evaluate, Task, EVALUATOR_VERSION};
+use cambrain_eval::{evaluate_until, Task, EVALUATOR_VERSION};
 use cambrain_protocol::{decode, encode, hex, keys, Batch, Hash, Message, Ready, Results};
 use thiserror::Error;
 use tokio::sync::Semaphore;
@@ -487,8 +487,16 @@ impl Evaluators {
     /// check can tell.
     fn evaluate(job: Job, reply: &Reply) -> Option<Result<Scores, String>> {
         // A batch whose worker stopped, or of an earlier round than one that
-        // arrived after it, is not evaluated.
-        if reply.is_closed() || job.newest.lock().expect("newest").1 > job.key {
+        // arrived after it, is not evaluated; and one that becomes so while
+        // it is evaluated ends there, at the next trial. That is a straggler
+        // copy whose original came back first, caught in the act: the
+        // generation closed and the next one's batches are here. Run to its
+        // end it held this thread for up to a whole batch, at every
+        // generation's start (EXPERIMENTS, section 4). Only a newer round
+        // arriving can stop it, so no wanted result is ever dropped: the
+        // coordinator starts a round only when the one before is done.
+        let stale = || reply.is_closed() || job.newest.lock().expect("newest").1 > job.key;
+        if stale() {
             return None;
         }
         if !job.pace.is_zero() {
@@ -504,7 +512,9 @@ impl Evaluators {
             let mut trials = Vec::with_capacity(job.genomes.len() * task.trials as usize);
             for g in job.genomes {
                 let c = Chromosome::from_segments(dims, g.segments).map_err(|e| e.to_string())?;
-                let e = evaluate(brain, &c, task, g.seed).map_err(|e| e.to_string())?;
+                let Some(e) = evaluate_until(brain, &c, task, g.seed, &stale).map_err(|e| e.to_string())? else {
+                    return Ok(None);
+                };
                 let mut scores = e.trial_scores();
                 if let Some(d) = job.lie_by {
                     scores.iter_mut().for_each(|s| *s += d);
@@ -512,10 +522,19 @@ impl Evaluators {
                 fitness.push((g.index, cambrain_eval::mean_of_trials(&scores)));
                 trials.extend(scores);
             }
-            Ok((fitness, trials))
+            Ok(Some((fitness, trials)))
         })();
-        debug!(batch = job.batch, "evaluated");
-        Some(scores)
+        match scores {
+            Ok(None) => {
+                debug!(batch = job.batch, "stopped: its generation closed");
+                None
+            }
+            Ok(Some(s)) => {
+                debug!(batch = job.batch, "evaluated");
+                Some(Ok(s))
+            }
+            Err(e) => Some(Err(e)),
+        }
     }
 }
 
@@ -571,6 +590,40 @@ mod tests {
             }
             other => panic!("expected the next batch's scores, got {other:?}"),
         }
+    }
+
+    /// A batch stops at its next trial once a batch of a later round has
+    /// arrived (its generation closed while it ran: a straggler copy whose
+    /// original came back first), and is not answered.
+    #[tokio::test]
+    async fn a_batch_being_evaluated_stops_when_a_later_round_arrives() {
+        let evaluators = Evaluators::start(1, "t");
+        let brain = BrainConfig::default();
+        let mut task = cambrain_eval::arenas::default_avoid_task();
+        // Far more work than the test waits for: run to its end it would
+        // take minutes.
+        (task.steps, task.trials) = (1000, 100_000);
+        let cells = brain.space().unwrap().cells();
+        let newest = Arc::new(Mutex::new((1, 5)));
+        let job = Job {
+            batch: 1,
+            genomes: vec![cambrain_protocol::Genome {
+                index: 0,
+                seed: 7,
+                segments: vec![0x41; cells],
+            }],
+            task: Arc::new((brain, task)),
+            lie_by: None,
+            pace: Duration::ZERO,
+            newest: newest.clone(),
+            key: 5,
+        };
+        let running = tokio::spawn(async move { evaluators.run(job).await });
+        tokio::time::sleep(Duration::from_millis(100)).await;
+        assert!(!running.is_finished(), "still evaluating");
+        *newest.lock().unwrap() = (2, 6);
+        let got = tokio::time::timeout(Duration::from_secs(30), running).await;
+        assert!(matches!(got, Ok(Ok(None))), "{got:?}");
     }
 
     #[test]

@@ -4,16 +4,19 @@
     python3 docs/tuning/confirm-121-140/decide.py [DIR]
 
 DIR (default: this script's folder) holds <setting>/seed-N.csv for the
-control `fl-default` and the two variants, seeds 121-140. Until all sixty
-rows are kept it prints only how many are, and no statistic: nothing is
-decided, or looked at, on part of the twenty pairs. With all sixty it
+control `fl-default` and the variants, seeds 121-140. A variant is decided
+once its twenty rows and the control's are kept; until then the script
+prints only how many are, and no statistic of it: nothing is decided, or
+looked at, on part of the twenty pairs. For a variant with all twenty it
 prints each pair, the paired one-sided Wilcoxon signed-rank test on mean
 reach (`follow_reach`), the median collisions on the way
 (`follow_collisions_on_way`), and the rule's verdict:
 
 - `fl-mut001` is adopted only for p < 0.05 with median collisions at most a
   point above the control's;
-- `fl-direct-mut001` only for p < 0.025 with the same bound.
+- `fl-direct-mut001` only for p < 0.025 with the same bound;
+- `fl-diversity` (joined 2026-12-19, after its screen) only for p < 0.025
+  with the same bound.
 
 The test is the exact one: zero differences are dropped, tied absolute
 differences share their mean rank, and p is the share of the 2^n sign
@@ -28,7 +31,7 @@ import sys
 from pathlib import Path
 
 CONTROL = "fl-default"
-RULES = {"fl-mut001": 0.05, "fl-direct-mut001": 0.025}
+RULES = {"fl-mut001": 0.05, "fl-direct-mut001": 0.025, "fl-diversity": 0.025}
 SEEDS = range(121, 141)
 COLLISION_BOUND = 0.01  # a point above the control's median (the tables hold fractions)
 
@@ -116,20 +119,28 @@ def main():
     folder = Path(args[0]) if args else Path(__file__).resolve().parent
     settings = [CONTROL, *RULES]
     paths = {(s, n): folder / s / f"seed-{n}.csv" for s in settings for n in SEEDS}
-    kept = [k for k, p in paths.items() if p.is_file()]
-    if len(kept) < len(paths):
-        by = ", ".join(f"{s} {sum(1 for k in kept if k[0] == s)}" for s in settings)
-        print(f"{len(kept)} of {len(paths)} rows kept ({by}); no decision on part of the twenty pairs")
+    kept = {k for k, p in paths.items() if p.is_file()}
+    count = {s: sum(1 for k in kept if k[0] == s) for s in settings}
+    print(f"{len(kept)} of {len(paths)} rows kept (" + ", ".join(f"{s} {count[s]}" for s in settings) + ")")
+    full = len(SEEDS)
+    if count[CONTROL] < full:
+        print("the control is not complete: no variant is decided on part of the twenty pairs")
         return 2
-    data = {k: row(p) for k, p in paths.items()}
-    reach = {s: [data[(s, n)][0] for n in SEEDS] for s in settings}
-    coll = {s: [data[(s, n)][1] for n in SEEDS] for s in settings}
-    print("seed | " + " | ".join(settings))
-    for i, n in enumerate(SEEDS):
-        print(f"{n} | " + " | ".join(f"{100 * reach[s][i]:.1f} % / {100 * coll[s][i]:.1f} %" for s in settings))
+    data = {k: row(paths[k]) for k in kept}
+    reach = {s: [data[(s, n)][0] for n in SEEDS] for s in settings if count[s] == full}
+    coll = {s: [data[(s, n)][1] for n in SEEDS] for s in settings if count[s] == full}
     c_med = statistics.median(coll[CONTROL])
     print(f"{CONTROL}: mean reach {100 * statistics.mean(reach[CONTROL]):.1f} %, median collisions {100 * c_med:.2f} %")
+    undecided = 0
     for s, alpha in RULES.items():
+        if count[s] < full:
+            print(f"{s}: {count[s]} of {full} rows kept; not decided on part of the twenty pairs")
+            undecided += 1
+            continue
+        print(f"seed | {CONTROL} | {s}")
+        for i, n in enumerate(SEEDS):
+            print(f"{n} | {100 * reach[CONTROL][i]:.1f} % / {100 * coll[CONTROL][i]:.1f} % | "
+                  f"{100 * reach[s][i]:.1f} % / {100 * coll[s][i]:.1f} %")
         diffs = [round(v - c, 9) for v, c in zip(reach[s], reach[CONTROL])]
         w_plus, w_minus, p = signed_rank(diffs)
         med = statistics.median(coll[s])
@@ -142,7 +153,7 @@ def main():
             f"median collisions {100 * med:.2f} % (bound {100 * (c_med + COLLISION_BOUND):.2f} %): "
             f"{'ADOPTED' if adopted else 'not adopted'}"
         )
-    return 0
+    return 2 if undecided else 0
 
 
 if __name__ == "__main__":

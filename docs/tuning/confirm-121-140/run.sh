@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # The confirmatory run written down in EXPERIMENTS.md section 5 ("The two
-# leads together, and the confirmatory run"): tuning seeds 121-140, the three
-# settings in turn, seed by seed. Each finished run's one-row study.csv is
+# leads together, and the confirmatory run"; `fl-diversity` joined after its
+# screen, "Behavioural diversity"): tuning seeds 121-140, the four settings
+# in turn, seed by seed. Each finished run's one-row study.csv is
 # kept here as <setting>/seed-N.csv; a seed already kept is not run again,
 # so the run can go on across sessions and machines.
 #
 #   bash docs/tuning/confirm-121-140/run.sh [OUT]     (OUT: the run folders, default out/confirm)
 #
-# Nothing is decided on part of the twenty triples.
+# Nothing is decided on part of a variant's twenty pairs (decide.py).
 set -u
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../../.." && pwd)"
@@ -16,7 +17,7 @@ cambrain="${CAMBRAIN:-$root/target/release/cambrain}"
 mkdir -p "$out"
 [ -x "$cambrain" ] || (cd "$root" && cargo build --release -p cambrain) || exit 1
 for seed in $(seq 121 140); do
-  for x in fl-default fl-mut001 fl-direct-mut001; do
+  for x in fl-default fl-mut001 fl-direct-mut001 fl-diversity; do
     kept="$here/$x/seed-$seed.csv"
     [ -f "$kept" ] && continue
     mkdir -p "$here/$x"

@@ -523,8 +523,9 @@ async fn answer_every_batch(ep: String) {
 ///   generations' batches before their checkpoint was on disk);
 /// - every honest batch after a forged one (the run's real task, a round
 ///   far beyond the run's) is answered;
-/// - a queued batch that a later round's batch arrived behind is still
-///   dropped unevaluated.
+/// - once a later round's batch has arrived, a batch of an earlier round
+///   is not answered: dropped unevaluated if it queued, stopped at its next
+///   trial if it had the slot (its generation has closed).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_worker_answers_the_earlier_round_of_a_resumed_coordinator_and_still_drops_passed_batches() {
     use cambrain_protocol::{decode, encode, hex, keys, Batch, Genome, Message, Round};
@@ -623,13 +624,14 @@ async fn a_worker_answers_the_earlier_round_of_a_resumed_coordinator_and_still_d
     assert_eq!(got, [3, 4], "the honest batch after a forged round");
     // Batch 5 takes the slot (within 1 s, even on a loaded machine); 6 (its
     // round) and 7 (the next) queue behind it while it holds the slot 3 s.
-    // When 5 is done the coordinator has moved on: 6 is dropped.
+    // 7 says the coordinator has moved on: 5 stops before its first trial
+    // and 6 is dropped; neither is answered (5 would come before 7).
     send(5, 1, 0).await;
     tokio::time::sleep(Duration::from_millis(1000)).await;
     send(6, 1, 0).await;
     send(7, 1, 1).await;
     let got = answered(7, Duration::from_secs(30)).await;
-    assert_eq!(got, [5, 7], "batch 6 was passed by 7 while it queued");
+    assert_eq!(got, [7], "batches 5 and 6 were passed by 7");
     let _ = worker.kill();
     let _ = worker.wait();
     server.abort();

@@ -421,7 +421,7 @@ fn breed(
             .reduce(|a, b| {
                 let b_wins = match &diversity {
                     Some(c) => c.better(b, a),
-                    None => fitness[b] > fitness[a] || (fitness[b] == fitness[a] && b < a),
+                    None => fitter(fitness, b, a),
                 };
                 if b_wins {
                     b
@@ -489,6 +489,12 @@ impl<'a> Lexicase<'a> {
         }
         pool[r.random_range(0..pool.len())]
     }
+}
+
+/// Whether genome `a` wins a tournament by the mean against `b`: the
+/// higher fitness, then the lower index.
+fn fitter(fitness: &[f64], a: usize, b: usize) -> bool {
+    fitness[a] > fitness[b] || (fitness[a] == fitness[b] && a < b)
 }
 
 /// One island's genomes placed for [`Selection::Diversity`]: each one's
@@ -826,12 +832,7 @@ mod tests {
         for _ in 0..6000 {
             let (a, b) = (r.random_range(0..6), r.random_range(0..6));
             crowded += (if c.better(b, a) { b } else { a } == 4) as u32;
-            let mean_wins = if fit[b] > fit[a] || (fit[b] == fit[a] && b < a) {
-                b
-            } else {
-                a
-            };
-            by_mean += (mean_wins == 4) as u32;
+            by_mean += (if fitter(&fit, b, a) { b } else { a } == 4) as u32;
         }
         // Exactly: 7 of 36 pairs against 3 of 36 (about 1170 and 500).
         assert!((1050..1300).contains(&crowded), "{crowded}");

@@ -563,7 +563,7 @@ pub fn evaluate_until(
     stop: &dyn Fn() -> bool,
 ) -> Result<Option<Evaluation>, EvalError> {
     task.validate()?;
-    let mut driver = BrainDriver::new(brain, chromo, task.inputs, true)?;
+    let mut driver = BrainDriver::new(brain, chromo, task.inputs, Options::default().prune)?;
     run_trials_until(&mut driver, task, seed, false, stop)
 }
 

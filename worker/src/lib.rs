@@ -542,6 +542,28 @@ impl Evaluators {
 mod tests {
     use super::*;
 
+    /// A job of one genome (index 4, all cells alike) of round `key`, the
+    /// avoid task cut to `steps` and `trials`.
+    fn one_genome_job(steps: u32, trials: u32, newest: Arc<Mutex<(u64, u64)>>, key: u64) -> Job {
+        let brain = BrainConfig::default();
+        let mut task = cambrain_eval::arenas::default_avoid_task();
+        (task.steps, task.trials) = (steps, trials);
+        let cells = brain.space().unwrap().cells();
+        Job {
+            batch: 1,
+            genomes: vec![cambrain_protocol::Genome {
+                index: 4,
+                seed: 7,
+                segments: vec![0x41; cells],
+            }],
+            task: Arc::new((brain, task)),
+            lie_by: None,
+            pace: Duration::ZERO,
+            newest,
+            key,
+        }
+    }
+
     /// A panic in an evaluation answers that batch with an error, and the
     /// thread takes the next batch (the worker goes on serving). Without the
     /// guard the one thread dies with the panic: the first batch's answer
@@ -549,24 +571,7 @@ mod tests {
     #[tokio::test]
     async fn an_evaluation_that_panics_is_its_batchs_error_and_the_thread_goes_on() {
         let evaluators = Evaluators::start(1, "t");
-        let brain = BrainConfig::default();
-        let mut task = cambrain_eval::arenas::default_avoid_task();
-        (task.steps, task.trials) = (3, 1);
-        let cells = brain.space().unwrap().cells();
-        let task = Arc::new((brain, task));
-        let job = |newest| Job {
-            batch: 1,
-            genomes: vec![cambrain_protocol::Genome {
-                index: 4,
-                seed: 7,
-                segments: vec![0x41; cells],
-            }],
-            task: task.clone(),
-            lie_by: None,
-            pace: Duration::ZERO,
-            newest,
-            key: 0,
-        };
+        let job = |newest| one_genome_job(3, 1, newest, 0);
         // A lock that a thread poisoned by panicking while it held it: the
         // evaluation panics when it reads the newest round from it.
         let poisoned = Arc::new(Mutex::new((0, 0)));
@@ -598,26 +603,10 @@ mod tests {
     #[tokio::test]
     async fn a_batch_being_evaluated_stops_when_a_later_round_arrives() {
         let evaluators = Evaluators::start(1, "t");
-        let brain = BrainConfig::default();
-        let mut task = cambrain_eval::arenas::default_avoid_task();
         // Far more work than the test waits for: run to its end it would
         // take minutes.
-        (task.steps, task.trials) = (1000, 100_000);
-        let cells = brain.space().unwrap().cells();
         let newest = Arc::new(Mutex::new((1, 5)));
-        let job = Job {
-            batch: 1,
-            genomes: vec![cambrain_protocol::Genome {
-                index: 0,
-                seed: 7,
-                segments: vec![0x41; cells],
-            }],
-            task: Arc::new((brain, task)),
-            lie_by: None,
-            pace: Duration::ZERO,
-            newest: newest.clone(),
-            key: 5,
-        };
+        let job = one_genome_job(1000, 100_000, newest.clone(), 5);
         let running = tokio::spawn(async move { evaluators.run(job).await });
         tokio::time::sleep(Duration::from_millis(100)).await;
         assert!(!running.is_finished(), "still evaluating");

@@ -550,11 +550,12 @@ pub fn evaluate_with(
     run_trials(&mut driver, task, seed, opts.record)
 }
 
-/// As [`evaluate`], but `stop` is asked before each trial, and once it says
-/// yes the evaluation ends with `None` (its result is no longer wanted: a
-/// worker's batch whose generation has closed). Until then every draw and
-/// sum is [`evaluate`]'s, so an evaluation that runs to its end gives the
-/// same result to the bit.
+/// As [`evaluate`], but `stop` is asked before each trial and every
+/// [`STOP_EVERY_STEPS`] steps within one, and once it says yes the
+/// evaluation ends with `None` (its result is no longer wanted: a worker's
+/// batch whose generation has closed). Until then every draw and sum is
+/// [`evaluate`]'s, so an evaluation that runs to its end gives the same
+/// result to the bit.
 pub fn evaluate_until(
     brain: &BrainConfig,
     chromo: &Chromosome,
@@ -572,7 +573,15 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
     Ok(run_trials_until(driver, task, seed, record, &|| false)?.expect("never stopped"))
 }
 
-/// [`run_trials`], asking `stop` before each trial (see [`evaluate_until`]).
+/// How often [`evaluate_until`] asks whether to stop within a trial, in
+/// steps. Asked only before each trial, a straggler copy stopped a quarter
+/// of the bench's batch late (a trial of its four); 64 of 800 steps bound
+/// that to under a tenth of a trial, and the asking costs nothing
+/// measurable beside a step's sensing, brain and motion.
+pub const STOP_EVERY_STEPS: u32 = 64;
+
+/// [`run_trials`], asking `stop` before each trial and every
+/// [`STOP_EVERY_STEPS`] steps (see [`evaluate_until`]).
 fn run_trials_until(
     driver: &mut dyn Driver,
     task: &Task,
@@ -607,6 +616,9 @@ fn run_trials_until(
         let explore = task.fitness == Fitness::ReachLightExplore;
         let mut visited = if explore { square_bit(&robot.pose) } else { 0 };
         for step in 0..task.steps {
+            if step > 0 && step % STOP_EVERY_STEPS == 0 && stop() {
+                return Ok(None);
+            }
             if record {
                 rep.poses.push(robot.pose);
             }

@@ -40,12 +40,17 @@ fn same_inputs_same_fitness_bit_for_bit() {
 }
 
 /// `evaluate_until` is `evaluate` while `stop` says no, to the bit, and
-/// asks it once before each trial; once it says yes the evaluation ends
-/// there with `None`.
+/// asks it before each trial and every `STOP_EVERY_STEPS` steps within
+/// one; once it says yes the evaluation ends there with `None`.
 #[test]
-fn an_evaluation_stops_at_the_next_trial_once_asked_and_is_unchanged_otherwise() {
+fn an_evaluation_stops_within_a_trial_once_asked_and_is_unchanged_otherwise() {
+    use cambrain_eval::STOP_EVERY_STEPS;
     let mut task = default_avoid_task();
-    task.trials = 4;
+    task.trials = 3;
+    // Not a multiple of the interval: the last ask of a trial is at step 192.
+    task.steps = 3 * STOP_EVERY_STEPS + 10;
+    let per_trial = 1 + (task.steps - 1) / STOP_EVERY_STEPS;
+    assert_eq!(per_trial, 4);
     let cfg = BrainConfig::default();
     for c in chromosomes(3) {
         let asked = std::cell::Cell::new(0);
@@ -57,15 +62,19 @@ fn an_evaluation_stops_at_the_next_trial_once_asked_and_is_unchanged_otherwise()
             .unwrap()
             .unwrap();
         assert_eq!(whole, evaluate(&cfg, &c, &task, 99).unwrap());
-        assert_eq!(asked.get(), 4, "once a trial");
-        for after in 0..4 {
+        assert_eq!(
+            asked.get(),
+            task.trials * per_trial,
+            "before each trial and every {STOP_EVERY_STEPS} steps"
+        );
+        for after in 0..task.trials * per_trial {
             let asked = std::cell::Cell::new(0);
             let stop = || {
                 asked.set(asked.get() + 1);
                 asked.get() > after
             };
             assert_eq!(cambrain_eval::evaluate_until(&cfg, &c, &task, 99, &stop).unwrap(), None);
-            assert_eq!(asked.get(), after + 1, "stopped before trial {after}");
+            assert_eq!(asked.get(), after + 1, "stopped at its ask {after}");
         }
     }
 }

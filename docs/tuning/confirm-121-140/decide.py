@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The confirmatory run's decision, by the rule written down before it ran.
 
-    python3 docs/tuning/confirm-121-140/decide.py [DIR]
+    python3 docs/tuning/confirm-121-140/decide.py [DIR] [--svg FILE]
 
 DIR (default: this script's folder) holds <setting>/seed-N.csv for the
 control `fl-default` and the variants, seeds 121-140. A variant is decided
@@ -22,7 +22,11 @@ The test is the exact one: zero differences are dropped, tied absolute
 differences share their mean rank, and p is the share of the 2^n sign
 assignments whose W+ is at least the observed one (`--check` recomputes
 the earlier screens of EXPERIMENTS.md section 5 from their kept tables).
-Python's standard library only.
+With `--svg FILE` it also draws each decided variant's twenty pairs: per
+seed, the control's reach and the variant's joined by a line (green where
+the variant is better, red where worse), seeds in the order of the
+control's reach, with the issue's bar of 80 %. Nothing is drawn for a
+variant that is not decided. Python's standard library only.
 """
 
 import csv
@@ -112,10 +116,49 @@ def check():
     return 0 if ok else 1
 
 
+def svg(pairs, bar=0.8):
+    """A paired chart, one panel per decided variant: `pairs` is
+    [(variant, seeds, control reach, variant reach, p)], reach as fractions."""
+    w, h, left, top, gap = 720, 260, 56, 34, 40
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{(h + gap) * len(pairs) + 10}" '
+           'font-family="sans-serif" font-size="12">', '<rect width="100%" height="100%" fill="white"/>']
+    for k, (name, seeds, control, variant, p) in enumerate(pairs):
+        y0 = k * (h + gap) + top
+        ph, pw = h - top, w - left - 64
+        y = lambda v: y0 + ph * (1 - v)
+        order = sorted(range(len(seeds)), key=lambda i: (control[i], seeds[i]))
+        x = lambda j: left + pw * (j + 0.5) / len(order)
+        out.append(f'<text x="{left}" y="{y0 - 14}" font-size="14">{CONTROL} (grey) against {name} '
+                   f'(black), mean reach per run seed; one-sided p = {p:.4f}</text>')
+        for v in (0, 0.25, 0.5, 0.75, 1.0):
+            out.append(f'<line x1="{left}" x2="{left + pw}" y1="{y(v):.1f}" y2="{y(v):.1f}" stroke="#eee"/>')
+            out.append(f'<text x="{left - 6}" y="{y(v) + 4:.1f}" text-anchor="end">{100 * v:.0f} %</text>')
+        out.append(f'<line x1="{left}" x2="{left + pw}" y1="{y(bar):.1f}" y2="{y(bar):.1f}" '
+                   'stroke="#36c" stroke-dasharray="4 3"/>')
+        out.append(f'<text x="{left + pw + 6}" y="{y(bar) + 4:.1f}" fill="#36c">the bar</text>')
+        for j, i in enumerate(order):
+            c, v = control[i], variant[i]
+            colour = "#2a2" if v > c else "#c22" if v < c else "#888"
+            out.append(f'<line x1="{x(j):.1f}" x2="{x(j):.1f}" y1="{y(c):.1f}" y2="{y(v):.1f}" '
+                       f'stroke="{colour}" stroke-width="2"/>')
+            out.append(f'<circle cx="{x(j):.1f}" cy="{y(c):.1f}" r="4" fill="#aaa"/>')
+            out.append(f'<circle cx="{x(j):.1f}" cy="{y(v):.1f}" r="4" fill="black"/>')
+            out.append(f'<text x="{x(j):.1f}" y="{y0 + ph + 14}" text-anchor="middle" font-size="9">{seeds[i]}</text>')
+    out.append("</svg>")
+    return "\n".join(out) + "\n"
+
+
 def main():
     args = sys.argv[1:]
     if args == ["--check"]:
         return check()
+    picture = None
+    if "--svg" in args:
+        i = args.index("--svg")
+        if i + 1 >= len(args):
+            raise SystemExit("--svg needs a file")
+        picture = Path(args[i + 1])
+        del args[i:i + 2]
     folder = Path(args[0]) if args else Path(__file__).resolve().parent
     settings = [CONTROL, *RULES]
     paths = {(s, n): folder / s / f"seed-{n}.csv" for s in settings for n in SEEDS}
@@ -131,7 +174,7 @@ def main():
     coll = {s: [data[(s, n)][1] for n in SEEDS] for s in settings if count[s] == full}
     c_med = statistics.median(coll[CONTROL])
     print(f"{CONTROL}: mean reach {100 * statistics.mean(reach[CONTROL]):.1f} %, median collisions {100 * c_med:.2f} %")
-    undecided = 0
+    undecided, drawn = 0, []
     for s, alpha in RULES.items():
         if count[s] < full:
             print(f"{s}: {count[s]} of {full} rows kept; not decided on part of the twenty pairs")
@@ -153,6 +196,10 @@ def main():
             f"median collisions {100 * med:.2f} % (bound {100 * (c_med + COLLISION_BOUND):.2f} %): "
             f"{'ADOPTED' if adopted else 'not adopted'}"
         )
+        drawn.append((s, list(SEEDS), reach[CONTROL], reach[s], p))
+    if picture is not None and drawn:
+        picture.write_text(svg(drawn))
+        print(f"wrote {picture}")
     return 2 if undecided else 0
 
 

@@ -12,6 +12,12 @@
 #   bash docs/tuning/confirm-121-140/run.sh [OUT]     (OUT: the run folders, default out/confirm)
 #
 # Nothing is decided on part of a variant's twenty pairs (decide.py).
+#
+# `nice` below orders the runs only within their session: where the kernel
+# schedules by autogroup (/proc/sys/kernel/sched_autogroup_enabled is 1),
+# each session takes an equal share of the cores whatever its nice. To keep
+# the run out of the way of other work, start it in a session of its own
+# (`setsid`) and lower that: `echo 19 > /proc/PID/autogroup`.
 set -u
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../../.." && pwd)"

@@ -573,11 +573,12 @@ pub fn run_trials(driver: &mut dyn Driver, task: &Task, seed: u64, record: bool)
     Ok(run_trials_until(driver, task, seed, record, &|| false)?.expect("never stopped"))
 }
 
-/// How often [`evaluate_until`] asks whether to stop within a trial, in
-/// steps. Asked only before each trial, a straggler copy stopped a quarter
-/// of the bench's batch late (a trial of its four); 64 of 800 steps bound
-/// that to under a tenth of a trial, and the asking costs nothing
-/// measurable beside a step's sensing, brain and motion.
+/// How often [`evaluate_until`] asks whether to stop, in steps of a trial
+/// (at its first step, then every this many). Asked only once a trial, a
+/// stopped straggler copy ran on for up to a whole trial (a quarter of the
+/// bench's batch); 64 of 800 steps bound that to under a tenth, and the
+/// asking costs nothing measurable beside a step's sensing, brain and
+/// motion.
 pub const STOP_EVERY_STEPS: u32 = 64;
 
 /// [`run_trials`], asking `stop` before each trial and every
@@ -592,9 +593,6 @@ fn run_trials_until(
     task.validate()?;
     let mut out = Evaluation::default();
     for t in 0..task.trials {
-        if stop() {
-            return Ok(None);
-        }
         let world = task.world_of(t);
         let lamps: Vec<(f64, f64)> = world.lamps().iter().filter(|l| l.on).map(|l| (l.x, l.y)).collect();
         let pose = task.starts.draw(world, t, &mut stream(seed, t, Stream::Pose))?;
@@ -616,7 +614,8 @@ fn run_trials_until(
         let explore = task.fitness == Fitness::ReachLightExplore;
         let mut visited = if explore { square_bit(&robot.pose) } else { 0 };
         for step in 0..task.steps {
-            if step > 0 && step % STOP_EVERY_STEPS == 0 && stop() {
+            // At step 0 too: before each trial, and every interval in it.
+            if step % STOP_EVERY_STEPS == 0 && stop() {
                 return Ok(None);
             }
             if record {

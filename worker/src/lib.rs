@@ -488,7 +488,7 @@ impl Evaluators {
     fn evaluate(job: Job, reply: &Reply) -> Option<Result<Scores, String>> {
         // A batch whose worker stopped, or of an earlier round than one that
         // arrived after it, is not evaluated; and one that becomes so while
-        // it is evaluated ends there, within 64 steps. That is a straggler
+        // it is evaluated ends there, within `STOP_EVERY_STEPS`. That is a straggler
         // copy whose original came back first, caught in the act: the
         // generation closed and the next one's batches are here. Run to its
         // end it held this thread for up to a whole batch, at every
@@ -597,7 +597,7 @@ mod tests {
         }
     }
 
-    /// A batch stops within 64 steps once a batch of a later round has
+    /// A batch stops within `STOP_EVERY_STEPS` steps once a batch of a later round has
     /// arrived (its generation closed while it ran: a straggler copy whose
     /// original came back first), and is not answered.
     #[tokio::test]

@@ -278,46 +278,55 @@ pub fn rasterise(bitmap: &mut Bitmap, o: &Object) {
 }
 
 fn clearance_map(b: &Bitmap) -> Vec<u8> {
-    // Two-pass chamfer with unit steps in all eight directions: Chebyshev distance.
+    // The two-pass chamfer with unit steps in all eight directions, a row at
+    // a time: each cell first from the three cells of the row before (in
+    // this pass's direction), then along its row. It gives the same map as
+    // the cell-at-a-time scan it replaced (a test compares the two), in a
+    // fraction of the time: a world's map is made whenever a world is built,
+    // so every generated arena and every new task at every worker pays it.
     let n = BITMAP_SIDE;
-    let mut d = vec![255u8; n * n];
-    for y in 0..n {
-        for x in 0..n {
-            let edge = x.min(y).min(n - 1 - x).min(n - 1 - y) + 1;
-            let v = if b.get(x as i32, y as i32) {
-                0
-            } else {
-                edge.min(255) as u8
-            };
-            d[y * n + x] = v;
+    // Outside the bitmap counts as an obstacle: a free cell starts at its
+    // distance to the outside.
+    let across: Vec<u8> = (0..n).map(|x| (x.min(n - 1 - x) + 1).min(255) as u8).collect();
+    let mut d = vec![0u8; n * n];
+    for (y, row) in d.chunks_exact_mut(n).enumerate() {
+        let down = (y.min(n - 1 - y) + 1).min(255) as u8;
+        let words = &b.rows[y];
+        for (x, (v, &a)) in row.iter_mut().zip(&across).enumerate() {
+            let obstacle = words[x >> 6] >> (x & 63) & 1 == 1;
+            *v = if obstacle { 0 } else { a.min(down) };
         }
     }
-    let at = |x: isize, y: isize| -> Option<usize> {
-        (x >= 0 && y >= 0 && (x as usize) < n && (y as usize) < n).then(|| y as usize * n + x as usize)
-    };
-    for pass in 0..2 {
-        let ys: Vec<usize> = if pass == 0 {
-            (0..n).collect()
-        } else {
-            (0..n).rev().collect()
-        };
-        let xs: Vec<usize> = if pass == 0 {
-            (0..n).collect()
-        } else {
-            (0..n).rev().collect()
-        };
-        let dy: isize = if pass == 0 { -1 } else { 1 };
-        for &y in &ys {
-            for &x in &xs {
-                let (xi, yi) = (x as isize, y as isize);
-                let mut best = d[y * n + x];
-                for (ox, oy) in [(-dy, 0), (-1, dy), (0, dy), (1, dy)] {
-                    if let Some(j) = at(xi + ox, yi + oy) {
-                        best = best.min(d[j].saturating_add(1));
-                    }
-                }
-                d[y * n + x] = best;
-            }
+    // From the row before (`prev`) into `row`, then along `row`.
+    fn from_row(prev: &[u8], row: &mut [u8]) {
+        let n = row.len();
+        row[0] = row[0].min(prev[0].min(prev[1]).saturating_add(1));
+        for x in 1..n - 1 {
+            let m = prev[x - 1].min(prev[x]).min(prev[x + 1]);
+            row[x] = row[x].min(m.saturating_add(1));
+        }
+        row[n - 1] = row[n - 1].min(prev[n - 2].min(prev[n - 1]).saturating_add(1));
+    }
+    // Down the rows, left to right along each.
+    for y in 0..n {
+        let (done, rest) = d.split_at_mut(y * n);
+        let row = &mut rest[..n];
+        if y > 0 {
+            from_row(&done[(y - 1) * n..], row);
+        }
+        for x in 1..n {
+            row[x] = row[x].min(row[x - 1].saturating_add(1));
+        }
+    }
+    // Up the rows, right to left along each.
+    for y in (0..n).rev() {
+        let (head, tail) = d.split_at_mut((y + 1) * n);
+        let row = &mut head[y * n..];
+        if y + 1 < n {
+            from_row(&tail[..n], row);
+        }
+        for x in (0..n - 1).rev() {
+            row[x] = row[x].min(row[x + 1].saturating_add(1));
         }
     }
     d
@@ -326,6 +335,92 @@ fn clearance_map(b: &Bitmap) -> Vec<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The cell-at-a-time scan that the row-at-a-time map replaced, kept to
+    /// show that the two agree.
+    fn clearance_map_by_cell(b: &Bitmap) -> Vec<u8> {
+        // Two-pass chamfer with unit steps in all eight directions: Chebyshev distance.
+        let n = BITMAP_SIDE;
+        let mut d = vec![255u8; n * n];
+        for y in 0..n {
+            for x in 0..n {
+                let edge = x.min(y).min(n - 1 - x).min(n - 1 - y) + 1;
+                let v = if b.get(x as i32, y as i32) {
+                    0
+                } else {
+                    edge.min(255) as u8
+                };
+                d[y * n + x] = v;
+            }
+        }
+        let at = |x: isize, y: isize| -> Option<usize> {
+            (x >= 0 && y >= 0 && (x as usize) < n && (y as usize) < n).then(|| y as usize * n + x as usize)
+        };
+        for pass in 0..2 {
+            let ys: Vec<usize> = if pass == 0 {
+                (0..n).collect()
+            } else {
+                (0..n).rev().collect()
+            };
+            let xs: Vec<usize> = if pass == 0 {
+                (0..n).collect()
+            } else {
+                (0..n).rev().collect()
+            };
+            let dy: isize = if pass == 0 { -1 } else { 1 };
+            for &y in &ys {
+                for &x in &xs {
+                    let (xi, yi) = (x as isize, y as isize);
+                    let mut best = d[y * n + x];
+                    for (ox, oy) in [(-dy, 0), (-1, dy), (0, dy), (1, dy)] {
+                        if let Some(j) = at(xi + ox, yi + oy) {
+                            best = best.min(d[j].saturating_add(1));
+                        }
+                    }
+                    d[y * n + x] = best;
+                }
+            }
+        }
+        d
+    }
+
+    #[test]
+    fn the_clearance_map_by_rows_is_the_map_by_cells() {
+        use rand::{Rng, SeedableRng};
+        let mut r = rand_pcg::Pcg64Mcg::seed_from_u64(5);
+        let mut worlds = vec![
+            World::walled("walled"),
+            World::new("empty", Bitmap::default(), Vec::new()),
+        ];
+        for density in [0.0005, 0.002, 0.01, 0.05, 0.3] {
+            let mut b = Bitmap::default();
+            for y in 0..BITMAP_SIDE as i32 {
+                for x in 0..BITMAP_SIDE as i32 {
+                    if r.random_bool(density) {
+                        b.set(x, y, true);
+                    }
+                }
+            }
+            worlds.push(World::new(format!("random {density}"), b, Vec::new()));
+        }
+        let mut full = Bitmap::default();
+        for y in 0..BITMAP_SIDE as i32 {
+            for x in 0..BITMAP_SIDE as i32 {
+                full.set(x, y, true);
+            }
+        }
+        worlds.push(World::new("full", full, Vec::new()));
+        for w in &worlds {
+            assert!(
+                clearance_map(&w.bitmap) == clearance_map_by_cell(&w.bitmap),
+                "{}",
+                w.name
+            );
+        }
+        // Far from every obstacle the map is capped: some cell of the empty
+        // world is 250 cells from the nearest edge.
+        assert_eq!(worlds[1].clearance.iter().copied().max(), Some(250));
+    }
 
     #[test]
     fn clearance_is_chebyshev_distance_to_obstacles_and_edges() {

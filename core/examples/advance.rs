@@ -6,6 +6,11 @@
 //!
 //! `cargo run --release -p cambrain-core --example advance -- [POP] [GENERATIONS]`
 //! (defaults 4096 and 30, as the bench's experiment).
+//!
+//! `... --example advance -- paper` runs the shipped experiment's every round
+//! instead, with made-up fitness that reaches no target (so every stage runs
+//! to its cap, as in the main job), and gives the coordinator's decisions
+//! of a whole default run.
 
 use std::time::{Duration, Instant};
 
@@ -13,6 +18,9 @@ use cambrain_core::engine::Engine;
 use cambrain_core::experiment::Experiment;
 
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("paper") {
+        return paper();
+    }
     let arg = |k: usize, default: usize| std::env::args().nth(k).and_then(|s| s.parse().ok()).unwrap_or(default);
     let (pop, gens) = (arg(1, 4096), arg(2, 30));
     let exp = Experiment::bench(pop, gens as u32 + 1, 10, 1);
@@ -36,5 +44,29 @@ fn main() {
     println!(
         "{pop} genomes: {:.2} ms a generation to advance and list the jobs ({gens} generations)",
         spent.as_secs_f64() * 1e3 / gens as f64
+    );
+}
+
+fn paper() {
+    let mut engine = Engine::new(Experiment::default_experiment(), "advance");
+    let (mut spent, mut rounds) = (Duration::ZERO, 0);
+    while !engine.done() {
+        let (m, s, g) = {
+            let c = engine.checkpoint();
+            (c.module, c.stage, engine.round())
+        };
+        for i in 0..engine.checkpoint().fitness.len() {
+            engine.record(m, s, g, i, (i % 7) as f64 * 0.01);
+        }
+        let start = Instant::now();
+        engine.advance();
+        std::hint::black_box(engine.pending());
+        spent += start.elapsed();
+        rounds += 1;
+    }
+    println!(
+        "the shipped experiment: {rounds} rounds, {:.1} ms to advance and list the jobs ({:.3} ms a round)",
+        spent.as_secs_f64() * 1e3,
+        spent.as_secs_f64() * 1e3 / rounds as f64
     );
 }

@@ -266,8 +266,10 @@ pub struct Engine {
     exp: Experiment,
     state: Checkpoint,
     population: Vec<Chromosome>,
-    /// The current round's task.
+    /// The current round's task, and the key it was made for (`None`
+    /// before the first).
     task: Task,
+    task_made_for: Option<TaskKey>,
 }
 
 /// Which run something holds: a checkpoint, or a study's seed folder. Its
@@ -415,6 +417,7 @@ impl Engine {
             exp,
             population: Vec::new(),
             task,
+            task_made_for: None,
         };
         e.start_module(0, None);
         e
@@ -532,12 +535,13 @@ impl Engine {
         }
         let mut e = Self {
             task: stage.task.clone(),
+            task_made_for: None,
             exp,
             state: cp,
             population,
         };
         if !e.state.done {
-            e.task = e.round_task();
+            e.set_task();
         }
         if !by_trials {
             // Trial scores in a hand-edited checkpoint of a module that
@@ -595,7 +599,7 @@ impl Engine {
         self.state.stage = 0;
         self.state.generation = 0;
         self.state.stage_results.clear();
-        self.task = self.round_task();
+        self.set_task();
     }
 
     fn set_population(&mut self, pop: Vec<Chromosome>) {
@@ -614,6 +618,19 @@ impl Engine {
     /// diversity), so that training rounds keep every genome's.
     fn keeps_trials(&self, m: usize) -> bool {
         self.exp.modules()[m].ga.selection.needs_trials()
+    }
+
+    /// Makes the current round's task, unless the task in hand was made
+    /// for the same key (equal keys, equal tasks). A generated family
+    /// changes its arenas every `every` generations; generating them again
+    /// in between (six arenas, each rasterised and checked) took a third of
+    /// the coordinator's time a generation.
+    fn set_task(&mut self) {
+        let key = self.task_key();
+        if self.task_made_for != Some(key) {
+            self.task = self.round_task();
+            self.task_made_for = Some(key);
+        }
     }
 
     /// The task of the current round: the stage's, with a generated
@@ -832,7 +849,7 @@ impl Engine {
                         training: values.iter().map(|f| f.to_bits()).collect(),
                         training_trials: trials.iter().map(|t| t.iter().map(|v| v.to_bits()).collect()).collect(),
                     };
-                    self.task = self.round_task();
+                    self.set_task();
                     return Advance::Generation(report);
                 }
                 if reached || capped {
@@ -905,7 +922,7 @@ impl Engine {
         );
         self.set_population(next);
         self.state.generation += 1;
-        self.task = self.round_task();
+        self.set_task();
     }
 
     /// The stage is over: on to the next, or the module is finished with
@@ -932,7 +949,7 @@ impl Engine {
             self.set_population(next);
             self.state.stage += 1;
             self.state.generation = 0;
-            self.task = self.round_task();
+            self.set_task();
             return Advance::Generation(report);
         }
         let spec = &self.exp.spec();

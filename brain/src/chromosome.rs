@@ -67,6 +67,11 @@ impl Chromosome {
         Self { dims, segments }
     }
 
+    /// The segments, taken out (no copy).
+    pub fn into_segments(self) -> Vec<u8> {
+        self.segments
+    }
+
     /// The space this chromosome fills.
     pub fn dims(&self) -> Dims {
         self.dims

@@ -272,7 +272,7 @@ pub fn ranking(fitness: &[f64]) -> Vec<usize> {
 /// it draws the gap to the next flipped bit from the geometric distribution
 /// (one draw per flip): the same distribution, about 200 times fewer draws
 /// at p = 0.005. `libm`'s log keeps it identical on every machine.
-fn mutate(c: &Chromosome, p: f64, r: &mut Pcg64Mcg) -> Chromosome {
+fn mutate(c: Chromosome, p: f64, r: &mut Pcg64Mcg) -> Chromosome {
     let used = used_bits(c.dims());
     // The used bits' positions, lowest first (on the stack: this runs once
     // a child).
@@ -283,7 +283,8 @@ fn mutate(c: &Chromosome, p: f64, r: &mut Pcg64Mcg) -> Chromosome {
         k += 1;
     }
     let lanes = &at[..k];
-    let mut segs = c.segments().to_vec();
+    let dims = c.dims();
+    let mut segs = c.into_segments();
     let n = segs.len() * lanes.len();
     let mut flip = |pos: usize| segs[pos / lanes.len()] ^= 1 << lanes[pos % lanes.len()];
     if p >= 1.0 {
@@ -303,7 +304,7 @@ fn mutate(c: &Chromosome, p: f64, r: &mut Pcg64Mcg) -> Chromosome {
             pos += 1;
         }
     }
-    Chromosome::from_segments(c.dims(), segs).expect("mutation keeps bits 0-6")
+    Chromosome::from_segments(dims, segs).expect("mutation keeps bits 0-6")
 }
 
 fn crossover(a: &Chromosome, b: &Chromosome, r: &mut Pcg64Mcg) -> Chromosome {
@@ -439,7 +440,7 @@ fn breed(
         } else {
             pop[a].clone()
         };
-        next.push(mutate(&child, params.mutation, r));
+        next.push(mutate(child, params.mutation, r));
     }
     next
 }
@@ -609,7 +610,7 @@ fn carry(pop: &[Chromosome], fitness: &[f64], params: &GaParams, r: &mut Pcg64Mc
     let mut next: Vec<Chromosome> = best.iter().map(|c| (*c).clone()).collect();
     let mut k = 0;
     while next.len() < params.population {
-        next.push(mutate(best[k % best.len()], params.mutation, r));
+        next.push(mutate(best[k % best.len()].clone(), params.mutation, r));
         k += 1;
     }
     next
@@ -796,15 +797,15 @@ mod tests {
         let bits = dims.cells() as f64 * used.count_ones() as f64;
         let (mut flips, rounds) = (0u32, 400);
         for _ in 0..rounds {
-            let m = mutate(&c, 0.005, &mut r);
+            let m = mutate(c.clone(), 0.005, &mut r);
             assert!(m.segments().iter().all(|s| s & !used == 0), "only used bits");
             flips += m.segments().iter().map(|s| s.count_ones()).sum::<u32>();
         }
         let rate = flips as f64 / (bits * rounds as f64);
         // 400 x 2880 bits at p = 0.005: mean 5760 flips, sd about 76.
         assert!((rate - 0.005).abs() < 0.0004, "rate {rate}");
-        assert_eq!(mutate(&c, 0.0, &mut r).segments(), c.segments());
-        assert!(mutate(&c, 1.0, &mut r).segments().iter().all(|&s| s == used));
+        assert_eq!(mutate(c.clone(), 0.0, &mut r).segments(), c.segments());
+        assert!(mutate(c.clone(), 1.0, &mut r).segments().iter().all(|&s| s == used));
     }
 
     /// Four identical generalists (mean 0.5), a specialist that alone

@@ -257,7 +257,11 @@ pub enum DecodeError {
 
 /// The envelope bytes of `msg`.
 pub fn encode(msg: &Message) -> Vec<u8> {
-    let out = postcard::to_allocvec(&PROTOCOL_VERSION).expect("a u16 always encodes");
+    // Sized first, so that the bytes are written once: growing the buffer
+    // as it filled copied a batch of 16 genomes about ten times over.
+    let size = postcard::experimental::serialized_size(msg).expect("messages always encode");
+    let mut out = Vec::with_capacity(3 + size);
+    out = postcard::to_extend(&PROTOCOL_VERSION, out).expect("a u16 always encodes");
     postcard::to_extend(msg, out).expect("messages always encode")
 }
 

@@ -630,7 +630,17 @@ fn rounds_with_equal_task_keys_have_equal_tasks() {
     // clears its target and validates.
     let mut seen = Vec::new();
     while !e.done() {
-        seen.push((e.task_key(), TaskSpec::of(e.brain(), e.task()).hash()));
+        let task = TaskSpec::of(e.brain(), e.task()).hash();
+        // The task in hand, kept from round to round while its key stays,
+        // is the one a fresh engine makes for this round.
+        let fresh = Engine::restore(generated(3, ""), e.checkpoint().clone()).unwrap();
+        assert_eq!(
+            task,
+            TaskSpec::of(fresh.brain(), fresh.task()).hash(),
+            "{:?}",
+            e.task_key()
+        );
+        seen.push((e.task_key(), task));
         feed(&mut e, |j| {
             let train = j.generation & VALIDATION_ROUND == 0;
             if j.stage == 1 && train && j.generation < 4 {

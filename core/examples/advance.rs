@@ -25,22 +25,7 @@ fn main() {
     let (pop, gens) = (arg(1, 4096), arg(2, 30));
     let exp = Experiment::bench(pop, gens as u32 + 1, 10, 1);
     let mut engine = Engine::new(exp, "advance");
-    let mut spent = Duration::ZERO;
-    for _ in 0..gens {
-        let (m, s, g) = {
-            let c = engine.checkpoint();
-            (c.module, c.stage, c.generation)
-        };
-        for i in 0..engine.checkpoint().fitness.len() {
-            // Any finite fitness with ties: the decision's cost does not
-            // depend on the values.
-            engine.record(m, s, g, i, (i % 7) as f64 * 0.01);
-        }
-        let start = Instant::now();
-        engine.advance();
-        std::hint::black_box(engine.pending());
-        spent += start.elapsed();
-    }
+    let spent: Duration = (0..gens).map(|_| close_round(&mut engine)).sum();
     println!(
         "{pop} genomes: {:.2} ms a generation to advance and list the jobs ({gens} generations)",
         spent.as_secs_f64() * 1e3 / gens as f64
@@ -51,17 +36,7 @@ fn paper() {
     let mut engine = Engine::new(Experiment::default_experiment(), "advance");
     let (mut spent, mut rounds) = (Duration::ZERO, 0);
     while !engine.done() {
-        let (m, s, g) = {
-            let c = engine.checkpoint();
-            (c.module, c.stage, engine.round())
-        };
-        for i in 0..engine.checkpoint().fitness.len() {
-            engine.record(m, s, g, i, (i % 7) as f64 * 0.01);
-        }
-        let start = Instant::now();
-        engine.advance();
-        std::hint::black_box(engine.pending());
-        spent += start.elapsed();
+        spent += close_round(&mut engine);
         rounds += 1;
     }
     println!(
@@ -69,4 +44,22 @@ fn paper() {
         spent.as_secs_f64() * 1e3,
         spent.as_secs_f64() * 1e3 / rounds as f64
     );
+}
+
+/// Gives every genome of the current round a fitness, then closes the
+/// round and lists the next one's jobs: how long the closing took.
+fn close_round(engine: &mut Engine) -> Duration {
+    let (m, s, g) = {
+        let c = engine.checkpoint();
+        (c.module, c.stage, engine.round())
+    };
+    for i in 0..engine.checkpoint().fitness.len() {
+        // Any finite fitness with ties: the decision's cost does not depend
+        // on the values, and these reach no stage's target.
+        engine.record(m, s, g, i, (i % 7) as f64 * 0.01);
+    }
+    let start = Instant::now();
+    engine.advance();
+    std::hint::black_box(engine.pending());
+    start.elapsed()
 }

@@ -760,11 +760,20 @@ mod tests {
             ..base
         };
         assert_eq!(e.modules[0].ga, want);
-        assert_eq!(e.modules[1].ga, base);
-        // A file without the table reads as before, and writes no such key.
-        let plain = Experiment::default_experiment();
+        // The shipped file's own table for Following Light: its mutation
+        // rate, nothing else.
+        let follow = GaParams {
+            mutation: 0.001,
+            ..base
+        };
+        assert_eq!(e.modules[1].ga, follow);
+        assert_eq!(Experiment::default_experiment().modules[1].ga, follow);
+        // A file without the tables reads as before, and writes no such key.
+        let text = DEFAULT_EXPERIMENT.replace("[module.ga]\nmutation = 0.001\n", "");
+        let plain = Experiment::parse(&text, "x.toml", None).unwrap();
         assert!(plain.spec.modules.iter().all(|m| m.ga.is_none()));
         assert!(!toml::to_string(&plain.spec).unwrap().contains("module.ga"));
+        assert_eq!(plain.modules[1].ga, base);
     }
 
     #[test]

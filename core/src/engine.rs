@@ -623,8 +623,9 @@ impl Engine {
     /// Makes the current round's task, unless the task in hand was made
     /// for the same key (equal keys, equal tasks). A generated family
     /// changes its arenas every `every` generations; generating them again
-    /// in between (six arenas, each rasterised and checked) took a third of
-    /// the coordinator's time a generation.
+    /// in between (six or eight arenas, each rasterised and checked) was
+    /// most of the engine's time at a default run's round ends (EXPERIMENTS
+    /// section 4: 5.8-8.1 s a run before, 1.3-1.7 s after).
     fn set_task(&mut self) {
         let key = self.task_key();
         if self.task_made_for != Some(key) {

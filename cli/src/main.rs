@@ -97,7 +97,7 @@ cambrain study --seeds 101-110 --material tuning --experiment mine.toml --out ou
 Runs the experiment once per run seed (in this process, one evaluator thread per core: the same \
 modules as `cambrain run --seed S`), then tests each run's champions on generated test arenas \
 that no training ever draws, beside the Braitenberg baselines, and runs the survival experiment \
-with them. Writes study.md and study.csv into --out; a seed whose folder already holds a \
+with them. Writes study.md, study.csv and a figure of both (study.png, study.svg) into --out; a seed whose folder already holds a \
 finished run is measured again without evolving it again. To compare settings, use \
 --material tuning (and run seeds of your own): choosing on test arenas would make their figures \
 say nothing. An experiment with only one of the two modules is measured on that module's arenas \

@@ -125,9 +125,10 @@ pub fn run(args: Args) -> Result<()> {
     .with_context(|| format!("the study into {}", args.out.display()))?;
     print!("{}", tables.markdown);
     eprintln!(
-        "wrote {} and {}",
+        "wrote {}, {} and {}",
         args.out.join("study.md").display(),
-        args.out.join("study.csv").display()
+        args.out.join("study.csv").display(),
+        args.out.join("study.svg").display()
     );
     Ok(())
 }

@@ -3,6 +3,9 @@
 
 use cambrain_survival::plot::{Anchor, Axes, Figure, Rgb};
 
+use cambrain_survival::setup::PAPER_STEPS;
+
+use crate::study::Row;
 use crate::Curve;
 
 /// Colour of the best-fitness line (the page uses the same).
@@ -122,4 +125,198 @@ fn short(s: &str, n: usize) -> String {
     } else {
         s.chars().take(n - 2).chain("..".chars()).collect()
     }
+}
+
+/// Colours of the study's arena kinds: room, corridor, maze.
+const KINDS: [Rgb; 3] = [[31, 90, 180], [230, 120, 20], [60, 150, 70]];
+/// The circling Braitenberg baseline.
+const BASELINE: Rgb = [140, 140, 140];
+/// The straight-searching baseline.
+const STRAIGHT: Rgb = [70, 70, 70];
+/// The random policy's survival.
+const RANDOM: Rgb = [175, 125, 205];
+/// Seeds that meet the bar.
+const OK: Rgb = [40, 140, 60];
+const STUDY_PANEL: u32 = 270;
+
+/// `study.png` / `study.svg`: a panel per measure the study has, a column
+/// per run seed, the bar as a red line and the hand-written
+/// baselines as grey ones.
+///
+/// - Avoiding Obstacle: collisions per step in each arena kind, a dot a
+///   kind, hollow where the kind's mean speed is at most half of full.
+/// - Following Light: the share of start poses that reached the lamp,
+///   hollow where the trials collided in 5 % or more of their steps on the
+///   way.
+/// - Survival: the share of runs that lived the paper's 4690 steps, with
+///   the random policy's share as a small purple dot.
+///
+/// A seed that meets a module's whole bar is marked `OK` above its column;
+/// survival's bar is on all runs together, which its title gives.
+pub fn study_figure(rows: &[Row], base: &Row, straight: &Row) -> Figure {
+    let avoid = rows.iter().any(|r| !r.avoid.is_empty());
+    let follow = rows.iter().any(|r| r.follow.is_some());
+    let survive = rows.iter().any(|r| r.survival.is_some());
+    let panels = [avoid, follow, survive].iter().filter(|&&p| p).count().max(1) as u32;
+    let mut f = Figure::new(W, STUDY_PANEL * panels + 10);
+    let n = rows.len().max(1) as f64;
+    let xticks: Vec<(f64, String)> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (i as f64, r.seed.map_or("-".into(), |s| s.to_string())))
+        .collect();
+    let mut top = 0.0;
+    let mut panel = |f: &mut Figure, title: String, ylabel: &str, ymax: f64| {
+        let ax = Axes {
+            x0: 60.0,
+            y0: top + 46.0,
+            w: W as f64 - 320.0,
+            h: STUDY_PANEL as f64 - 110.0,
+            xmin: -0.6,
+            xmax: n - 0.4,
+            ymin: 0.0,
+            ymax,
+        };
+        f.text(ax.x0, top + 18.0, 14.0, Anchor::Start, title, INK);
+        f.axes_labelled(&ax, "run seed", ylabel, &xticks, None);
+        top += STUDY_PANEL as f64;
+        ax
+    };
+    let level = |f: &mut Figure, ax: &Axes, y: f64, colour: Rgb, width: f64| {
+        f.line(vec![ax.pt(ax.xmin, y), ax.pt(ax.xmax, y)], colour, width);
+    };
+    let ok_mark = |f: &mut Figure, ax: &Axes, i: usize| {
+        f.text(ax.px(i as f64), ax.y0 + 12.0, 10.0, Anchor::Middle, "OK", OK);
+    };
+    let at_bar = |k: usize| format!("{k} of {} seeds at the bar", rows.len());
+    if avoid {
+        let worst = |r: &Row| r.avoid.iter().map(|(_, a)| a.collision_rate).fold(0.0, f64::max);
+        let hi = rows.iter().chain([base]).map(worst).fold(0.0, f64::max);
+        let ymax = (100.0 * hi * 1.15).max(10.0).ceil();
+        let ok = rows.iter().filter(|r| r.avoid_ok()).count();
+        let ax = panel(
+            &mut f,
+            format!("Avoiding Obstacle: collisions ({})", at_bar(ok)),
+            "% of steps with a collision",
+            ymax,
+        );
+        level(&mut f, &ax, 5.0, TARGET, 1.5);
+        if !base.avoid.is_empty() {
+            level(&mut f, &ax, 100.0 * worst(base), BASELINE, 1.5);
+        }
+        for (i, r) in rows.iter().enumerate() {
+            for (k, (_, a)) in r.avoid.iter().enumerate().take(KINDS.len()) {
+                let (x, y) = ax.pt(i as f64 + (k as f64 - 1.0) * 0.2, (100.0 * a.collision_rate).min(ymax));
+                let fill = (a.mean_speed > 0.5).then_some(KINDS[k]);
+                f.circle(x, y, 4.0, fill, Some(KINDS[k]));
+            }
+            if r.avoid_ok() {
+                ok_mark(&mut f, &ax, i);
+            }
+        }
+        let lx = ax.x0 + ax.w + 16.0;
+        f.legend(
+            lx,
+            ax.y0 + 4.0,
+            &[
+                ("rooms", KINDS[0]),
+                ("corridors", KINDS[1]),
+                ("mazes", KINDS[2]),
+                ("the bar: under 5 %", TARGET),
+                ("Braitenberg, worst kind", BASELINE),
+            ],
+        );
+        f.text(
+            lx,
+            ax.y0 + 104.0,
+            11.0,
+            Anchor::Start,
+            "hollow: at most half speed",
+            INK,
+        );
+    }
+    if follow {
+        let ok = rows.iter().filter(|r| r.follow_ok()).count();
+        let ax = panel(
+            &mut f,
+            format!("Following Light: lamp reached ({})", at_bar(ok)),
+            "% of start poses from which it reached the lamp",
+            100.0,
+        );
+        level(&mut f, &ax, 80.0, TARGET, 1.5);
+        for (r, c) in [(base, BASELINE), (straight, STRAIGHT)] {
+            if let Some(b) = r.follow {
+                level(&mut f, &ax, 100.0 * b.reach_rate, c, 1.5);
+            }
+        }
+        for (i, r) in rows.iter().enumerate() {
+            let Some(fl) = r.follow else { continue };
+            let (x, y) = ax.pt(i as f64, 100.0 * fl.reach_rate);
+            let fill = (fl.collision_rate_before_reach < 0.05).then_some(BEST);
+            f.circle(x, y, 4.5, fill, Some(BEST));
+            if fl.ok() {
+                ok_mark(&mut f, &ax, i);
+            }
+        }
+        let lx = ax.x0 + ax.w + 16.0;
+        f.legend(
+            lx,
+            ax.y0 + 4.0,
+            &[
+                ("evolved champion", BEST),
+                ("the bar: 80 %", TARGET),
+                ("Braitenberg", BASELINE),
+                ("the same, searching straight", STRAIGHT),
+            ],
+        );
+        f.text(
+            lx,
+            ax.y0 + 86.0,
+            11.0,
+            Anchor::Start,
+            "hollow: 5 % or more collisions",
+            INK,
+        );
+        f.text(lx, ax.y0 + 100.0, 11.0, Anchor::Start, "on the way", INK);
+    }
+    if survive {
+        // The bar is on all runs together, as the study's table gives it.
+        let shares: Vec<f64> = rows
+            .iter()
+            .filter_map(|r| Some(r.survival.as_ref()?.reached_paper))
+            .collect();
+        let all = shares.iter().sum::<f64>() / shares.len() as f64;
+        let ax = panel(
+            &mut f,
+            format!("Survival: {:.1} % of all runs lived {PAPER_STEPS} steps", 100.0 * all),
+            &format!("% of runs that lived {PAPER_STEPS} steps, by run seed"),
+            100.0,
+        );
+        level(&mut f, &ax, 80.0, TARGET, 1.5);
+        for (r, c) in [(base, BASELINE), (straight, STRAIGHT)] {
+            if let Some(s) = &r.survival {
+                level(&mut f, &ax, 100.0 * s.reached_paper, c, 1.5);
+            }
+        }
+        for (i, r) in rows.iter().enumerate() {
+            let Some(s) = &r.survival else { continue };
+            let (x, y) = ax.pt(i as f64 + 0.15, 100.0 * s.random_reached_paper);
+            f.circle(x, y, 3.0, Some(RANDOM), None);
+            let (x, y) = ax.pt(i as f64 - 0.05, 100.0 * s.reached_paper);
+            f.circle(x, y, 4.5, Some(BEST), Some(BEST));
+        }
+        let lx = ax.x0 + ax.w + 16.0;
+        f.legend(
+            lx,
+            ax.y0 + 4.0,
+            &[
+                ("Maes network, evolved modules", BEST),
+                ("random policy, same modules", RANDOM),
+                ("the bar: 80 % of all runs", TARGET),
+                ("Braitenberg modules", BASELINE),
+                ("the same, searching straight", STRAIGHT),
+            ],
+        );
+    }
+    f
 }

@@ -25,7 +25,7 @@ mod figure;
 mod page;
 pub mod study;
 
-pub use figure::fitness_figure;
+pub use figure::{fitness_figure, study_figure};
 pub use page::html;
 
 /// A run folder that cannot be reported on.

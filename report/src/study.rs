@@ -471,7 +471,8 @@ fn evolve(cfg: &StudyConfig, seed: u64, dir: &Path, note: &mut dyn FnMut(Note)) 
 
 /// Runs the study: evolves (or finds, finished, in `out`) each seed's run,
 /// measures its champions and the baselines on the test material, and
-/// writes `study.md` and `study.csv` into `out`.
+/// writes `study.md`, `study.csv` and the figure `study.png` / `study.svg`
+/// ([`crate::study_figure`]) into `out`.
 pub fn study(cfg: &StudyConfig, mut note: impl FnMut(Note)) -> Result<Tables, StudyError> {
     if cfg.seeds.is_empty() {
         return Err(StudyError::Config("no run seeds".into()));
@@ -547,6 +548,10 @@ pub fn study(cfg: &StudyConfig, mut note: impl FnMut(Note)) -> Result<Tables, St
         let p = cfg.out.join(name);
         std::fs::write(&p, text).map_err(io(&p))?;
     }
+    let stem = cfg.out.join("study");
+    crate::study_figure(&rows, &base, &straight)
+        .write(&stem)
+        .map_err(io(&stem))?;
     Ok(Tables { markdown, csv, rows })
 }
 

@@ -108,3 +108,85 @@ fn the_figure_and_page_are_built_from_the_curves() {
     assert!(!page.contains("r</script>"), "the run name cannot close the script");
     assert!(page.contains("\"best\":0.8"));
 }
+
+#[test]
+fn the_study_figure_puts_each_seed_at_its_figures_against_the_bar() {
+    use crate::study::{AvoidFigures, FollowFigures, Row, SurvivalFigures};
+    let avoid = |c: f64, v: f64| {
+        ["room", "corridor", "maze"]
+            .iter()
+            .map(|k| {
+                (
+                    k.to_string(),
+                    AvoidFigures {
+                        collision_rate: c,
+                        mean_speed: v,
+                    },
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let survival = |s: f64| SurvivalFigures {
+        reached_paper: s,
+        median_steps: 5000.0,
+        random_reached_paper: 0.5,
+        random_median_steps: 4000.0,
+    };
+    let good = Row {
+        seed: Some(7),
+        avoid: avoid(0.0, 0.7),
+        follow: Some(FollowFigures {
+            reach_rate: 0.9,
+            collision_rate_before_reach: 0.01,
+        }),
+        survival: Some(survival(0.8)),
+        validation: (None, None),
+    };
+    let poor = Row {
+        seed: Some(8),
+        avoid: avoid(0.12, 0.4),
+        follow: Some(FollowFigures {
+            reach_rate: 0.5,
+            collision_rate_before_reach: 0.2,
+        }),
+        survival: Some(survival(0.4)),
+        validation: (None, None),
+    };
+    let base = Row {
+        avoid: avoid(0.0, 0.7),
+        follow: Some(FollowFigures {
+            reach_rate: 0.7,
+            collision_rate_before_reach: 0.0,
+        }),
+        survival: Some(survival(0.75)),
+        ..Row::default()
+    };
+    let svg = study_figure(&[good, poor], &base, &Row::default()).svg();
+    for title in [
+        "Avoiding Obstacle: collisions (1 of 2 seeds at the bar)",
+        "Following Light: lamp reached (1 of 2 seeds at the bar)",
+        "Survival: 60.0 % of all runs lived 4690 steps",
+    ] {
+        assert!(svg.contains(title), "{title}: {svg}");
+    }
+    assert_eq!(svg.matches(">OK</text>").count(), 2, "the good seed, once a module");
+    for seed in [">7</text>", ">8</text>"] {
+        assert_eq!(svg.matches(seed).count(), 3, "{seed} labels a column in each panel");
+    }
+    // Following Light is the second panel: 270 px a panel, the plot 46 px
+    // below its top and 160 px high, 0-100 % from the bottom up.
+    let y = |pct: f64| 270.0 + 46.0 + 160.0 - pct / 100.0 * 160.0;
+    let blue = "#1f5ab4";
+    let good_dot = format!(r#"cy="{:.1}" r="4.5" fill="{blue}""#, y(90.0));
+    let poor_dot = format!(r#"cy="{:.1}" r="4.5" fill="none" stroke="{blue}""#, y(50.0));
+    assert!(svg.contains(&good_dot), "a filled dot at 90 %: {svg}");
+    assert!(
+        svg.contains(&poor_dot),
+        "a hollow dot at 50 %, for its collisions: {svg}"
+    );
+    // The slow seed's three Avoiding Obstacle dots are hollow, the fast
+    // one's filled.
+    let hollow = svg.matches(r#"r="4.0" fill="none""#).count();
+    let filled = svg.matches(r##"r="4.0" fill="#"##).count();
+    assert_eq!((hollow, filled), (3, 3), "{svg}");
+}

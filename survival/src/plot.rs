@@ -173,13 +173,27 @@ impl Figure {
 
     /// A frame with ticks and labels for `ax`.
     pub fn axes(&mut self, ax: &Axes, xlabel: &str, ylabel: &str, yticks: Option<&[(f64, String)]>) {
+        let xt: Vec<(f64, String)> = ticks(ax.xmin, ax.xmax, 8).into_iter().map(|t| (t, label(t))).collect();
+        self.axes_labelled(ax, xlabel, ylabel, &xt, yticks);
+    }
+
+    /// [`Figure::axes`] with the x ticks given: categories, say, each at
+    /// its own x with its own name.
+    pub fn axes_labelled(
+        &mut self,
+        ax: &Axes,
+        xlabel: &str,
+        ylabel: &str,
+        xticks: &[(f64, String)],
+        yticks: Option<&[(f64, String)]>,
+    ) {
         const INK: Rgb = [60, 60, 60];
         const GRID: Rgb = [232, 232, 232];
-        for t in ticks(ax.xmin, ax.xmax, 8) {
-            let x = ax.px(t);
+        for (t, s) in xticks {
+            let x = ax.px(*t);
             self.line(vec![(x, ax.y0), (x, ax.y0 + ax.h)], GRID, 1.0);
             self.line(vec![(x, ax.y0 + ax.h), (x, ax.y0 + ax.h + 4.0)], INK, 1.0);
-            self.text(x, ax.y0 + ax.h + 17.0, 11.0, Anchor::Middle, label(t), INK);
+            self.text(x, ax.y0 + ax.h + 17.0, 11.0, Anchor::Middle, s.clone(), INK);
         }
         let auto: Vec<(f64, String)>;
         let yt = match yticks {

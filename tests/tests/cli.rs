@@ -583,6 +583,19 @@ fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
     assert!(lines[1].starts_with("3,") && lines[3].starts_with("braitenberg,"));
     assert!(lines[4].starts_with("braitenberg_straight,"));
     assert!(lines.iter().all(|l| l.split(',').count() == 17), "{csv}");
+    // And a figure of the same: a panel a measure, a column a seed.
+    let svg = std::fs::read_to_string(out.join("study.svg")).unwrap();
+    for needle in [
+        "Avoiding Obstacle: collisions (",
+        "Following Light: lamp reached (",
+        "Survival: ",
+        ">3</text>",
+        ">4</text>",
+    ] {
+        assert!(svg.contains(needle), "{needle:?} not in study.svg");
+    }
+    let png = std::fs::read(out.join("study.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG"), "study.png is a PNG");
     // The study's run of a seed is `cambrain run --seed S`'s, to the byte.
     let run_out = dir.join("run");
     let r = run(&[

@@ -2,10 +2,9 @@
 //! generations.
 
 use cambrain_survival::plot::{Anchor, Axes, Figure, Rgb};
-
 use cambrain_survival::setup::PAPER_STEPS;
 
-use crate::study::Row;
+use crate::study::{pooled_survival, Row};
 use crate::Curve;
 
 /// Colour of the best-fitness line (the page uses the same).
@@ -156,7 +155,7 @@ const STUDY_PANEL: u32 = 270;
 pub fn study_figure(rows: &[Row], base: &Row, straight: &Row) -> Figure {
     let avoid = rows.iter().any(|r| !r.avoid.is_empty());
     let follow = rows.iter().any(|r| r.follow.is_some());
-    let survive = rows.iter().any(|r| r.survival.is_some());
+    let survive = pooled_survival(rows).is_some();
     let panels = [avoid, follow, survive].iter().filter(|&&p| p).count().max(1) as u32;
     let mut f = Figure::new(W, STUDY_PANEL * panels + 10);
     let n = rows.len().max(1) as f64;
@@ -166,7 +165,9 @@ pub fn study_figure(rows: &[Row], base: &Row, straight: &Row) -> Figure {
         .map(|(i, r)| (i as f64, r.seed.map_or("-".into(), |s| s.to_string())))
         .collect();
     let mut top = 0.0;
-    let mut panel = |f: &mut Figure, title: String, ylabel: &str, ymax: f64| {
+    // A panel's frame, title and legend (with notes below it), one under
+    // the other.
+    let mut panel = |f: &mut Figure, title: String, ylabel: &str, ymax: f64, legend: &[(&str, Rgb)], notes: &[&str]| {
         let ax = Axes {
             x0: 60.0,
             y0: top + 46.0,
@@ -179,11 +180,17 @@ pub fn study_figure(rows: &[Row], base: &Row, straight: &Row) -> Figure {
         };
         f.text(ax.x0, top + 18.0, 14.0, Anchor::Start, title, INK);
         f.axes_labelled(&ax, "run seed", ylabel, &xticks, None);
+        let lx = ax.x0 + ax.w + 16.0;
+        f.legend(lx, ax.y0 + 4.0, legend);
+        for (j, note) in notes.iter().enumerate() {
+            let y = ax.y0 + 14.0 + 18.0 * legend.len() as f64 + 14.0 * j as f64;
+            f.text(lx, y, 11.0, Anchor::Start, *note, INK);
+        }
         top += STUDY_PANEL as f64;
         ax
     };
-    let level = |f: &mut Figure, ax: &Axes, y: f64, colour: Rgb, width: f64| {
-        f.line(vec![ax.pt(ax.xmin, y), ax.pt(ax.xmax, y)], colour, width);
+    let level = |f: &mut Figure, ax: &Axes, y: f64, colour: Rgb| {
+        f.line(vec![ax.pt(ax.xmin, y), ax.pt(ax.xmax, y)], colour, 1.5);
     };
     let ok_mark = |f: &mut Figure, ax: &Axes, i: usize| {
         f.text(ax.px(i as f64), ax.y0 + 12.0, 10.0, Anchor::Middle, "OK", OK);
@@ -199,10 +206,18 @@ pub fn study_figure(rows: &[Row], base: &Row, straight: &Row) -> Figure {
             format!("Avoiding Obstacle: collisions ({})", at_bar(ok)),
             "% of steps with a collision",
             ymax,
+            &[
+                ("rooms", KINDS[0]),
+                ("corridors", KINDS[1]),
+                ("mazes", KINDS[2]),
+                ("the bar: under 5 %", TARGET),
+                ("Braitenberg, worst kind", BASELINE),
+            ],
+            &["hollow: at most half speed"],
         );
-        level(&mut f, &ax, 5.0, TARGET, 1.5);
+        level(&mut f, &ax, 5.0, TARGET);
         if !base.avoid.is_empty() {
-            level(&mut f, &ax, 100.0 * worst(base), BASELINE, 1.5);
+            level(&mut f, &ax, 100.0 * worst(base), BASELINE);
         }
         for (i, r) in rows.iter().enumerate() {
             for (k, (_, a)) in r.avoid.iter().enumerate().take(KINDS.len()) {
@@ -214,26 +229,6 @@ pub fn study_figure(rows: &[Row], base: &Row, straight: &Row) -> Figure {
                 ok_mark(&mut f, &ax, i);
             }
         }
-        let lx = ax.x0 + ax.w + 16.0;
-        f.legend(
-            lx,
-            ax.y0 + 4.0,
-            &[
-                ("rooms", KINDS[0]),
-                ("corridors", KINDS[1]),
-                ("mazes", KINDS[2]),
-                ("the bar: under 5 %", TARGET),
-                ("Braitenberg, worst kind", BASELINE),
-            ],
-        );
-        f.text(
-            lx,
-            ax.y0 + 104.0,
-            11.0,
-            Anchor::Start,
-            "hollow: at most half speed",
-            INK,
-        );
     }
     if follow {
         let ok = rows.iter().filter(|r| r.follow_ok()).count();
@@ -242,11 +237,18 @@ pub fn study_figure(rows: &[Row], base: &Row, straight: &Row) -> Figure {
             format!("Following Light: lamp reached ({})", at_bar(ok)),
             "% of start poses from which it reached the lamp",
             100.0,
+            &[
+                ("evolved champion", BEST),
+                ("the bar: 80 %", TARGET),
+                ("Braitenberg", BASELINE),
+                ("the same, searching straight", STRAIGHT),
+            ],
+            &["hollow: 5 % or more collisions", "on the way"],
         );
-        level(&mut f, &ax, 80.0, TARGET, 1.5);
+        level(&mut f, &ax, 80.0, TARGET);
         for (r, c) in [(base, BASELINE), (straight, STRAIGHT)] {
             if let Some(b) = r.follow {
-                level(&mut f, &ax, 100.0 * b.reach_rate, c, 1.5);
+                level(&mut f, &ax, 100.0 * b.reach_rate, c);
             }
         }
         for (i, r) in rows.iter().enumerate() {
@@ -258,44 +260,27 @@ pub fn study_figure(rows: &[Row], base: &Row, straight: &Row) -> Figure {
                 ok_mark(&mut f, &ax, i);
             }
         }
-        let lx = ax.x0 + ax.w + 16.0;
-        f.legend(
-            lx,
-            ax.y0 + 4.0,
-            &[
-                ("evolved champion", BEST),
-                ("the bar: 80 %", TARGET),
-                ("Braitenberg", BASELINE),
-                ("the same, searching straight", STRAIGHT),
-            ],
-        );
-        f.text(
-            lx,
-            ax.y0 + 86.0,
-            11.0,
-            Anchor::Start,
-            "hollow: 5 % or more collisions",
-            INK,
-        );
-        f.text(lx, ax.y0 + 100.0, 11.0, Anchor::Start, "on the way", INK);
     }
-    if survive {
-        // The bar is on all runs together, as the study's table gives it.
-        let shares: Vec<f64> = rows
-            .iter()
-            .filter_map(|r| Some(r.survival.as_ref()?.reached_paper))
-            .collect();
-        let all = shares.iter().sum::<f64>() / shares.len() as f64;
+    // The bar is on all runs together, as the study's table gives it.
+    if let Some((all, _)) = pooled_survival(rows) {
         let ax = panel(
             &mut f,
             format!("Survival: {:.1} % of all runs lived {PAPER_STEPS} steps", 100.0 * all),
             &format!("% of runs that lived {PAPER_STEPS} steps, by run seed"),
             100.0,
+            &[
+                ("Maes network, evolved modules", BEST),
+                ("random policy, same modules", RANDOM),
+                ("the bar: 80 % of all runs", TARGET),
+                ("Braitenberg modules", BASELINE),
+                ("the same, searching straight", STRAIGHT),
+            ],
+            &[],
         );
-        level(&mut f, &ax, 80.0, TARGET, 1.5);
+        level(&mut f, &ax, 80.0, TARGET);
         for (r, c) in [(base, BASELINE), (straight, STRAIGHT)] {
             if let Some(s) = &r.survival {
-                level(&mut f, &ax, 100.0 * s.reached_paper, c, 1.5);
+                level(&mut f, &ax, 100.0 * s.reached_paper, c);
             }
         }
         for (i, r) in rows.iter().enumerate() {
@@ -305,18 +290,6 @@ pub fn study_figure(rows: &[Row], base: &Row, straight: &Row) -> Figure {
             let (x, y) = ax.pt(i as f64 - 0.05, 100.0 * s.reached_paper);
             f.circle(x, y, 4.5, Some(BEST), Some(BEST));
         }
-        let lx = ax.x0 + ax.w + 16.0;
-        f.legend(
-            lx,
-            ax.y0 + 4.0,
-            &[
-                ("Maes network, evolved modules", BEST),
-                ("random policy, same modules", RANDOM),
-                ("the bar: 80 % of all runs", TARGET),
-                ("Braitenberg modules", BASELINE),
-                ("the same, searching straight", STRAIGHT),
-            ],
-        );
     }
     f
 }

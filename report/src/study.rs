@@ -691,21 +691,32 @@ fn markdown(cfg: &StudyConfig, rows: &[Row], base: &Row, straight: &Row, secs: f
             f.random_median_steps
         );
     }
-    let survived: Vec<&SurvivalFigures> = rows.iter().filter_map(|r| r.survival.as_ref()).collect();
-    if survived.is_empty() {
-        let _ = writeln!(s, "\nNo run has both modules, so none is in the survival experiment.");
-    } else {
-        let n = survived.len() as f64;
-        let all: f64 = survived.iter().map(|f| f.reached_paper).sum::<f64>() / n;
-        let random: f64 = survived.iter().map(|f| f.random_reached_paper).sum::<f64>() / n;
+    if let Some((all, random)) = pooled_survival(rows) {
         let _ = writeln!(
             s,
             "\nEvolved modules: {} % of all survival runs reach {PAPER_STEPS} steps (the random policy: {} %).",
             pct(all),
             pct(random)
         );
+    } else {
+        let _ = writeln!(s, "\nNo run has both modules, so none is in the survival experiment.");
     }
     s
+}
+
+/// The share of all the seeds' survival runs that lived the paper's steps,
+/// with the Maes network and with the random policy: the figure issue 9
+/// judges (every seed has as many runs, so it is the mean of the seeds'
+/// shares). `None` when no run has both modules.
+pub fn pooled_survival(rows: &[Row]) -> Option<(f64, f64)> {
+    let survived: Vec<&SurvivalFigures> = rows.iter().filter_map(|r| r.survival.as_ref()).collect();
+    let n = survived.len() as f64;
+    (!survived.is_empty()).then(|| {
+        (
+            survived.iter().map(|f| f.reached_paper).sum::<f64>() / n,
+            survived.iter().map(|f| f.random_reached_paper).sum::<f64>() / n,
+        )
+    })
 }
 
 /// The seeds' rows, each named by its seed, then the baselines' under their names.

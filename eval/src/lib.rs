@@ -74,14 +74,30 @@ pub enum ModuleInputs {
     Light,
     /// The 8 light values, then the 8 IR values.
     LightAndIr,
+    /// The same 16 values, ordered by the wheel they should steer
+    /// ([`BY_SIDE`]): first the eight that call for a left turn (light on the
+    /// left, IR on the right; the input cells next to the left wheel's output
+    /// on the border), then their mirror images. Input cells sit on the west
+    /// border in this order and the left wheel's output above the right
+    /// one's, so in a 2-D space the two-sided reflex (light to the wheel on
+    /// its side, IR to the other one) needs no paths that cross, where
+    /// `LightAndIr`'s order needs two that do (EXPERIMENTS.md section 5).
+    LightAndIrBySide,
 }
+
+/// [`ModuleInputs::LightAndIrBySide`]'s order: input cell `k` gets
+/// `LightAndIr`'s value `BY_SIDE[k]` (light `0..8`, IR `8..16`). Light 0, 1,
+/// 2 and 7 lie on the robot's left, IR 3, 4, 5 and 6 on its right; the
+/// second half is the first's mirror image (sensor `i` and `5 - i`, and 6
+/// and 7, swap sides), read from the far end.
+pub const BY_SIDE: [usize; 16] = [0, 1, 2, 13, 12, 11, 7, 14, 15, 6, 10, 9, 8, 3, 4, 5];
 
 impl ModuleInputs {
     /// Number of sensor input cells.
     pub fn count(&self) -> usize {
         match self {
             ModuleInputs::Ir | ModuleInputs::Light => 8,
-            ModuleInputs::LightAndIr => 16,
+            ModuleInputs::LightAndIr | ModuleInputs::LightAndIrBySide => 16,
         }
     }
     pub(crate) fn probabilities(&self, s: &SensorReadings, out: &mut Vec<u64>) {
@@ -100,6 +116,11 @@ impl ModuleInputs {
             ModuleInputs::Ir => out.extend(ir),
             ModuleInputs::Light => out.extend(light),
             ModuleInputs::LightAndIr => out.extend(light.chain(ir)),
+            ModuleInputs::LightAndIrBySide => {
+                let mut all = [0u64; 16];
+                all.iter_mut().zip(light.chain(ir)).for_each(|(a, t)| *a = t);
+                out.extend(BY_SIDE.iter().map(|&k| all[k]));
+            }
         }
     }
 }
@@ -734,6 +755,39 @@ mod tests {
             );
             assert!(out[..8].iter().all(|&t| t == light), "light reading {v}");
             assert!(out[8..].iter().all(|&t| t == ir), "IR reading {v}");
+        }
+    }
+
+    #[test]
+    fn by_side_puts_the_left_turn_inputs_first_and_mirrors_them() {
+        // Each reading marks its sensor: light i reads 100 + i, IR i reads
+        // 10 * (i + 1), so every threshold names the value it came from.
+        let s = SensorReadings {
+            ir: std::array::from_fn(|i| 10 * (i as u16 + 1)),
+            light: std::array::from_fn(|i| 100 + i as u16),
+        };
+        let (mut plain, mut sided) = (Vec::new(), Vec::new());
+        ModuleInputs::LightAndIr.probabilities(&s, &mut plain);
+        ModuleInputs::LightAndIrBySide.probabilities(&s, &mut sided);
+        assert_eq!(sided.len(), 16);
+        let mut seen: Vec<usize> = BY_SIDE.to_vec();
+        seen.sort();
+        assert_eq!(seen, (0..16).collect::<Vec<_>>(), "a permutation");
+        for (k, &from) in BY_SIDE.iter().enumerate() {
+            assert_eq!(sided[k], plain[from], "input cell {k}");
+        }
+        // A left turn's inputs: light on the left (0, 1, 2, back-left 7), IR
+        // on the right (3, 4, 5, back-right 6).
+        let mut first: Vec<usize> = BY_SIDE[..8].to_vec();
+        first.sort();
+        assert_eq!(first, vec![0, 1, 2, 7, 8 + 3, 8 + 4, 8 + 5, 8 + 6]);
+        // The far end mirrors the near one: sensor i and 5 - i, 6 and 7.
+        let mirror = |k: usize| {
+            let (base, i) = (k / 8 * 8, k % 8);
+            base + if i < 6 { 5 - i } else { 13 - i }
+        };
+        for k in 0..8 {
+            assert_eq!(BY_SIDE[15 - k], mirror(BY_SIDE[k]), "cell {k} and {}", 15 - k);
         }
     }
 

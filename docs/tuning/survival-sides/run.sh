@@ -14,7 +14,7 @@
 # and the default network runs 20 seeds in each of arenas 904-907: 160 runs
 # a Following Light module. table.py prints the counts.
 set -eu
-[ $# -ge 3 ] || { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+[ $# -ge 3 ] || { sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../../.." && pwd)"
 control="$1" sides="$2" surv="$3" out="${4:-$root/out/survival-sides}"

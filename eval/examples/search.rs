@@ -18,7 +18,7 @@ use std::sync::Arc;
 
 use cambrain_eval::artifact::Artifact;
 use cambrain_eval::generate::{generate, ArenaKind, TRAINING_SEED_BIT};
-use cambrain_eval::{run_trials, Braitenberg, Driver, Evaluation, Fitness, Metrics, ModuleInputs, StartPoses, Task};
+use cambrain_eval::{run_trials, Braitenberg, Driver, Evaluation, Metrics, Task};
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -39,18 +39,7 @@ fn main() {
     for (name, d) in drivers.iter_mut() {
         let mut all = Evaluation::default();
         for (i, w) in worlds.iter().enumerate() {
-            let task = Task {
-                worlds: vec![w.clone()],
-                starts: StartPoses::Random {
-                    region: [60.0, 60.0, 940.0, 940.0],
-                    away_from_lamp_mm: 250.0,
-                },
-                inputs: ModuleInputs::LightAndIr,
-                fitness: Fitness::ReachLight,
-                steps: 1000,
-                trials,
-                noise: true,
-            };
+            let task = Task::lamp_search(w.clone(), trials);
             all.trials.extend(
                 run_trials(d.as_mut(), &task, 0x5eed_0000 + i as u64, false)
                     .expect("trials run")

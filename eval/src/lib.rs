@@ -381,6 +381,26 @@ pub struct Task {
 }
 
 impl Task {
+    /// Following Light's trials as the study measures them: `trials` of
+    /// 1000 steps in `world`, with noise, each from a random start pose at
+    /// least 250 mm from the lamp, scored by [`Fitness::ReachLight`]. (A
+    /// module's own inputs come from its artifact: [`run_trials`] does not
+    /// read `inputs`.)
+    pub fn lamp_search(world: Arc<World>, trials: u32) -> Task {
+        Task {
+            worlds: vec![world],
+            starts: StartPoses::Random {
+                region: [60.0, 60.0, 940.0, 940.0],
+                away_from_lamp_mm: 250.0,
+            },
+            inputs: ModuleInputs::LightAndIr,
+            fitness: Fitness::ReachLight,
+            steps: 1000,
+            trials,
+            noise: true,
+        }
+    }
+
     /// The world trial `t` runs in.
     pub fn world_of(&self, t: u32) -> &World {
         &self.worlds[t as usize % self.worlds.len()]

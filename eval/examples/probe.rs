@@ -1,5 +1,6 @@
 //! How a module answers one-sided stimuli: the mean wheel commands over 200
-//! robot steps with IR or light on one side only, for each artifact given,
+//! robot steps with IR or light on one side only (and IR dead ahead, which a
+//! reflex for each side can cancel), for each artifact given,
 //! and then how many of them turn each way, and how many turn both ways (away
 //! from IR on either side, towards light on either side).
 //!
@@ -17,12 +18,13 @@ enum Turn {
     Neither,
 }
 
-const CASES: [(&str, [u16; 8], [u16; 8]); 7] = [
+const CASES: [(&str, [u16; 8], [u16; 8]); 8] = [
     ("dark, free", [0; 8], [500; 8]),
     ("IR left (0,1)", [800, 800, 0, 0, 0, 0, 0, 0], [500; 8]),
     ("IR front-left (1,2)", [0, 800, 800, 0, 0, 0, 0, 0], [500; 8]),
     ("IR front-right (3,4)", [0, 0, 0, 800, 800, 0, 0, 0], [500; 8]),
     ("IR right (4,5)", [0, 0, 0, 0, 800, 800, 0, 0], [500; 8]),
+    ("IR ahead (2,3)", [0, 0, 800, 800, 0, 0, 0, 0], [500; 8]),
     ("light left (0,1)", [0; 8], [250, 250, 500, 500, 500, 500, 500, 500]),
     ("light right (4,5)", [0; 8], [500, 500, 500, 500, 250, 250, 500, 500]),
 ];
@@ -72,11 +74,11 @@ fn main() {
             n(Turn::Neither)
         );
     }
-    // Cases 1 and 4: IR on the left and on the right; 5 and 6: light.
+    // Cases 1 and 4: IR on the left and on the right; 6 and 7: light.
     let both = |a: usize, ta: Turn, b: usize, tb: Turn| turns.iter().filter(|row| row[a] == ta && row[b] == tb).count();
     println!(
         "  turn both ways: away from IR {}, towards light {}",
         both(1, Turn::Right, 4, Turn::Left),
-        both(5, Turn::Left, 6, Turn::Right)
+        both(6, Turn::Left, 7, Turn::Right)
     );
 }

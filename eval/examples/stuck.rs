@@ -1,8 +1,8 @@
 //! Where a light-follower's collisions on the way to the lamp come from.
 //!
 //! Runs each artifact on the *tuning* lamp arenas (training-space seeds
-//! 2^63 + 801 .., as `--example search` has them; never the test ones) from
-//! random start poses at least 250 mm from the lamp, 1000 steps a trial, and
+//! 2^63 + 801 .., as `--example search` has them; never the test ones) with
+//! the study's trials (`Task::lamp_search`; its own seeds), and
 //! looks at every step before the robot first reaches the lamp in which its
 //! move was blocked (it touched an obstacle: KSim restores the pose). It
 //! prints, per artifact and over all of them:
@@ -25,7 +25,7 @@ use std::sync::Arc;
 use cambrain_brain::Pcg64Fast;
 use cambrain_eval::artifact::Artifact;
 use cambrain_eval::generate::{generate, ArenaKind, TRAINING_SEED_BIT};
-use cambrain_eval::{run_trials, Driver, Fitness, ModuleInputs, StartPoses, Task};
+use cambrain_eval::{run_trials, Driver, Task};
 use cambrain_khepera::SensorReadings;
 
 /// A light reading at or below this sees a lamp (500 is dark; the noise on a
@@ -120,22 +120,9 @@ fn main() {
         let mut tally = Tally::default();
         let mut patterns: HashMap<(u8, (i32, i32)), u64> = HashMap::new();
         for (i, w) in worlds.iter().enumerate() {
-            // The module's own inputs are the artifact's; the task's field
-            // is not read by `run_trials`.
-            let task = Task {
-                worlds: vec![w.clone()],
-                starts: StartPoses::Random {
-                    region: [60.0, 60.0, 940.0, 940.0],
-                    away_from_lamp_mm: 250.0,
-                },
-                inputs: ModuleInputs::LightAndIr,
-                fitness: Fitness::ReachLight,
-                steps: 1000,
-                trials: 1,
-                noise: true,
-            };
+            // One trial a task, so `steps` holds that trial's alone.
+            let task = Task::lamp_search(w.clone(), 1);
             for t in 0..trials {
-                // One trial a call, so `steps` holds that trial's alone.
                 let e = run_trials(&mut d, &task, 0x5eed_0000 + i as u64 * 1000 + t as u64, true).expect("trials run");
                 let rep = &e.trials[0];
                 let steps = steps.borrow();

@@ -83,6 +83,15 @@ pub enum ModuleInputs {
     /// its side, IR to the other one) needs no paths that cross, where
     /// `LightAndIr`'s order needs two that do (EXPERIMENTS.md section 5).
     LightAndIrBySide,
+    /// [`ModuleInputs::LightAndIrBySide`] with the two front IR sensors (2
+    /// and 3) side by side in the middle of the border
+    /// ([`BY_SIDE_FRONT_MIDDLE`]), where the back ones were: each still in
+    /// its half, but an obstacle dead ahead lights two neighbouring cells
+    /// that one grown path can take to one wheel, where in
+    /// `LightAndIrBySide`'s order its two signals start next to opposite
+    /// outputs and can cancel (EXPERIMENTS.md section 5, "Where the
+    /// collisions on the way come from").
+    LightAndIrBySideFrontMiddle,
 }
 
 /// [`ModuleInputs::LightAndIrBySide`]'s order: input cell `k` gets
@@ -92,12 +101,17 @@ pub enum ModuleInputs {
 /// and 7, swap sides), read from the far end.
 pub const BY_SIDE: [usize; 16] = [0, 1, 2, 13, 12, 11, 7, 14, 15, 6, 10, 9, 8, 3, 4, 5];
 
+/// [`ModuleInputs::LightAndIrBySideFrontMiddle`]'s order: [`BY_SIDE`] with
+/// IR 3 and IR 6 swapped, and IR 2 and IR 7 (their mirror images), so that
+/// IR 3 and IR 2 take cells 7 and 8.
+pub const BY_SIDE_FRONT_MIDDLE: [usize; 16] = [0, 1, 2, 13, 12, 14, 7, 11, 10, 6, 15, 9, 8, 3, 4, 5];
+
 impl ModuleInputs {
     /// Number of sensor input cells.
     pub fn count(&self) -> usize {
         match self {
             ModuleInputs::Ir | ModuleInputs::Light => 8,
-            ModuleInputs::LightAndIr | ModuleInputs::LightAndIrBySide => 16,
+            ModuleInputs::LightAndIr | ModuleInputs::LightAndIrBySide | ModuleInputs::LightAndIrBySideFrontMiddle => 16,
         }
     }
     pub(crate) fn probabilities(&self, s: &SensorReadings, out: &mut Vec<u64>) {
@@ -116,10 +130,15 @@ impl ModuleInputs {
             ModuleInputs::Ir => out.extend(ir),
             ModuleInputs::Light => out.extend(light),
             ModuleInputs::LightAndIr => out.extend(light.chain(ir)),
-            ModuleInputs::LightAndIrBySide => {
+            ModuleInputs::LightAndIrBySide | ModuleInputs::LightAndIrBySideFrontMiddle => {
+                let order = if *self == ModuleInputs::LightAndIrBySide {
+                    &BY_SIDE
+                } else {
+                    &BY_SIDE_FRONT_MIDDLE
+                };
                 let mut all = [0u64; 16];
                 all.iter_mut().zip(light.chain(ir)).for_each(|(a, t)| *a = t);
-                out.extend(BY_SIDE.iter().map(|&k| all[k]));
+                out.extend(order.iter().map(|&k| all[k]));
             }
         }
     }
@@ -786,29 +805,50 @@ mod tests {
             ir: std::array::from_fn(|i| 10 * (i as u16 + 1)),
             light: std::array::from_fn(|i| 100 + i as u16),
         };
-        let (mut plain, mut sided) = (Vec::new(), Vec::new());
+        let mut plain = Vec::new();
         ModuleInputs::LightAndIr.probabilities(&s, &mut plain);
-        ModuleInputs::LightAndIrBySide.probabilities(&s, &mut sided);
-        assert_eq!(sided.len(), 16);
-        let mut seen: Vec<usize> = BY_SIDE.to_vec();
-        seen.sort();
-        assert_eq!(seen, (0..16).collect::<Vec<_>>(), "a permutation");
-        for (k, &from) in BY_SIDE.iter().enumerate() {
-            assert_eq!(sided[k], plain[from], "input cell {k}");
+        for (inputs, order) in [
+            (ModuleInputs::LightAndIrBySide, BY_SIDE),
+            (ModuleInputs::LightAndIrBySideFrontMiddle, BY_SIDE_FRONT_MIDDLE),
+        ] {
+            let mut sided = Vec::new();
+            inputs.probabilities(&s, &mut sided);
+            assert_eq!(sided.len(), 16);
+            assert_eq!(inputs.count(), 16);
+            let mut seen: Vec<usize> = order.to_vec();
+            seen.sort();
+            assert_eq!(seen, (0..16).collect::<Vec<_>>(), "{inputs:?}: a permutation");
+            for (k, &from) in order.iter().enumerate() {
+                assert_eq!(sided[k], plain[from], "{inputs:?}: input cell {k}");
+            }
+            // A left turn's inputs: light on the left (0, 1, 2, back-left 7),
+            // IR on the right (3, 4, 5, back-right 6).
+            let mut first: Vec<usize> = order[..8].to_vec();
+            first.sort();
+            assert_eq!(first, vec![0, 1, 2, 7, 8 + 3, 8 + 4, 8 + 5, 8 + 6], "{inputs:?}");
+            // The far end mirrors the near one: sensor i and 5 - i, 6 and 7.
+            let mirror = |k: usize| {
+                let (base, i) = (k / 8 * 8, k % 8);
+                base + if i < 6 { 5 - i } else { 13 - i }
+            };
+            for k in 0..8 {
+                assert_eq!(order[15 - k], mirror(order[k]), "{inputs:?}: cell {k} and {}", 15 - k);
+            }
         }
-        // A left turn's inputs: light on the left (0, 1, 2, back-left 7), IR
-        // on the right (3, 4, 5, back-right 6).
-        let mut first: Vec<usize> = BY_SIDE[..8].to_vec();
-        first.sort();
-        assert_eq!(first, vec![0, 1, 2, 7, 8 + 3, 8 + 4, 8 + 5, 8 + 6]);
-        // The far end mirrors the near one: sensor i and 5 - i, 6 and 7.
-        let mirror = |k: usize| {
-            let (base, i) = (k / 8 * 8, k % 8);
-            base + if i < 6 { 5 - i } else { 13 - i }
-        };
-        for k in 0..8 {
-            assert_eq!(BY_SIDE[15 - k], mirror(BY_SIDE[k]), "cell {k} and {}", 15 - k);
-        }
+        // In BY_SIDE the front IR sensors start next to opposite outputs
+        // (cells 5 and 10); in the other order they are neighbours in the
+        // middle (IR 3 at cell 7, IR 2 at 8), and it differs from BY_SIDE
+        // in those two and the back IR sensors alone.
+        let cell = |order: &[usize; 16], v: usize| order.iter().position(|&k| k == v).unwrap();
+        assert_eq!((cell(&BY_SIDE, 8 + 3), cell(&BY_SIDE, 8 + 2)), (5, 10));
+        assert_eq!(
+            (cell(&BY_SIDE_FRONT_MIDDLE, 8 + 3), cell(&BY_SIDE_FRONT_MIDDLE, 8 + 2)),
+            (7, 8)
+        );
+        let moved: Vec<usize> = (0..16)
+            .filter(|&v| cell(&BY_SIDE, v) != cell(&BY_SIDE_FRONT_MIDDLE, v))
+            .collect();
+        assert_eq!(moved, vec![8 + 2, 8 + 3, 8 + 6, 8 + 7]);
     }
 
     #[test]

@@ -1,0 +1,54 @@
+#!/usr/bin/env python3
+"""The survival counts of docs/tuning/survival.sh's JSON lines.
+
+    python3 docs/tuning/survival_table.py OUT LABEL ...
+
+Prints, in markdown, for each Following Light run seed the runs of the Maes
+network that reach 4690 steps (of 160: 2 Avoiding Obstacle modules x 4
+arenas x 20 seeds) with each label's module, the totals, and for each label
+after the first the run seeds it is better and worse for than the first.
+Python's standard library only.
+"""
+
+import json
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+
+def main():
+    if len(sys.argv) < 3:
+        raise SystemExit(__doc__)
+    out, labels = Path(sys.argv[1]), sys.argv[2:]
+    count = defaultdict(lambda: [0, 0])
+    for f in sorted(out.glob("*.jsonl")):
+        label, seed, _ao, _arena = f.stem.rsplit("-", 3)
+        if label not in labels:
+            continue
+        for line in f.open():
+            d = json.loads(line)
+            if d["setting"] != "maes":
+                continue
+            c = count[(label, int(seed))]
+            c[0] += d["summary"]["steps_survived"] >= 4690
+            c[1] += 1
+    seeds = sorted({s for _, s in count})
+    print("| Following Light of run seed | " + " | ".join(f"`{v}`" for v in labels) + " |")
+    print("|---" * (len(labels) + 1) + "|")
+    for s in seeds:
+        print(f"| {s} | " + " | ".join("{} / {}".format(*count[(v, s)]) for v in labels) + " |")
+    cells = []
+    for v in labels:
+        k = sum(count[(v, s)][0] for s in seeds)
+        n = sum(count[(v, s)][1] for s in seeds)
+        cells.append(f"**{k} / {n} ({100 * k / max(n, 1):.1f} %)**")
+    print("| all | " + " | ".join(cells) + " |")
+    first = labels[0]
+    for v in labels[1:]:
+        better = sum(count[(v, s)][0] > count[(first, s)][0] for s in seeds)
+        worse = sum(count[(v, s)][0] < count[(first, s)][0] for s in seeds)
+        print(f"\n`{v}` better than `{first}` for {better} run seeds, worse for {worse}.")
+
+
+if __name__ == "__main__":
+    main()

@@ -5,7 +5,7 @@
 #
 #   bash docs/tuning/survival.sh SURVIVAL OUT LABEL=FOLDER ...
 #
-# Each FOLDER holds a screen's run folders seed-101 ... seed-110 (as
+# Each FOLDER holds a screen's run folders seed-N for the run seeds (as
 # docs/tuning/screen.sh makes them, by default out/VARIANT); LABEL names its
 # column (letters and digits). SURVIVAL is the folder of
 # docs/tuning/survival-2026-12-21/run.sh (its tuning runs 101 and 102 and
@@ -13,9 +13,12 @@
 # Avoiding Obstacle module of each of runs 101 and 102, and the default
 # network runs 20 seeds in each of arenas 904-907: 160 runs a module. A
 # finished file in OUT is not run again. survival_table.py then prints the
-# counts, each column against the first.
+# counts, each column against the first. SEEDS=FIRST-LAST takes other run
+# seeds than 101-110.
 set -eu
-[ $# -ge 3 ] || { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+[ $# -ge 3 ] || { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+seeds="${SEEDS:-101-110}"
+first="${seeds%-*}" last="${seeds#*-}"
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 surv="$1" out="$2"
@@ -28,7 +31,7 @@ for pair in "$@"; do
   v="${pair%%=*}" src="${pair#*=}"
   [[ "$v" =~ ^[A-Za-z0-9]+$ ]] || { echo "label $v: letters and digits only" >&2; exit 2; }
   labels+=("$v")
-  for s in $(seq 101 110); do
+  for s in $(seq "$first" "$last"); do
     for ao in 101 102; do
       d="$out/$v-$s-ao$ao"
       mkdir -p "$d"

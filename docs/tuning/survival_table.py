@@ -6,14 +6,19 @@
 Prints, in markdown, for each Following Light run seed the runs of the Maes
 network that reach 4690 steps (of 160: 2 Avoiding Obstacle modules x 4
 arenas x 20 seeds) with each label's module, the totals, and for each label
-after the first the run seeds it is better and worse for than the first.
-Python's standard library only.
+after the first the run seeds it is better and worse for than the first,
+with the paired one-sided Wilcoxon signed-rank test of its counts over the
+first's (`confirm-121-140/decide.py`'s exact test, ties kept). Python's
+standard library only.
 """
 
 import json
 import sys
 from collections import defaultdict
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent / "confirm-121-140"))
+from decide import signed_rank  # noqa: E402
 
 
 def main():
@@ -47,7 +52,11 @@ def main():
     for v in labels[1:]:
         better = sum(count[(v, s)][0] > count[(first, s)][0] for s in seeds)
         worse = sum(count[(v, s)][0] < count[(first, s)][0] for s in seeds)
-        print(f"\n`{v}` better than `{first}` for {better} run seeds, worse for {worse}.")
+        w_plus, w_minus, p = signed_rank([count[(v, s)][0] - count[(first, s)][0] for s in seeds])
+        print(
+            f"\n`{v}` better than `{first}` for {better} run seeds, worse for {worse}; "
+            f"W+ {w_plus:g} / W- {w_minus:g}, one-sided p = {p:.4f}."
+        )
 
 
 if __name__ == "__main__":

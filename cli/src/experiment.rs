@@ -33,8 +33,19 @@ pub fn run(cmd: Command) -> Result<()> {
         g.validate_top.max(g.islands.clamp(1, g.population.max(1)))
     );
     let mut most = 0u64;
-    for m in e.modules() {
-        println!("module {} ({:?} space)", m.name, m.brain.dims);
+    // The spec's names for a module's inputs and fitness, as the file spells them.
+    let name = |v: serde_json::Result<serde_json::Value>| match v {
+        Ok(serde_json::Value::String(s)) => s,
+        _ => "?".into(),
+    };
+    for (m, spec) in e.modules().iter().zip(&e.spec().modules) {
+        println!(
+            "module {} ({:?} space; inputs {}, fitness {})",
+            m.name,
+            m.brain.dims,
+            name(serde_json::to_value(spec.inputs)),
+            name(serde_json::to_value(spec.fitness))
+        );
         if m.ga != *g {
             let o = &m.ga;
             println!(
@@ -61,8 +72,14 @@ pub fn run(cmd: Command) -> Result<()> {
                     )
                 }
             };
+            // A stage scored otherwise than its module says so.
+            let scored = if s.task.fitness == spec.fitness {
+                String::new()
+            } else {
+                format!("; fitness {}", name(serde_json::to_value(s.task.fitness)))
+            };
             println!(
-                "  stage {k} {:?}: {} trials x {} steps in {arenas}; target {} (validated over {} trials), at most {} generations",
+                "  stage {k} {:?}: {} trials x {} steps in {arenas}; target {} (validated over {} trials), at most {} generations{scored}",
                 s.name, s.task.trials, s.task.steps, s.target, s.validation_trials, s.max_generations
             );
             most += s.max_generations as u64 * g.population as u64;

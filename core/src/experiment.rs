@@ -651,9 +651,9 @@ mod tests {
             (e.spec.modules[0].inputs, e.spec.modules[0].fitness),
             (ModuleInputs::Ir, Fitness::AvoidObstacle)
         );
-        // Following Light departs in three more: it sees the IR sensors too,
-        // in a 12x16 space so the 16 inputs fit, and is scored by reaching
-        // the lamp.
+        // Following Light departs in three more: it sees the IR sensors too
+        // (ordered by side), in a 12x16 space so the 16 inputs fit, and is
+        // scored by reaching the lamp.
         assert_eq!(
             e.modules[1].brain,
             BrainConfig {
@@ -663,7 +663,7 @@ mod tests {
         );
         assert_eq!(
             (e.spec.modules[1].inputs, e.spec.modules[1].fitness),
-            (ModuleInputs::LightAndIr, Fitness::ReachLight)
+            (ModuleInputs::LightAndIrBySide, Fitness::ReachLight)
         );
         assert!(e.modules[1].stages[0].task.worlds[0].lamps().len() == 1);
     }

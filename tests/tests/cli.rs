@@ -717,7 +717,7 @@ fn experiment_check_prints_the_schedule_or_names_what_is_wrong() {
     let text = String::from_utf8_lossy(&out.stdout);
     for needle in [
         "module avoid_obstacle ([12, 12, 1] space; inputs ir, fitness avoid_obstacle)",
-        "module follow_light ([12, 16, 1] space; inputs light_and_ir, fitness reach_light)",
+        "module follow_light ([12, 16, 1] space; inputs light_and_ir_by_side, fitness reach_light)",
         "rooms, corridors and mazes",
         "at most 60 generations; fitness avoid_obstacle_cautious",
         "generated (lamp)",

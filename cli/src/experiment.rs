@@ -33,18 +33,13 @@ pub fn run(cmd: Command) -> Result<()> {
         g.validate_top.max(g.islands.clamp(1, g.population.max(1)))
     );
     let mut most = 0u64;
-    // The spec's names for a module's inputs and fitness, as the file spells them.
-    let name = |v: serde_json::Result<serde_json::Value>| match v {
-        Ok(serde_json::Value::String(s)) => s,
-        _ => "?".into(),
-    };
     for (m, spec) in e.modules().iter().zip(&e.spec().modules) {
         println!(
             "module {} ({:?} space; inputs {}, fitness {})",
             m.name,
             m.brain.dims,
-            name(serde_json::to_value(spec.inputs)),
-            name(serde_json::to_value(spec.fitness))
+            spelled(&spec.inputs),
+            spelled(&spec.fitness)
         );
         if m.ga != *g {
             let o = &m.ga;
@@ -76,7 +71,7 @@ pub fn run(cmd: Command) -> Result<()> {
             let scored = if s.task.fitness == spec.fitness {
                 String::new()
             } else {
-                format!("; fitness {}", name(serde_json::to_value(s.task.fitness)))
+                format!("; fitness {}", spelled(&s.task.fitness))
             };
             println!(
                 "  stage {k} {:?}: {} trials x {} steps in {arenas}; target {} (validated over {} trials), at most {} generations{scored}",
@@ -87,4 +82,12 @@ pub fn run(cmd: Command) -> Result<()> {
     }
     println!("at most {most} training evaluations (plus validation rounds); the file is valid");
     Ok(())
+}
+
+/// A unit enum's name as an experiment file spells it (its serde name).
+fn spelled<T: serde::Serialize>(v: &T) -> String {
+    match serde_json::to_value(v) {
+        Ok(serde_json::Value::String(s)) => s,
+        _ => "?".into(),
+    }
 }

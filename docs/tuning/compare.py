@@ -6,8 +6,9 @@
 Prints, in markdown, each seed's reach and collisions on the way for both,
 their mean reach (range), median reach and collisions, seeds at the bar
 (reach >= 80 %, collisions < 5 %), and the paired one-sided Wilcoxon
-signed-rank test of the variant's reach over the control's on the seeds
-both have (the exact test of `confirm-121-140/decide.py`, ties kept). The
+signed-rank tests, on the seeds both have, that the variant's reach is
+higher than the control's and that its collisions on the way are lower
+(the exact test of `confirm-121-140/decide.py`, ties kept). The
 rule a screen is judged by is written down in EXPERIMENTS.md before its
 runs; this only computes.
 """
@@ -55,6 +56,15 @@ def main():
     better = sum(1 for d in diffs if d > 0)
     worse = sum(1 for d in diffs if d < 0)
     print(f"| paired: better / worse; W+ / W-; one-sided p | | {better} / {worse}; {w_plus:g} / {w_minus:g}; **{p:.4g}** |")
+    # Collisions: a difference control - variant > 0 is fewer collisions.
+    diffs = [round(control[n][1] - variant[n][1], 9) for n in seeds]
+    w_plus, w_minus, p = signed_rank(diffs)
+    fewer = sum(1 for d in diffs if d > 0)
+    more = sum(1 for d in diffs if d < 0)
+    print(
+        f"| collisions on the way: fewer / more; W+ / W-; one-sided p | | "
+        f"{fewer} / {more}; {w_plus:g} / {w_minus:g}; **{p:.4g}** |"
+    )
 
 
 if __name__ == "__main__":

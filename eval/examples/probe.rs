@@ -40,7 +40,11 @@ fn main() {
         for (name, ir, light) in CASES {
             let mut rng = cambrain_brain::Pcg64Fast::seed_from_u64(1);
             d.start_trial(&mut rng);
-            let s = SensorReadings { ir, light };
+            let s = SensorReadings {
+                ir,
+                light,
+                ..SensorReadings::default()
+            };
             let (mut l, mut r) = (0.0, 0.0);
             for _ in 0..200 {
                 let (a, b) = d.drive(&s, &mut rng);

@@ -20,6 +20,7 @@ fn mean_wheels(d: &mut BrainDriver, ir: u16, seed: u64) -> (f64, f64) {
     let s = SensorReadings {
         ir: [ir; 8],
         light: [500; 8],
+        ..SensorReadings::default()
     };
     let (mut l, mut r) = (0.0, 0.0);
     for _ in 0..40 {

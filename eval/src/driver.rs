@@ -138,7 +138,14 @@ mod tests {
 
     fn drive(b: Braitenberg, ir: [u16; 8], light: [u16; 8]) -> (i32, i32) {
         let mut b = b;
-        b.drive(&SensorReadings { ir, light }, &mut Pcg64Fast::seed_from_u64(0))
+        b.drive(
+            &SensorReadings {
+                ir,
+                light,
+                ..SensorReadings::default()
+            },
+            &mut Pcg64Fast::seed_from_u64(0),
+        )
     }
 
     #[test]

@@ -92,6 +92,17 @@ pub enum ModuleInputs {
     /// outputs and can cancel (EXPERIMENTS.md section 5, "Where the
     /// collisions on the way come from").
     LightAndIrBySideFrontMiddle,
+    /// [`ModuleInputs::LightAndIrBySide`]'s 16 cells with a 17th in the
+    /// middle of the border, between the two halves: it spikes at every CA
+    /// step of a robot step whose last move was blocked
+    /// ([`SensorReadings::stalled`]), and never otherwise. A departure from
+    /// the paper, whose modules see only the 16 sensors: the collisions
+    /// Following Light's champions make are a robot pinned against an
+    /// obstacle for the rest of a trial, and a pinned robot's 16 readings
+    /// barely change (EXPERIMENTS.md section 5, "Where the collisions on the
+    /// way come from"). The cell lies as far from one wheel's output as from
+    /// the other's, so neither side is favoured.
+    LightAndIrBySideStall,
 }
 
 /// [`ModuleInputs::LightAndIrBySide`]'s order: input cell `k` gets
@@ -112,6 +123,18 @@ impl ModuleInputs {
         match self {
             ModuleInputs::Ir | ModuleInputs::Light => 8,
             ModuleInputs::LightAndIr | ModuleInputs::LightAndIrBySide | ModuleInputs::LightAndIrBySideFrontMiddle => 16,
+            ModuleInputs::LightAndIrBySideStall => 17,
+        }
+    }
+
+    /// The order of the 16 sensor values on the border, as indices into
+    /// `LightAndIr`'s (light `0..8`, IR `8..16`).
+    fn order(&self) -> &'static [usize; 16] {
+        const PLAIN: [usize; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
+        match self {
+            ModuleInputs::LightAndIrBySide | ModuleInputs::LightAndIrBySideStall => &BY_SIDE,
+            ModuleInputs::LightAndIrBySideFrontMiddle => &BY_SIDE_FRONT_MIDDLE,
+            ModuleInputs::Ir | ModuleInputs::Light | ModuleInputs::LightAndIr => &PLAIN,
         }
     }
     pub(crate) fn probabilities(&self, s: &SensorReadings, out: &mut Vec<u64>) {
@@ -130,15 +153,15 @@ impl ModuleInputs {
             ModuleInputs::Ir => out.extend(ir),
             ModuleInputs::Light => out.extend(light),
             ModuleInputs::LightAndIr => out.extend(light.chain(ir)),
-            ModuleInputs::LightAndIrBySide | ModuleInputs::LightAndIrBySideFrontMiddle => {
-                let order = if *self == ModuleInputs::LightAndIrBySide {
-                    &BY_SIDE
-                } else {
-                    &BY_SIDE_FRONT_MIDDLE
-                };
+            ModuleInputs::LightAndIrBySide
+            | ModuleInputs::LightAndIrBySideFrontMiddle
+            | ModuleInputs::LightAndIrBySideStall => {
                 let mut all = [0u64; 16];
                 all.iter_mut().zip(light.chain(ir)).for_each(|(a, t)| *a = t);
-                out.extend(order.iter().map(|&k| all[k]));
+                out.extend(self.order().iter().map(|&k| all[k]));
+                if *self == ModuleInputs::LightAndIrBySideStall {
+                    out.insert(8, spike_threshold(if s.stalled { 1.0 } else { 0.0 }));
+                }
             }
         }
     }
@@ -786,6 +809,7 @@ mod tests {
             let s = SensorReadings {
                 ir: [v; 8],
                 light: [v; 8],
+                ..SensorReadings::default()
             };
             ModuleInputs::LightAndIr.probabilities(&s, &mut out);
             let (light, ir) = (
@@ -804,6 +828,7 @@ mod tests {
         let s = SensorReadings {
             ir: std::array::from_fn(|i| 10 * (i as u16 + 1)),
             light: std::array::from_fn(|i| 100 + i as u16),
+            ..SensorReadings::default()
         };
         let mut plain = Vec::new();
         ModuleInputs::LightAndIr.probabilities(&s, &mut plain);
@@ -852,6 +877,33 @@ mod tests {
     }
 
     #[test]
+    fn the_stall_input_sits_between_the_halves_and_spikes_only_after_a_blocked_move() {
+        let mut s = SensorReadings {
+            ir: std::array::from_fn(|i| 10 * (i as u16 + 1)),
+            light: std::array::from_fn(|i| 100 + i as u16),
+            ..SensorReadings::default()
+        };
+        let (mut sided, mut stall) = (Vec::new(), Vec::new());
+        ModuleInputs::LightAndIrBySide.probabilities(&s, &mut sided);
+        let inputs = ModuleInputs::LightAndIrBySideStall;
+        assert_eq!(inputs.count(), 17);
+        for (stalled, threshold) in [(false, 0), (true, 1u64 << 32)] {
+            s.stalled = stalled;
+            inputs.probabilities(&s, &mut stall);
+            assert_eq!(stall.len(), 17);
+            assert_eq!(stall[..8], sided[..8]);
+            assert_eq!(stall[9..], sided[8..]);
+            assert_eq!(stall[8], threshold, "stalled {stalled}");
+        }
+        // In a 12x17 space the stall cell is as far from one wheel's output
+        // as from the other's.
+        let dims = cambrain_brain::Dims::new(12, 17, 1).unwrap();
+        let io = cambrain_brain::IoLayout::border(dims, 17, 2).unwrap();
+        let y = |cell: usize| dims.coords(cell).1 as i64;
+        assert_eq!(y(io.inputs[8]) - y(io.outputs[0]), y(io.outputs[1]) - y(io.inputs[8]));
+    }
+
+    #[test]
     fn fitness_rewards_fast_straight_motion_away_from_obstacles() {
         let open = SensorReadings::default();
         assert_eq!(Fitness::AvoidObstacle.step_score(10, 10, &open), 1.0);
@@ -861,16 +913,19 @@ mod tests {
         let near = SensorReadings {
             ir: [0, 0, 1023, 0, 0, 0, 0, 0],
             light: [500; 8],
+            ..SensorReadings::default()
         };
         assert_eq!(Fitness::AvoidObstacle.step_score(10, 10, &near), 0.0);
         let dark = SensorReadings {
             ir: [0; 8],
             light: [500; 8],
+            ..SensorReadings::default()
         };
         assert_eq!(Fitness::FollowLight.step_score(10, 10, &dark), 0.0);
         let bright = SensorReadings {
             ir: [0; 8],
             light: [500, 500, 50, 500, 500, 500, 500, 500],
+            ..SensorReadings::default()
         };
         assert_eq!(Fitness::FollowLight.step_score(10, 10, &bright), 1.0);
         // The cautious score stops rewarding speed at 3/4 of full speed.

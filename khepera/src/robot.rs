@@ -163,13 +163,20 @@ pub fn norm_rad(mut a: f64) -> f64 {
 }
 
 /// The 8 IR proximity values (0..1023, high is near) and the 8 ambient light
-/// values (50..500 before noise, low is bright).
+/// values (50..500 before noise, low is bright), and whether the last move
+/// was blocked.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SensorReadings {
     /// IR proximity, sensor order 0..7.
     pub ir: [u16; 8],
     /// Ambient light, sensor order 0..7.
     pub light: [u16; 8],
+    /// The robot's last move hit an obstacle, so KSim's collision rule put
+    /// it back ([`Robot::bumped`]). KSim 2.0 shows its user this but gives a
+    /// controller no sensor for it; a real Khepera can tell from its wheel
+    /// encoders (the wheels turn less than asked). Only the
+    /// `light_and_ir_by_side_stall` inputs read it.
+    pub stalled: bool,
 }
 
 impl SensorReadings {
@@ -201,7 +208,10 @@ impl Robot {
     /// Reads all 16 sensors (KSim `InitSensors`); draws noise from `rng` only
     /// when `noise` is on.
     pub fn sense<R: Rng>(&self, world: &World, rng: &mut R, noise: bool) -> SensorReadings {
-        let mut out = SensorReadings::default();
+        let mut out = SensorReadings {
+            stalled: self.bumped,
+            ..SensorReadings::default()
+        };
         let p = &self.pose;
         let (sa, ca) = (sin(p.alpha), cos(p.alpha));
         let far = world.clearance((p.x / CELL_MM) as i32, (p.y / CELL_MM) as i32) > IR_REACH_CELLS;

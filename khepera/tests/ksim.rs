@@ -285,6 +285,11 @@ fn collisions_restore_the_pose_and_slide_off_side_contacts() {
     assert!(r.act(&w, 10, 10, &mut quiet(), false));
     assert_eq!(r.pose, start);
     assert!(r.bumped);
+    // The readings after a blocked move say so; after a free one they do not.
+    assert!(!Robot::new(start).sense(&w, &mut quiet(), false).stalled);
+    assert!(r.sense(&w, &mut quiet(), false).stalled);
+    r.act(&w, -10, -10, &mut quiet(), false);
+    assert!(!r.sense(&w, &mut quiet(), false).stalled);
     // A robot crawling towards the wall never passes it.
     let mut r = Robot::new(Pose::from_degrees(400.0, 500.0, 0.0));
     let mut bumps = 0;

@@ -13,6 +13,7 @@ fn readings(max_ir: u16, min_light: u16) -> SensorReadings {
     let mut s = SensorReadings {
         ir: [0; 8],
         light: [500; 8],
+        ..SensorReadings::default()
     };
     s.ir[2] = max_ir;
     s.light[5] = min_light;

@@ -2,16 +2,20 @@
 """The survival counts of docs/tuning/survival.sh's JSON lines.
 
     python3 docs/tuning/survival_table.py OUT LABEL ...
+    python3 docs/tuning/survival_table.py OUT LABEL=KEPT.csv LABEL ...
 
 Prints, in markdown, for each Following Light run seed the runs of the Maes
 network that reach 4690 steps (of 160: 2 Avoiding Obstacle modules x 4
 arenas x 20 seeds) with each label's module, the totals, and for each label
 after the first the run seeds it is better and worse for than the first,
 with the paired one-sided Wilcoxon signed-rank test of its counts over the
-first's (`confirm-121-140/decide.py`'s exact test, ties kept). Python's
-standard library only.
+first's (`confirm-121-140/decide.py`'s exact test, ties kept). A label
+given as LABEL=KEPT.csv takes its counts from that file (columns seed,
+reached, runs: counts kept from earlier runs whose JSON lines are not at
+hand) instead of OUT. Python's standard library only.
 """
 
+import csv
 import json
 import sys
 from collections import defaultdict
@@ -24,11 +28,19 @@ from decide import signed_rank  # noqa: E402
 def main():
     if len(sys.argv) < 3:
         raise SystemExit(__doc__)
-    out, labels = Path(sys.argv[1]), sys.argv[2:]
+    out, labels = Path(sys.argv[1]), []
     count = defaultdict(lambda: [0, 0])
+    kept = set()
+    for arg in sys.argv[2:]:
+        label, _, path = arg.partition("=")
+        labels.append(label)
+        if path:
+            kept.add(label)
+            for row in csv.DictReader(open(path)):
+                count[(label, int(row["seed"]))] = [int(row["reached"]), int(row["runs"])]
     for f in sorted(out.glob("*.jsonl")):
         label, seed, _ao, _arena = f.stem.rsplit("-", 3)
-        if label not in labels:
+        if label not in labels or label in kept:
             continue
         for line in f.open():
             d = json.loads(line)
@@ -37,7 +49,8 @@ def main():
             c = count[(label, int(seed))]
             c[0] += d["summary"]["steps_survived"] >= 4690
             c[1] += 1
-    seeds = sorted({s for _, s in count})
+    # The seeds of the columns run here (a kept file may hold more).
+    seeds = sorted({s for v, s in count if v not in kept} or {s for _, s in count})
     print("| Following Light of run seed | " + " | ".join(f"`{v}`" for v in labels) + " |")
     print("|---" * (len(labels) + 1) + "|")
     for s in seeds:

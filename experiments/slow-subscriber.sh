@@ -15,7 +15,7 @@
 #   experiments/slow-subscriber.sh [OUT]      (default OUT: out/slow-subscriber)
 #
 # The ready messages name the evaluator version $EVALUATOR (default
-# cambrain-eval/3, the current one: see EVALUATOR_VERSION in eval/src/lib.rs),
+# cambrain-eval/4, the current one: see EVALUATOR_VERSION in eval/src/lib.rs),
 # so the coordinator refuses them for want of a token, not for their version.
 #
 # Needs `cambrain` on the PATH (or $CAMBRAIN) and a Python with
@@ -86,7 +86,7 @@ one() {
     fi
     if [ "$slow" -ge 2 ]; then
         run=$("$py" -c 'import json,sys; print(json.loads(open(sys.argv[1]).readline())["run"])' "$o/run/progress.jsonl")
-        "$py" "$out/flood.py" "$ep" "$run" "${EVALUATOR:-cambrain-eval/3}" >"$o/flood.log" 2>&1 &
+        "$py" "$out/flood.py" "$ep" "$run" "${EVALUATOR:-cambrain-eval/4}" >"$o/flood.log" 2>&1 &
         pids+=($!)
     fi
     # The coordinator's VmRSS just before it ends: sampled until then.

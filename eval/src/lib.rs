@@ -41,7 +41,13 @@ pub use driver::{BrainDriver, Braitenberg, Driver};
 /// 3: a task holds several worlds (trial `t` runs in world `t % n`), random
 /// start poses may keep away from the lamps, and `reach_light` raises its
 /// collision-free share to the power [`REACH_COLLISION_POWER`].
-pub const EVALUATOR_VERSION: &str = "cambrain-eval/3";
+/// 4: a module's inputs may be ordered by side
+/// ([`ModuleInputs::LightAndIrBySide`] and its variants, of which one reads
+/// a 17th cell, [`SensorReadings::stalled`]). Every task /3 could run scores
+/// the same. (The by-side orders came on 2026-12-21 without this bump, so
+/// until now a coordinator could hand a /3 worker of before a task it
+/// cannot decode, where it now refuses that worker's ready message.)
+pub const EVALUATOR_VERSION: &str = "cambrain-eval/4";
 
 /// What went wrong in an evaluation.
 #[derive(Debug, Error)]

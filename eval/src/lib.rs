@@ -133,16 +133,17 @@ impl ModuleInputs {
         }
     }
 
-    /// The order of the 16 sensor values on the border, as indices into
-    /// `LightAndIr`'s (light `0..8`, IR `8..16`).
-    fn order(&self) -> &'static [usize; 16] {
-        const PLAIN: [usize; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
+    /// For the inputs by side, the order of the 16 sensor values on the
+    /// border, as indices into `LightAndIr`'s (light `0..8`, IR `8..16`);
+    /// `None` for the inputs in sensor order.
+    fn by_side_order(&self) -> Option<&'static [usize; 16]> {
         match self {
-            ModuleInputs::LightAndIrBySide | ModuleInputs::LightAndIrBySideStall => &BY_SIDE,
-            ModuleInputs::LightAndIrBySideFrontMiddle => &BY_SIDE_FRONT_MIDDLE,
-            ModuleInputs::Ir | ModuleInputs::Light | ModuleInputs::LightAndIr => &PLAIN,
+            ModuleInputs::LightAndIrBySide | ModuleInputs::LightAndIrBySideStall => Some(&BY_SIDE),
+            ModuleInputs::LightAndIrBySideFrontMiddle => Some(&BY_SIDE_FRONT_MIDDLE),
+            ModuleInputs::Ir | ModuleInputs::Light | ModuleInputs::LightAndIr => None,
         }
     }
+
     pub(crate) fn probabilities(&self, s: &SensorReadings, out: &mut Vec<u64>) {
         out.clear();
         let (ir_table, light_table) = threshold_tables();
@@ -155,20 +156,19 @@ impl ModuleInputs {
                 .copied()
                 .unwrap_or_else(|| light_threshold(v))
         });
-        match self {
-            ModuleInputs::Ir => out.extend(ir),
-            ModuleInputs::Light => out.extend(light),
-            ModuleInputs::LightAndIr => out.extend(light.chain(ir)),
-            ModuleInputs::LightAndIrBySide
-            | ModuleInputs::LightAndIrBySideFrontMiddle
-            | ModuleInputs::LightAndIrBySideStall => {
-                let mut all = [0u64; 16];
-                all.iter_mut().zip(light.chain(ir)).for_each(|(a, t)| *a = t);
-                out.extend(self.order().iter().map(|&k| all[k]));
-                if *self == ModuleInputs::LightAndIrBySideStall {
-                    out.insert(8, spike_threshold(if s.stalled { 1.0 } else { 0.0 }));
-                }
+        let Some(order) = self.by_side_order() else {
+            match self {
+                ModuleInputs::Ir => out.extend(ir),
+                ModuleInputs::Light => out.extend(light),
+                _ => out.extend(light.chain(ir)),
             }
+            return;
+        };
+        let mut all = [0u64; 16];
+        all.iter_mut().zip(light.chain(ir)).for_each(|(a, t)| *a = t);
+        out.extend(order.iter().map(|&k| all[k]));
+        if *self == ModuleInputs::LightAndIrBySideStall {
+            out.insert(8, spike_threshold(if s.stalled { 1.0 } else { 0.0 }));
         }
     }
 }

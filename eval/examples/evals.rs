@@ -5,7 +5,7 @@
 //! shipped experiment's Avoiding Obstacle brain, 12x12 with inverted
 //! outputs and no bias cell, 500 steps in KSim's walled arena with clutter),
 //! or `-- follow 400` (the shipped Following Light brain, 12x16 with light
-//! and IR inputs, 1000 steps of `reach_light` in a lamp arena with obstacles,
+//! and IR inputs by side, 1000 steps of `reach_light` in a lamp arena with obstacles,
 //! from anywhere at least 250 mm from the lamp).
 
 use std::sync::Arc;
@@ -41,7 +41,7 @@ fn main() {
         }
         "follow" => {
             task.worlds = vec![Arc::new(lamp_obstacles())];
-            task.inputs = ModuleInputs::LightAndIr;
+            task.inputs = ModuleInputs::LightAndIrBySide;
             task.fitness = Fitness::ReachLight;
             task.starts = StartPoses::Random {
                 region: [60.0, 60.0, 940.0, 940.0],

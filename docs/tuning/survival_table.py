@@ -12,7 +12,8 @@ with the paired one-sided Wilcoxon signed-rank test of its counts over the
 first's (`confirm-121-140/decide.py`'s exact test, ties kept). A label
 given as LABEL=KEPT.csv takes its counts from that file (columns seed,
 reached, runs: counts kept from earlier runs whose JSON lines are not at
-hand) instead of OUT. Python's standard library only.
+hand) instead of OUT. Only the run seeds that every column has are compared.
+Python's standard library only.
 """
 
 import csv
@@ -49,8 +50,8 @@ def main():
             c = count[(label, int(seed))]
             c[0] += d["summary"]["steps_survived"] >= 4690
             c[1] += 1
-    # The seeds of the columns run here (a kept file may hold more).
-    seeds = sorted({s for v, s in count if v not in kept} or {s for _, s in count})
+    # The seeds every column has (a kept file may hold more).
+    seeds = sorted(set.intersection(*({s for w, s in count if w == v} for v in labels)))
     print("| Following Light of run seed | " + " | ".join(f"`{v}`" for v in labels) + " |")
     print("|---" * (len(labels) + 1) + "|")
     for s in seeds:

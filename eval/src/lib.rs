@@ -124,6 +124,17 @@ pub const BY_SIDE: [usize; 16] = [0, 1, 2, 13, 12, 11, 7, 14, 15, 6, 10, 9, 8, 3
 pub const BY_SIDE_FRONT_MIDDLE: [usize; 16] = [0, 1, 2, 13, 12, 14, 7, 11, 10, 6, 15, 9, 8, 3, 4, 5];
 
 impl ModuleInputs {
+    /// Every kind of input, for what must list them all (the artifact's
+    /// JSON schema, checked by a test against this list).
+    pub const ALL: [ModuleInputs; 6] = [
+        ModuleInputs::Ir,
+        ModuleInputs::Light,
+        ModuleInputs::LightAndIr,
+        ModuleInputs::LightAndIrBySide,
+        ModuleInputs::LightAndIrBySideFrontMiddle,
+        ModuleInputs::LightAndIrBySideStall,
+    ];
+
     /// Number of sensor input cells.
     pub fn count(&self) -> usize {
         match self {
@@ -238,6 +249,25 @@ pub enum Fitness {
     /// finds a lamp in the middle, which `reach_light` rewards only once
     /// the robot comes near it. Arriving scores as in `reach_light`.
     ReachLightExplore,
+    /// [`Fitness::ReachLight`] with the collision-free share on the way
+    /// raised to [`STRICT_COLLISION_POWER`] instead: at 5 % collisions a
+    /// third of the score is lost, at 10 % more than half, so a trial that
+    /// pushes through obstacles to the lamp scores less than a clean one
+    /// that closes most of the distance without arriving.
+    ReachLightStrict,
+}
+
+impl Fitness {
+    /// Every fitness, as [`ModuleInputs::ALL`] lists every input.
+    pub const ALL: [Fitness; 7] = [
+        Fitness::AvoidObstacle,
+        Fitness::FollowLight,
+        Fitness::AvoidObstacleSafe,
+        Fitness::AvoidObstacleCautious,
+        Fitness::ReachLight,
+        Fitness::ReachLightExplore,
+        Fitness::ReachLightStrict,
+    ];
 }
 
 /// Squares along each side of the arena for [`Fitness::ReachLightExplore`]'s
@@ -284,7 +314,7 @@ impl Fitness {
             Fitness::AvoidObstacle | Fitness::AvoidObstacleSafe => base,
             Fitness::AvoidObstacleCautious => v.min(CAUTIOUS_SPEED) / CAUTIOUS_SPEED * (1.0 - sqrt(dv)) * (1.0 - i),
             Fitness::FollowLight => base * ((500.0 - s.min_light() as f64) / 450.0).clamp(0.0, 1.0),
-            Fitness::ReachLight | Fitness::ReachLightExplore => 0.0,
+            Fitness::ReachLight | Fitness::ReachLightExplore | Fitness::ReachLightStrict => 0.0,
         }
     }
 
@@ -297,7 +327,7 @@ impl Fitness {
                 let free = (1.0 - lamp.collisions as f64 / steps.max(1) as f64).clamp(0.0, 1.0);
                 mean_step_score * libm::pow(free, REACH_COLLISION_POWER)
             }
-            Fitness::ReachLight | Fitness::ReachLightExplore => {
+            Fitness::ReachLight | Fitness::ReachLightExplore | Fitness::ReachLightStrict => {
                 let t = steps as f64;
                 let (score, window) = match lamp.reached {
                     Some(at) => (1.0 - at as f64 / (2.0 * t), at.max(1) as f64),
@@ -312,7 +342,11 @@ impl Fitness {
                     None => (0.0, t),
                 };
                 let free = (1.0 - lamp.collisions_before as f64 / window).clamp(0.0, 1.0);
-                score * libm::pow(free, REACH_COLLISION_POWER)
+                let power = match self {
+                    Fitness::ReachLightStrict => STRICT_COLLISION_POWER,
+                    _ => REACH_COLLISION_POWER,
+                };
+                score * libm::pow(free, power)
             }
         }
     }
@@ -782,6 +816,12 @@ pub fn trials_misfit(fitness: f64, scores: &[f64], per: usize) -> Option<String>
 /// their steps (EXPERIMENTS.md section 5); at power 4, 5 % collisions cost
 /// a fifth of the score.
 pub const REACH_COLLISION_POWER: f64 = 4.0;
+
+/// [`Fitness::ReachLightStrict`]'s power of the collision-free share: twice
+/// [`REACH_COLLISION_POWER`], chosen before any run with it. The champions
+/// of today's default that miss the bar mostly reach the lamp but collide
+/// on the way in 9-20 % of their steps (EXPERIMENTS.md section 5).
+pub const STRICT_COLLISION_POWER: f64 = 8.0;
 
 /// The share of full speed above which [`Fitness::AvoidObstacleCautious`]
 /// rewards no more speed.

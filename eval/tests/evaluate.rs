@@ -334,6 +334,95 @@ fn the_exploring_fitness_rewards_the_search_of_a_trial_that_never_arrives() {
     assert_eq!(arrived, run(&task(Fitness::ReachLight, 90.0), &straight));
 }
 
+/// `reach_light_strict` scores a trial as `reach_light` does but for the
+/// power of its collision-free share on the way: the same clean arrival
+/// scores the same, the same bumpy one scores by the eighth power.
+#[test]
+fn the_strict_fitness_costs_collisions_on_the_way_to_the_eighth_power() {
+    use cambrain_eval::{Fitness, REACH_COLLISION_POWER, STRICT_COLLISION_POWER};
+    let run = |f: Fitness, at: [f64; 3], phases: &[(u32, (i32, i32))]| scripted(&lamp_ahead_task(f, at), phases);
+    let clean = [(300, (10, 10))];
+    let ahead = [500.0, 430.0, 90.0];
+    assert_eq!(
+        run(Fitness::ReachLightStrict, ahead, &clean).fitness,
+        run(Fitness::ReachLight, ahead, &clean).fitness
+    );
+    // Into the bottom wall for 45 steps, round, and to the lamp (as in the
+    // test of `reach_light` above).
+    let bumpy = [(45, (10, 10)), (16, (-10, 10)), (150, (10, 10))];
+    let below = [500.0, 930.0, -90.0];
+    let (strict, reach) = (
+        run(Fitness::ReachLightStrict, below, &bumpy),
+        run(Fitness::ReachLight, below, &bumpy),
+    );
+    let (c, at) = (
+        strict.trials[0].collisions_on_the_way,
+        strict.trials[0].reached_lamp.expect("arrives"),
+    );
+    assert!(c > 20, "{strict:?}");
+    let free = 1.0 - c as f64 / at as f64;
+    let arrival = 1.0 - at as f64 / 600.0;
+    assert!((strict.fitness - arrival * free.powf(STRICT_COLLISION_POWER)).abs() < 1e-12);
+    assert!((reach.fitness - arrival * free.powf(REACH_COLLISION_POWER)).abs() < 1e-12);
+    assert!(strict.fitness < reach.fitness);
+}
+
+/// The artifact's JSON schema names every input and every fitness an
+/// artifact can carry, by the names serde writes.
+#[test]
+fn the_artifact_schema_lists_every_input_and_fitness() {
+    use cambrain_eval::{Fitness, ModuleInputs};
+    // A variant added without adding it to `ALL` stops compiling here.
+    for f in Fitness::ALL {
+        match f {
+            Fitness::AvoidObstacle
+            | Fitness::FollowLight
+            | Fitness::AvoidObstacleSafe
+            | Fitness::AvoidObstacleCautious
+            | Fitness::ReachLight
+            | Fitness::ReachLightExplore
+            | Fitness::ReachLightStrict => {}
+        }
+    }
+    for i in ModuleInputs::ALL {
+        match i {
+            ModuleInputs::Ir
+            | ModuleInputs::Light
+            | ModuleInputs::LightAndIr
+            | ModuleInputs::LightAndIrBySide
+            | ModuleInputs::LightAndIrBySideFrontMiddle
+            | ModuleInputs::LightAndIrBySideStall => {}
+        }
+    }
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../protocol/schemas/artifact.schema.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let schema: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let listed = |field: &str| -> Vec<String> {
+        let e = &schema["properties"][field]["enum"];
+        e.as_array()
+            .unwrap_or_else(|| panic!("{}: properties.{field}.enum is not a list", path.display()))
+            .iter()
+            .map(|v| v.as_str().unwrap().to_string())
+            .collect()
+    };
+    let name = |v: serde_json::Value| v.as_str().expect("a unit variant is a string").to_string();
+    let fitness: Vec<String> = Fitness::ALL
+        .iter()
+        .map(|f| name(serde_json::to_value(f).unwrap()))
+        .collect();
+    let inputs: Vec<String> = ModuleInputs::ALL
+        .iter()
+        .map(|i| name(serde_json::to_value(i).unwrap()))
+        .collect();
+    assert_eq!(
+        listed("fitness"),
+        fitness,
+        "{}: properties.fitness.enum",
+        path.display()
+    );
+    assert_eq!(listed("inputs"), inputs, "{}: properties.inputs.enum", path.display());
+}
+
 #[test]
 fn the_safe_avoid_obstacle_fitness_costs_collisions_to_the_fourth_power() {
     use cambrain_eval::{run_trials, Fitness, ModuleInputs, Task, REACH_COLLISION_POWER};

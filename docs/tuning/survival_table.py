@@ -52,6 +52,9 @@ def main():
             c[1] += 1
     # The seeds every column has (a kept file may hold more).
     seeds = sorted(set.intersection(*({s for w, s in count if w == v} for v in labels)))
+    if not seeds:
+        have = {v: sorted({s for w, s in count if w == v}) for v in labels}
+        raise SystemExit(f"no run seed has counts in every column: {have} (OUT: {out})")
     print("| Following Light of run seed | " + " | ".join(f"`{v}`" for v in labels) + " |")
     print("|---" * (len(labels) + 1) + "|")
     for s in seeds:

@@ -171,7 +171,13 @@ impl ModuleInputs {
             match self {
                 ModuleInputs::Ir => out.extend(ir),
                 ModuleInputs::Light => out.extend(light),
-                _ => out.extend(light.chain(ir)),
+                ModuleInputs::LightAndIr => out.extend(light.chain(ir)),
+                // `by_side_order` gave these an order.
+                ModuleInputs::LightAndIrBySide
+                | ModuleInputs::LightAndIrBySideFrontMiddle
+                | ModuleInputs::LightAndIrBySideStall => {
+                    unreachable!("{self:?} has an order by side")
+                }
             }
             return;
         };

@@ -3,15 +3,15 @@
 # experiments/variants/VARIANT.toml for each seed of FIRST..LAST with
 # `cambrain study --material tuning` (tuning seeds and arenas; never the
 # study's test material) and keeps each finished seed's one-row study.csv
-# as docs/tuning/VARIANT/seed-N.csv. A kept seed is not run again, so a
-# screen can go on across sessions and machines. The rule a screen is
-# judged by is written down in EXPERIMENTS.md section 5 before its runs;
-# this only runs it. Once all are kept, a study over the same folders
-# makes the screen's table in seconds (a finished seed is measured, not run
-# again), to be read beside the control's:
+# as docs/tuning/VARIANT/seed-N.csv and its Following Light champion (2 KB)
+# as docs/tuning/VARIANT/seed-N/artifacts/, so that docs/tuning/survival.sh
+# can take docs/tuning/VARIANT as its FOLDER on any machine. A kept seed is
+# not run again, so a screen can go on across sessions and machines. The
+# rule a screen is judged by is written down in EXPERIMENTS.md section 5
+# before its runs; this only runs it. Once all are kept, the kept rows one
+# after another are the screen's table, to be read beside the control's:
 #
-#   cambrain study --seeds FIRST-LAST --material tuning --experiment E --out OUT
-#   cp OUT/study.csv docs/tuning/VARIANT.csv
+#   cat docs/tuning/VARIANT/seed-{FIRST..LAST}.csv > docs/tuning/VARIANT.csv
 #   python3 docs/tuning/compare.py CONTROL.csv docs/tuning/VARIANT.csv
 #
 #   bash docs/tuning/screen.sh VARIANT FIRST LAST [OUT]   (OUT default: out/VARIANT)
@@ -33,6 +33,8 @@ for seed in $(seq "$first" "$last"); do
   echo "$(date +%T) $variant seed $seed"
   if "$cambrain" study --seeds "$seed" --material tuning \
       --experiment "$experiment" --out "$out" >"$out.log" 2>&1; then
+    mkdir -p "$keep/seed-$seed/artifacts"
+    cp "$out/seed-$seed"/artifacts/follow_light-*.json "$keep/seed-$seed/artifacts/"
     cp "$out/study.csv" "$kept"
   else
     echo "seed $seed failed: see $out.log" >&2

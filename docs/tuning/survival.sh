@@ -6,7 +6,8 @@
 #   bash docs/tuning/survival.sh SURVIVAL OUT LABEL=FOLDER ...
 #
 # Each FOLDER holds a screen's run folders seed-N for the run seeds (as
-# docs/tuning/screen.sh makes them, by default out/VARIANT); LABEL names its
+# docs/tuning/screen.sh makes them, by default out/VARIANT, or the champions
+# it keeps in docs/tuning/VARIANT, on any machine); LABEL names its
 # column (letters and digits). SURVIVAL is the folder of
 # docs/tuning/survival-2026-12-21/run.sh (its tuning runs 101 and 102 and
 # its arenas 904-907). Each Following Light module is paired with the
@@ -16,7 +17,7 @@
 # counts, each column against the first. SEEDS=FIRST-LAST takes other run
 # seeds than 101-110.
 set -eu
-[ $# -ge 3 ] || { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+[ $# -ge 3 ] || { sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 seeds="${SEEDS:-101-110}"
 first="${seeds%-*}" last="${seeds#*-}"
 here="$(cd "$(dirname "$0")" && pwd)"

@@ -10,7 +10,7 @@
 # it keeps in docs/tuning/VARIANT, on any machine); LABEL names its
 # column (letters and digits). SURVIVAL is the folder of
 # docs/tuning/survival-2026-12-21/run.sh (its tuning runs 101 and 102 and
-# its arenas 904-907). Each Following Light module is paired with the
+# its arenas 904-907); what it lacks is made here. Each Following Light module is paired with the
 # Avoiding Obstacle module of each of runs 101 and 102, and the default
 # network runs 20 seeds in each of arenas 904-907: 160 runs a module. A
 # finished file in OUT is not run again. survival_table.py then prints the
@@ -26,7 +26,16 @@ surv="$1" out="$2"
 shift 2
 cambrain="${CAMBRAIN:-$root/target/release/cambrain}"
 [ -x "$cambrain" ] || (cd "$root" && cargo build --release -p cambrain)
-mkdir -p "$out"
+mkdir -p "$out" "$surv"
+for run in 101 102; do
+  [ -d "$surv/run-$run/artifacts" ] ||
+    "$cambrain" run --seed "$run" --no-survive --out "$surv/run-$run" >"$surv/run-$run.log" 2>&1
+done
+for k in 904 905 906 907; do
+  seed=$(python3 -c "print(2**63 + $k)")
+  [ -f "$surv/arena-$k.world" ] ||
+    "$cambrain" world generate --kind survival --seed "$seed" --out "$surv/arena-$k.world" >/dev/null
+done
 labels=()
 for pair in "$@"; do
   v="${pair%%=*}" src="${pair#*=}"

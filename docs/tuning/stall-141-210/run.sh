@@ -16,8 +16,8 @@
 #    (the kept rows one after another) compared by compare.py, and the
 #    survival counts of both (docs/tuning/survival.sh, 160 runs a module)
 #    compared by survival_table.py.
-# SURVIVAL is the folder of tuning runs 101 and 102 and arenas 904-907 of
-# docs/tuning/survival-2026-12-21/run.sh; what it lacks is made here.
+# SURVIVAL is survival.sh's: the folder of tuning runs 101 and 102 and
+# arenas 904-907, made there if missing.
 set -eu
 here="$(cd "$(dirname "$0")" && pwd)"
 tuning="$(cd "$here/.." && pwd)"
@@ -53,15 +53,5 @@ for variant in fl-mut001-sides fl-sides-stall; do
 done
 python3 "$tuning/compare.py" "$tuning/fl-mut001-sides-$first-$last.csv" "$tuning/fl-sides-stall-$first-$last.csv"
 
-mkdir -p "$surv"
-for run in 101 102; do
-  [ -d "$surv/run-$run/artifacts" ] ||
-    "$cambrain" run --seed "$run" --no-survive --out "$surv/run-$run" >"$surv/run-$run.log" 2>&1
-done
-for k in 904 905 906 907; do
-  seed=$(python3 -c "print(2**63 + $k)")
-  [ -f "$surv/arena-$k.world" ] ||
-    "$cambrain" world generate --kind survival --seed "$seed" --out "$surv/arena-$k.world" >/dev/null
-done
 SEEDS="$first-$last" bash "$tuning/survival.sh" "$surv" "$root/out/survival-stall-$first-$last" \
   sides="$tuning/fl-mut001-sides" stall="$tuning/fl-sides-stall"

@@ -341,7 +341,8 @@ impl Fitness {
                         let closed = ((lamp.start - lamp.closest) / lamp.start).clamp(0.0, 1.0);
                         let found = match self {
                             Fitness::ReachLightExplore => 0.5 * (closed + lamp.coverage),
-                            _ => closed,
+                            Fitness::ReachLight | Fitness::ReachLightStrict => closed,
+                            not_reach => unreachable!("{not_reach:?} scores per step"),
                         };
                         (0.5 * found, t)
                     }
@@ -350,7 +351,8 @@ impl Fitness {
                 let free = (1.0 - lamp.collisions_before as f64 / window).clamp(0.0, 1.0);
                 let power = match self {
                     Fitness::ReachLightStrict => STRICT_COLLISION_POWER,
-                    _ => REACH_COLLISION_POWER,
+                    Fitness::ReachLight | Fitness::ReachLightExplore => REACH_COLLISION_POWER,
+                    not_reach => unreachable!("{not_reach:?} scores per step"),
                 };
                 score * libm::pow(free, power)
             }

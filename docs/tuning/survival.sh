@@ -12,13 +12,12 @@
 # docs/tuning/survival-2026-12-21/run.sh (its tuning runs 101 and 102 and
 # its arenas 904-907); what it lacks is made here. Each Following Light
 # module is paired with the Avoiding Obstacle module of each of runs 101
-# and 102, and the default
-# network runs 20 seeds in each of arenas 904-907: 160 runs a module. A
-# finished file in OUT is not run again. survival_table.py then prints the
-# counts, each column against the first. SEEDS=FIRST-LAST takes other run
-# seeds than 101-110.
+# and 102, and the default network runs 20 seeds in each of arenas
+# 904-907: 160 runs a module. A finished file in OUT is not run again.
+# survival_table.py then prints the counts, each column against the first.
+# SEEDS=FIRST-LAST takes other run seeds than 101-110.
 set -eu
-[ $# -ge 3 ] || { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
+[ $# -ge 3 ] || { sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 2; }
 seeds="${SEEDS:-101-110}"
 first="${seeds%-*}" last="${seeds#*-}"
 here="$(cd "$(dirname "$0")" && pwd)"

@@ -10,7 +10,8 @@
 #    Following Light) and then the variant (fl-sides-stall), each by
 #    docs/tuning/screen.sh, which keeps each finished seed's row and
 #    champion in docs/tuning/VARIANT/: the runs may span sessions and
-#    machines, and stop anywhere (UNTIL=HH:MM starts no seed after then).
+#    machines, and stop anywhere (UNTIL=HH:MM, the next such time even past
+#    midnight, or a date: starts no seed after then).
 # 2. Until all 140 are kept it prints how many are, and nothing else.
 # 3. Then the tables: docs/tuning/{fl-mut001-sides,fl-sides-stall}-141-210.csv
 #    (the kept rows one after another) compared by compare.py, and the
@@ -27,7 +28,15 @@ cambrain="${CAMBRAIN:-$root/target/release/cambrain}"
 [ -x "$cambrain" ] || (cd "$root" && cargo build --release -p cambrain)
 export CAMBRAIN="$cambrain"
 first=141 last=210
-until="${UNTIL:+$(date -d "$UNTIL" +%s)}"
+# UNTIL: a time of day (HH:MM, the next one to come: after midnight if it
+# has passed today) or any date that date -d reads.
+until=""
+if [ -n "${UNTIL:-}" ]; then
+  until=$(date -d "$UNTIL" +%s)
+  if [[ "$UNTIL" =~ ^[0-9]{1,2}:[0-9]{2}$ ]] && [ "$until" -le "$(date +%s)" ]; then
+    until=$((until + 86400))
+  fi
+fi
 
 # The kept rows of variant $1 for seeds first..last, as paths.
 rows() { for s in $(seq "$first" "$last"); do echo "$tuning/$1/seed-$s.csv"; done; }

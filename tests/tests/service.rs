@@ -427,6 +427,17 @@ fn status_answers_with_the_latest_progress_while_the_run_goes_on() {
     stop_all(&mut workers);
 }
 
+/// Sends signal `sig` (`STOP`, `CONT`) to each of `procs`.
+fn signal_all(procs: &[Proc], sig: &str) {
+    for p in procs {
+        let sent = Command::new("kill")
+            .args([&format!("-{sig}"), &p.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(sent.success(), "kill -{sig} {}", p.id());
+    }
+}
+
 /// A plain client session of our own to `ep` (multicast scouting off).
 async fn client(ep: &str) -> zenoh::Session {
     let mut c = zenoh::Config::default();
@@ -673,6 +684,12 @@ async fn bad_messages_are_counted_and_change_nothing() {
         }))[1..]
             .iter(),
     );
+    // The workers are held (SIGSTOP) until the floods are in, so the run
+    // cannot end before the attacker and the flood of ready messages reach
+    // the coordinator (on a fast machine it once did, and their client
+    // sessions found no one listening). A few seconds, under zenoh's 10 s
+    // lease, so the workers stay connected.
+    signal_all(&workers, "STOP");
     let unknown = forged_result("e2e-11", 1 << 40, 0, "evil");
     let future = forged_result("e2e-11", 3, 0x7fff, "evil");
     let other_run = forged_result("another", 3, 0, "evil");
@@ -750,6 +767,7 @@ async fn bad_messages_are_counted_and_change_nothing() {
     inject(&ep, &readies).await;
     let flood_secs = flooded.elapsed().as_secs_f64();
     let rss_after = rss();
+    signal_all(&workers, "CONT");
     let ok = tokio::task::block_in_place(|| wait_exit(&mut coord, Duration::from_secs(240)));
     attacker.abort();
     assert!(ok, "the coordinator failed");
@@ -773,9 +791,9 @@ async fn bad_messages_are_counted_and_change_nothing() {
     assert_eq!(sum, last["rejected_messages"].as_u64().unwrap(), "{last}");
     let no_token = by["no_token"].as_u64().unwrap_or(0);
     // Refused once MAX_PENDING are held: some are, none twice. How many
-    // depends on how far the coordinator got through its queue before the
-    // run ended (in CI 4,392 and 7,797 of a flood put in 2.3 s; a bound fixed
-    // in advance would test the machine). Were the holding unbounded, none
+    // depends on how fast the coordinator drains its queue (in CI 4,392 and
+    // 7,797 of a flood put in 2.3 s; a bound fixed in advance would test the
+    // machine). Were the holding unbounded, none
     // would be refused.
     assert!(
         (1..=10_000).contains(&no_token),

@@ -239,6 +239,7 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
             ..DispatchParams::default()
         },
         limits: Default::default(),
+        checkpoint_ms: cambrain_core::coordinator::DEFAULT_CHECKPOINT_MS,
     };
     let marks = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     // With CAMBRAIN_BENCH_MARKS each mark also takes the CPU time spent so far

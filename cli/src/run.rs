@@ -52,6 +52,12 @@ pub struct RunArgs {
     /// worker caught reporting wrong fitness is excluded from the run.
     #[arg(long, default_value_t = 0.05, value_parser = fraction)]
     spot_check: f64,
+    /// Write the checkpoint at most this often, in ms (0: after every
+    /// generation). A generation closed sooner is checkpointed with a later
+    /// one, and its progress line waits for that checkpoint; a module's end
+    /// and the run's end are always written at once.
+    #[arg(long, default_value_t = cambrain_core::coordinator::DEFAULT_CHECKPOINT_MS)]
+    checkpoint_ms: u64,
 }
 
 fn fraction(s: &str) -> Result<f64, String> {
@@ -252,6 +258,7 @@ fn prepare(args: &RunArgs) -> Result<(Engine, ServiceOptions)> {
             out,
             dispatch,
             limits: Default::default(),
+            checkpoint_ms: args.checkpoint_ms,
         },
     ))
 }

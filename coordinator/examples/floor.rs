@@ -138,6 +138,7 @@ async fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
                 ..Default::default()
             },
             limits: Default::default(),
+            checkpoint_ms: cambrain_core::coordinator::DEFAULT_CHECKPOINT_MS,
         };
         let exp = cambrain_core::experiment::Experiment::bench(genomes, gens as u32, 10, 1);
         let engine = cambrain_core::engine::Engine::new(exp, RUN);

@@ -82,6 +82,9 @@ pub struct ServiceOptions {
     pub dispatch: DispatchParams,
     /// Bounds on worker tables.
     pub limits: Limits,
+    /// Checkpoints at most this often, in ms (0: after every generation);
+    /// see [`cambrain_core::coordinator::DEFAULT_CHECKPOINT_MS`].
+    pub checkpoint_ms: u64,
 }
 
 /// The checkpoint file in an output folder.
@@ -236,6 +239,7 @@ pub async fn serve(
             first_batch: first_batch_id(),
             elapsed_before: elapsed_so_far(&opts.out),
             limits: opts.limits,
+            checkpoint_ms: opts.checkpoint_ms,
         },
     );
     for (module, json) in load_artifacts(&opts.out) {
@@ -350,9 +354,11 @@ pub async fn serve(
             }
         };
         let t0 = Instant::now();
+        let before = core.status().evaluations;
         let effects = core.handle(event, now());
         let decided = t0.elapsed();
-        let closed = effects.iter().any(|e| matches!(e, Effect::WriteCheckpoint(_)));
+        // A generation closed (its checkpoint and line may be held).
+        let closed = core.status().evaluations != before;
         let sent = effects.iter().filter(|e| matches!(e, Effect::SendBatch { .. })).count();
         if let Some(summary) = carry_out(
             &session,

@@ -40,6 +40,7 @@ fn main() {
             },
             first_batch: 1 << 32,
             elapsed_before: 0.0,
+            checkpoint_ms: 0,
             limits: Limits::default(),
         },
     );

@@ -75,7 +75,23 @@ pub struct Options {
     pub elapsed_before: f64,
     /// Bounds on worker tables.
     pub limits: Limits,
+    /// Checkpoints at most this often, in ms; 0 writes one after every
+    /// generation. See [`DEFAULT_CHECKPOINT_MS`].
+    pub checkpoint_ms: u64,
 }
+
+/// How often a coordinator writes its checkpoint at most, in ms, unless told
+/// otherwise. A generation that closes sooner after the last checkpoint is
+/// written with the next one that is due (at a later generation's close or
+/// at a tick), and its progress line waits for it, so that `progress.jsonl`
+/// never runs ahead of the checkpoint; a module's end and the run's end are
+/// always written at once. Why: a checkpoint of a 4096-genome generation
+/// takes 4-8 ms to write and fsync here, as long as a whole generation of
+/// the bench's null evaluations, and writing one per generation cost a
+/// quarter of the 64-worker figure (EXPERIMENTS section 4). Generations of
+/// real evaluations take longer than this (0.5-2 s in the default run), so
+/// each still gets its checkpoint; a crash loses at most this much work.
+pub const DEFAULT_CHECKPOINT_MS: u64 = 250;
 
 /// Something that happened.
 #[derive(Clone, Debug)]
@@ -185,6 +201,14 @@ pub enum Effect {
     Finished(Box<Summary>),
 }
 
+/// A closed generation whose checkpoint is not yet due, and the progress
+/// lines that wait for it (the latest closed generation's checkpoint covers
+/// every earlier one's).
+struct Held {
+    checkpoint: Box<Checkpoint>,
+    progress: Vec<Progress>,
+}
+
 struct Generation {
     jobs: BTreeMap<u32, Job>,
     task_hash: Hash,
@@ -214,6 +238,10 @@ pub struct Coordinator {
     rejected: BTreeMap<&'static str, u64>,
     elapsed_before: f64,
     finished: bool,
+    checkpoint_ms: u64,
+    /// When the last checkpoint was handed out (ms), if one was.
+    last_checkpoint: Option<u64>,
+    held: Option<Held>,
 }
 
 impl Coordinator {
@@ -243,6 +271,9 @@ impl Coordinator {
             rejected: BTreeMap::new(),
             elapsed_before: opts.elapsed_before,
             finished: false,
+            checkpoint_ms: opts.checkpoint_ms,
+            last_checkpoint: None,
+            held: None,
         }
     }
 
@@ -306,6 +337,9 @@ impl Coordinator {
                     warn!(worker = %w, silent_s = silent_for / 1000, "a worker silent too long: no longer served, its batches go back to the queue");
                     self.heard.remove(&w);
                     self.dispatch.worker_left(&w);
+                }
+                if self.held.is_some() && self.checkpoint_due(now) {
+                    self.write_held(now, &mut out);
                 }
             }
             Event::CheckTruth { check, truth } => self.on_truth(check, truth),
@@ -609,6 +643,20 @@ impl Coordinator {
         };
     }
 
+    /// Whether a checkpoint may be written at `now`.
+    fn checkpoint_due(&self, now: u64) -> bool {
+        self.last_checkpoint
+            .is_none_or(|t| now.saturating_sub(t) >= self.checkpoint_ms)
+    }
+
+    /// Hands out the held checkpoint, then the progress lines it covers.
+    fn write_held(&mut self, now: u64, out: &mut Vec<Effect>) {
+        let Some(held) = self.held.take() else { return };
+        out.push(Effect::WriteCheckpoint(held.checkpoint));
+        out.extend(held.progress.into_iter().map(|p| Effect::Progress(Box::new(p))));
+        self.last_checkpoint = Some(now);
+    }
+
     fn batch_message(&self, batch: u64, genomes: &[u32]) -> Vec<u8> {
         let genomes = genomes
             .iter()
@@ -643,7 +691,6 @@ impl Coordinator {
             self.artifacts.insert(a.module.clone(), a.to_json());
             out.push(Effect::SaveArtifact(a.clone()));
         }
-        out.push(Effect::WriteCheckpoint(Box::new(self.engine.checkpoint().clone())));
         let rejections = self.rejections();
         self.latest = Progress {
             evaluations_per_s: n / secs,
@@ -658,7 +705,22 @@ impl Coordinator {
             elapsed_s: Some(self.elapsed_before + now as f64 / 1e3),
             ..progress_of(&self.run, self.engine.experiment(), &report)
         };
-        out.push(Effect::Progress(Box::new(self.latest.clone())));
+        let checkpoint = Box::new(self.engine.checkpoint().clone());
+        match &mut self.held {
+            Some(held) => {
+                held.checkpoint = checkpoint;
+                held.progress.push(self.latest.clone());
+            }
+            None => {
+                self.held = Some(Held {
+                    checkpoint,
+                    progress: vec![self.latest.clone()],
+                })
+            }
+        }
+        if artifact.is_some() || summary.is_some() || self.checkpoint_due(now) {
+            self.write_held(now, out);
+        }
         if let Some(s) = summary {
             // A router storage (deploy/router) that restarted mid-run holds
             // only the modules published since: publish the earlier ones
@@ -807,6 +869,7 @@ max_generations = 2
                 },
                 first_batch: 1 << 32,
                 elapsed_before: 0.0,
+                checkpoint_ms: 0,
                 limits: Limits::default(),
             },
         )
@@ -899,6 +962,16 @@ max_generations = 2
         core: Coordinator,
         progress: Vec<Progress>,
         disputes: usize,
+        /// The files' effects in the order handed out.
+        files: Vec<File>,
+    }
+
+    /// A checkpoint (when handed out, its evaluations) or a progress line
+    /// (its evaluations).
+    #[derive(Debug, PartialEq)]
+    enum File {
+        Checkpoint { at: u64, evaluations: u64 },
+        Progress { evaluations: u64 },
     }
 
     /// Drives `core` to the end with `cluster`, a millisecond per event.
@@ -923,7 +996,7 @@ max_generations = 2
                 now,
             ));
         }
-        let (mut progress, mut disputes, mut held) = (Vec::new(), 0, Vec::new());
+        let (mut progress, mut disputes, mut held, mut files) = (Vec::new(), 0, Vec::new(), Vec::new());
         let mut inbox: VecDeque<(String, Batch)> = VecDeque::new();
         for _ in 0..1_000_000 {
             now += 1;
@@ -945,13 +1018,23 @@ max_generations = 2
                         effects.extend(core.handle(Event::CheckTruth { check: d.check, truth }, now));
                     }
                 }
-                Some(Effect::Progress(p)) => progress.push(*p),
+                Some(Effect::Progress(p)) => {
+                    files.push(File::Progress {
+                        evaluations: p.evaluations,
+                    });
+                    progress.push(*p)
+                }
+                Some(Effect::WriteCheckpoint(cp)) => files.push(File::Checkpoint {
+                    at: now,
+                    evaluations: cp.evaluations,
+                }),
                 Some(Effect::Finished(s)) => {
                     return Outcome {
                         summary: *s,
                         core,
                         progress,
                         disputes,
+                        files,
                     }
                 }
                 Some(_) => {}
@@ -1306,6 +1389,129 @@ max_generations = 2
         assert!(sent.iter().all(|b| b.round == Round::of(0, 0, 1)));
     }
 
+    /// Checkpoints no closer together than `checkpoint_ms`, but always at a
+    /// module's end and the run's; no progress line before the checkpoint
+    /// that covers its generation, and none lost; the summary unchanged.
+    #[test]
+    fn checkpoints_come_at_most_every_interval_and_progress_never_runs_ahead_of_them() {
+        let text = tiny_text(12).replace("max_generations = 3", "max_generations = 12");
+        let exp = Experiment::parse(&text, "tiny.toml", None).unwrap();
+        let want = reference(&exp);
+        let cluster = || Cluster {
+            honest: &["a", "b"],
+            liar: None,
+            attack: false,
+            hold_truth: false,
+        };
+        let mut counts = Vec::new();
+        for interval in [0, 60, u64::MAX] {
+            let mut core = coordinator(&exp, 0.0);
+            core.checkpoint_ms = interval;
+            let got = drive(core, cluster());
+            assert_eq!(got.summary, want, "checkpoints every {interval} ms");
+            // Every generation's line, once, in order.
+            let lines: Vec<u64> = got.progress.iter().map(|p| p.evaluations).collect();
+            assert!(lines.windows(2).all(|w| w[0] < w[1]), "{lines:?}");
+            let mut covered = 0;
+            let mut times = Vec::new();
+            for f in &got.files {
+                match *f {
+                    File::Checkpoint { at, evaluations } => {
+                        covered = evaluations;
+                        times.push(at);
+                    }
+                    File::Progress { evaluations } => assert!(
+                        evaluations <= covered,
+                        "a line of {evaluations} evaluations before its checkpoint ({covered}), every {interval} ms: {:?}",
+                        got.files
+                    ),
+                }
+            }
+            assert_eq!(covered, got.summary.evaluations, "the last checkpoint is the run's end");
+            // Apart by the interval, but for the two modules' ends (the
+            // last two checkpoints can be one after the other).
+            let close: Vec<u64> = times
+                .windows(2)
+                .map(|w| w[1] - w[0])
+                .filter(|&d| d < interval)
+                .collect();
+            assert!(close.len() <= 2, "every {interval} ms: checkpoints at {times:?}");
+            counts.push((times.len(), lines.len()));
+        }
+        let (every, some, ends) = (counts[0], counts[1], counts[2]);
+        assert_eq!(every.0, every.1, "0 ms: a checkpoint a generation");
+        assert_eq!(ends.0, 3, "the first generation's, and each module's end");
+        assert!(some.0 < every.0 && some.0 > ends.0, "{counts:?}");
+        assert_eq!((every.1, some.1), (ends.1, ends.1), "lines lost: {counts:?}");
+    }
+
+    /// A generation held for its checkpoint is written at the first tick
+    /// that finds the checkpoint due, with its progress line after it.
+    #[test]
+    fn a_held_checkpoint_is_written_at_the_first_tick_it_is_due() {
+        let exp = tiny(8);
+        let mut core = coordinator(&exp, 0.0);
+        core.checkpoint_ms = 100;
+        core.start(0);
+        let mut sent: VecDeque<Batch> = VecDeque::new();
+        let take = |effects: Vec<Effect>, sent: &mut VecDeque<Batch>| {
+            let mut files = Vec::new();
+            for e in effects {
+                match e {
+                    Effect::SendBatch { bytes, .. } => {
+                        let Ok(Message::Batch(b)) = decode(&bytes) else {
+                            panic!()
+                        };
+                        sent.push_back(b);
+                    }
+                    Effect::WriteCheckpoint(cp) => files.push(format!("checkpoint {}", cp.generation)),
+                    Effect::Progress(p) => files.push(format!("progress {}", p.generation)),
+                    _ => {}
+                }
+            }
+            files
+        };
+        let token = Event::Token {
+            worker: "a".into(),
+            present: true,
+        };
+        take(core.handle(token, 0), &mut sent);
+        let ready = Event::Ready {
+            sender: "a".into(),
+            payload: ready("a"),
+        };
+        take(core.handle(ready, 0), &mut sent);
+        // Answers every batch of the current round at `now`; what the
+        // generation's close handed out.
+        let mut close = |core: &mut Coordinator, now: u64| {
+            let round = sent.front().expect("work to do").round;
+            let mut files = Vec::new();
+            while sent.front().is_some_and(|b| b.round == round) {
+                let b = sent.pop_front().unwrap();
+                let payload = results(&b, "a", evaluate_batch(core, &b));
+                let event = Event::Results {
+                    sender: "a".into(),
+                    payload,
+                };
+                files.extend(take(core.handle(event, now), &mut sent));
+            }
+            files
+        };
+        // The first generation's checkpoint is due at once.
+        assert_eq!(close(&mut core, 10), ["checkpoint 1", "progress 0"]);
+        // The second closes 40 ms after it: held.
+        assert!(close(&mut core, 50).is_empty());
+        assert!(take(core.handle(Event::Tick, 109), &mut sent).is_empty());
+        assert_eq!(
+            take(core.handle(Event::Tick, 110), &mut sent),
+            ["checkpoint 2", "progress 1"]
+        );
+        assert!(
+            take(core.handle(Event::Tick, 400), &mut sent).is_empty(),
+            "written once"
+        );
+    }
+
     #[test]
     fn only_workers_with_a_token_are_served_and_the_tables_stay_bounded() {
         let exp = tiny(6);
@@ -1316,6 +1522,7 @@ max_generations = 2
                 dispatch: DispatchParams::default(),
                 first_batch: 0,
                 elapsed_before: 0.0,
+                checkpoint_ms: 0,
                 limits: Limits {
                     max_workers: 100,
                     ..Limits::default()
@@ -1415,6 +1622,7 @@ max_generations = 2
                 },
                 first_batch: 0,
                 elapsed_before: 0.0,
+                checkpoint_ms: 0,
                 limits: Limits::default(),
             },
         );
@@ -1520,6 +1728,7 @@ max_generations = 2
                 dispatch: DispatchParams::default(),
                 first_batch: 0,
                 elapsed_before: 0.0,
+                checkpoint_ms: 0,
                 limits: Limits::default(),
             },
         );

@@ -912,8 +912,9 @@ fn a_full_disk_gives_a_clear_error_and_loses_nothing() {
     let exp = experiment(&dir, 6);
     let want = reference(&dir, &exp);
     // Three 4 KiB pages: the first checkpoint and the progress file fit;
-    // the second generation's checkpoint (the old one, its .prev copy and
-    // the new one being written) does not.
+    // the next checkpoint (the old one, its .prev copy and the new one
+    // being written) does not, be it a later generation's or the run's
+    // end.
     let Some(disk) = Tmpfs::mount("full-disk-fs", "12k") else {
         return;
     };

@@ -44,7 +44,9 @@ pub struct Args {
     /// processes, real evaluator, one round) or `ceiling` (the 2-thread
     /// ceiling beside the same evaluations in 2 processes). With
     /// `CAMBRAIN_BENCH_MARKS` set, each run prints when each of its
-    /// generations closed (seconds, evaluations so far) on stderr.
+    /// progress lines came (seconds, evaluations so far) on stderr: one a
+    /// generation with `CAMBRAIN_BENCH_CHECKPOINT_MS=0`, else in bursts,
+    /// as lines wait for their checkpoint.
     #[arg(long, hide = true)]
     only: Option<String>,
 }
@@ -239,7 +241,14 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
             ..DispatchParams::default()
         },
         limits: Default::default(),
-        checkpoint_ms: cambrain_core::coordinator::DEFAULT_CHECKPOINT_MS,
+        // CAMBRAIN_BENCH_CHECKPOINT_MS sets another interval (0: every
+        // generation), to weigh the checkpoints within one binary: two
+        // copies of the same binary can differ 2x here (EXPERIMENTS
+        // section 4, 2026-12-24).
+        checkpoint_ms: std::env::var("CAMBRAIN_BENCH_CHECKPOINT_MS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(cambrain_core::coordinator::DEFAULT_CHECKPOINT_MS),
     };
     let marks = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     // With CAMBRAIN_BENCH_MARKS each mark also takes the CPU time spent so far

@@ -646,7 +646,7 @@ impl Coordinator {
     /// Whether a checkpoint may be written at `now`.
     fn checkpoint_due(&self, now: u64) -> bool {
         self.last_checkpoint
-            .is_none_or(|t| now.saturating_sub(t) >= self.checkpoint_ms)
+            .map_or(true, |t| now.saturating_sub(t) >= self.checkpoint_ms)
     }
 
     /// Hands out the held checkpoint, then the progress lines it covers.

@@ -56,7 +56,7 @@ pub struct RunArgs {
     /// generation). A generation closed sooner is checkpointed with a later
     /// one, and its progress line waits for that checkpoint; a module's end
     /// and the run's end are always written at once.
-    #[arg(long, default_value_t = cambrain_core::coordinator::DEFAULT_CHECKPOINT_MS)]
+    #[arg(long, env = "CAMBRAIN_CHECKPOINT_MS", default_value_t = cambrain_core::coordinator::DEFAULT_CHECKPOINT_MS)]
     checkpoint_ms: u64,
 }
 

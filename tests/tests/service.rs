@@ -77,6 +77,14 @@ fn spawn(args: &[&str]) -> Proc {
     Command::new(cambrain_bin())
         .args(args)
         .env("RUST_LOG", "error")
+        // A checkpoint and a progress line every generation, as before the
+        // 250 ms default: these runs close a generation every 10 ms or so,
+        // and the tests that act on a live run once it has shown a few
+        // lines need those lines as the generations close, not in bursts
+        // near the end. (The `cambrain run` tests of cli.rs, the unit
+        // tests of the core and the tests started otherwise keep the
+        // default.)
+        .env("CAMBRAIN_CHECKPOINT_MS", "0")
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -1238,6 +1246,12 @@ async fn secured_run_refuses_forgeries(test: &str, name: &str, transport: &str, 
             progress_lines(&out) >= 3
         })
     });
+    // The worker held until the status has been read: the whole run takes
+    // under a second here, and it must not end before the forgers and the
+    // observer have had their turn (a few seconds, under zenoh's 10 s
+    // lease; it once ended first in CI, and the status found no one).
+    let worker = children.len() - 1;
+    signal_all(&children[worker..], "STOP");
     // Listeners with the rights to hear what was forged, had it got through.
     let observer = tls_session(&cfg("observer-obs"), &ep).await.unwrap();
     let progress = observer.declare_subscriber("cambrain/e2e-11/progress").await.unwrap();
@@ -1319,6 +1333,7 @@ async fn secured_run_refuses_forgeries(test: &str, name: &str, transport: &str, 
         "{tries:?} {}",
         String::from_utf8_lossy(&status.stderr)
     );
+    signal_all(&children[worker..], "CONT");
     if !tries.is_empty() {
         eprintln!("status over TLS needed {} more tries: {tries:?}", tries.len());
     }

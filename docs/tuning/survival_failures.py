@@ -22,6 +22,18 @@ import sys
 PAPER_STEPS = 4690
 
 
+def table(first, counts):
+    """A Markdown table: a row per key of `counts` (how runs ended)."""
+    print(f"| {first} | runs | reached 4690 | never recharged | died after recharging |")
+    print("|---|---|---|---|---|")
+    for key in sorted(counts):
+        c = counts[key]
+        n = sum(c.values())
+        cells = " | ".join(f"{100 * c[e] / n:.1f} %" for e in ("reached", "never", "after"))
+        print(f"| {key} | {n} | {cells} |")
+    print()
+
+
 def main(argv):
     args = [a for a in argv if not a.startswith("--seeds")]
     seeds = None
@@ -73,22 +85,8 @@ def main(argv):
             counted[kind] += 1
             for b, n in s["selections"].items():
                 shares[kind][b] += n / total
-        print("| policy | runs | reached 4690 | never recharged | died after recharging |")
-        print("|---|---|---|---|---|")
-        for setting in sorted(ends):
-            c = ends[setting]
-            n = sum(c.values())
-            cells = " | ".join(f"{100 * c[e] / n:.1f} %" for e in ("reached", "never", "after"))
-            print(f"| {setting} | {n} | {cells} |")
-        print()
-        print("| Maes, arena | runs | reached 4690 | never recharged | died after recharging |")
-        print("|---|---|---|---|---|")
-        for arena in sorted(arenas):
-            c = arenas[arena]
-            n = sum(c.values())
-            cells = " | ".join(f"{100 * c[e] / n:.1f} %" for e in ("reached", "never", "after"))
-            print(f"| {arena} | {n} | {cells} |")
-        print()
+        table("policy", ends)
+        table("Maes, arena", arenas)
         for kind, what in (("never", "runs that never recharged"), ("other", "the other runs")):
             if counted[kind]:
                 mean = {b: x / counted[kind] for b, x in sorted(shares[kind].items())}

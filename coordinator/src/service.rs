@@ -321,7 +321,7 @@ pub async fn serve(
                 let Ok(q) = q else { break };
                 // On its own key, whatever the query's (`cambrain/*/status`,
                 // `cambrain/**`), so the asker learns the run.
-                let _ = q.reply(keys::status(&run), core.status().to_json()).encoding(Encoding::APPLICATION_JSON).await;
+                let _ = q.reply(keys::status(&run), core.live_status().to_json()).encoding(Encoding::APPLICATION_JSON).await;
                 continue;
             }
             q = artifact_q.recv_async() => {

@@ -387,6 +387,19 @@ impl Coordinator {
         &self.latest
     }
 
+    /// The latest progress line with the messages refused so far, by
+    /// reason, as they stand now: what a status query answers. A run that
+    /// no generation closes in (no honest worker left, say, under a flood)
+    /// still shows what it is refusing.
+    pub fn live_status(&self) -> Progress {
+        let rejected_by_reason = self.rejections();
+        Progress {
+            rejected_messages: rejected_by_reason.values().sum(),
+            rejected_by_reason,
+            ..self.latest.clone()
+        }
+    }
+
     /// Finished modules: name and artifact JSON.
     pub fn artifacts(&self) -> &BTreeMap<String, String> {
         &self.artifacts
@@ -1443,6 +1456,47 @@ max_generations = 2
         assert_eq!(ends.0, 3, "the first generation's, and each module's end");
         assert!(some.0 < every.0 && some.0 > ends.0, "{counts:?}");
         assert_eq!((every.1, some.1), (ends.1, ends.1), "lines lost: {counts:?}");
+    }
+
+    /// A status query counts refusals as they come, not only as generations
+    /// close.
+    #[test]
+    fn the_status_counts_refusals_before_any_generation_closes() {
+        let exp = tiny(8);
+        let mut core = coordinator(&exp, 0.0);
+        core.start(0);
+        core.handle(
+            Event::Token {
+                worker: "a".into(),
+                present: true,
+            },
+            0,
+        );
+        core.handle(
+            Event::Ready {
+                sender: "a".into(),
+                payload: ready("a"),
+            },
+            0,
+        );
+        for (k, payload) in [b"not a message".to_vec(), ready("b")].into_iter().enumerate() {
+            core.handle(
+                Event::Results {
+                    sender: "evil".into(),
+                    payload,
+                },
+                1 + k as u64,
+            );
+        }
+        assert_eq!(core.status().rejected_messages, 0, "no generation has closed");
+        let live = core.live_status();
+        assert_eq!(live.rejected_messages, 2, "{live:?}");
+        assert_eq!(
+            live.rejected_by_reason.keys().collect::<Vec<_>>(),
+            ["malformed", "wrong_kind"],
+            "{live:?}"
+        );
+        assert_eq!(live.generation, core.status().generation);
     }
 
     /// A generation held for its checkpoint is written at the first tick

@@ -1246,6 +1246,13 @@ async fn secured_run_refuses_forgeries(test: &str, name: &str, transport: &str, 
             progress_lines(&out) >= 3
         })
     });
+    // The worker held until the status has been read: the whole run takes
+    // about a second here, and it must not end before the forgers and the
+    // observer have had their turn (a few seconds, under zenoh's 10 s
+    // lease; it once ended first in CI, and the status found no one). The
+    // status counts refusals as they come, so the held run shows them.
+    let worker = children.len() - 1;
+    signal_all(&children[worker..], "STOP");
     // Listeners with the rights to hear what was forged, had it got through.
     let observer = tls_session(&cfg("observer-obs"), &ep).await.unwrap();
     let progress = observer.declare_subscriber("cambrain/e2e-11/progress").await.unwrap();
@@ -1302,13 +1309,6 @@ async fn secured_run_refuses_forgeries(test: &str, name: &str, transport: &str, 
             "after {rounds} rounds of forgeries the coordinator had refused none"
         );
     }
-    // The worker held until the status has been read: the whole run takes
-    // about a second here, and it must not end before the observer has had
-    // its turn (a second or two, under zenoh's 10 s lease; it once ended
-    // first in CI, and the status found no one). Not before the forgeries:
-    // the status counts refusals only as generations close.
-    let worker = children.len() - 1;
-    signal_all(&children[worker..], "STOP");
     // The observer reads what it may: the status, over TLS, by the CLI.
     // (Up to three tries: once in CI a new TLS session did not open within
     // the observer's 10 s while the machine was loaded; not seen since.)

@@ -87,8 +87,8 @@ pub struct Options {
 /// never runs ahead of the checkpoint; a module's end and the run's end are
 /// always written at once. Why: a checkpoint of a 4096-genome generation
 /// takes 4-8 ms to write and fsync here, as long as a whole generation of
-/// the bench's null evaluations, and writing one per generation cost a
-/// quarter of the 64-worker figure (EXPERIMENTS section 4). Generations of
+/// the bench's null evaluations, and writing one per generation held the
+/// 64-worker figure to 0.84 of what it is without (EXPERIMENTS section 4). Generations of
 /// real evaluations take longer than this (0.5-2 s in the default run), so
 /// each still gets its checkpoint; a crash loses at most this much work.
 pub const DEFAULT_CHECKPOINT_MS: u64 = 250;
@@ -718,19 +718,13 @@ impl Coordinator {
             elapsed_s: Some(self.elapsed_before + now as f64 / 1e3),
             ..progress_of(&self.run, self.engine.experiment(), &report)
         };
-        let checkpoint = Box::new(self.engine.checkpoint().clone());
-        match &mut self.held {
-            Some(held) => {
-                held.checkpoint = checkpoint;
-                held.progress.push(self.latest.clone());
-            }
-            None => {
-                self.held = Some(Held {
-                    checkpoint,
-                    progress: vec![self.latest.clone()],
-                })
-            }
-        }
+        // The newest checkpoint covers the lines held before it.
+        let mut progress = self.held.take().map_or_else(Vec::new, |h| h.progress);
+        progress.push(self.latest.clone());
+        self.held = Some(Held {
+            checkpoint: Box::new(self.engine.checkpoint().clone()),
+            progress,
+        });
         if artifact.is_some() || summary.is_some() || self.checkpoint_due(now) {
             self.write_held(now, out);
         }
@@ -886,6 +880,19 @@ max_generations = 2
                 limits: Limits::default(),
             },
         )
+    }
+
+    /// [`coordinator`] of `tiny(8)`, started, worker `a` holding its token
+    /// (not yet ready).
+    fn started_with_a_token() -> Coordinator {
+        let mut core = coordinator(&tiny(8), 0.0);
+        core.start(0);
+        let token = Event::Token {
+            worker: "a".into(),
+            present: true,
+        };
+        assert!(core.handle(token, 0).is_empty(), "a token alone sends nothing");
+        core
     }
 
     fn ready(worker: &str) -> Vec<u8> {
@@ -1347,16 +1354,7 @@ max_generations = 2
 
     #[test]
     fn the_next_generations_batches_go_out_before_the_closed_ones_files() {
-        let exp = tiny(8);
-        let mut core = coordinator(&exp, 0.0);
-        core.start(0);
-        core.handle(
-            Event::Token {
-                worker: "a".into(),
-                present: true,
-            },
-            0,
-        );
+        let mut core = started_with_a_token();
         let mut sent: VecDeque<Batch> = VecDeque::new();
         let take = |effects: &[Effect], sent: &mut VecDeque<Batch>| {
             for e in effects {
@@ -1462,16 +1460,7 @@ max_generations = 2
     /// close.
     #[test]
     fn the_status_counts_refusals_before_any_generation_closes() {
-        let exp = tiny(8);
-        let mut core = coordinator(&exp, 0.0);
-        core.start(0);
-        core.handle(
-            Event::Token {
-                worker: "a".into(),
-                present: true,
-            },
-            0,
-        );
+        let mut core = started_with_a_token();
         core.handle(
             Event::Ready {
                 sender: "a".into(),
@@ -1503,10 +1492,8 @@ max_generations = 2
     /// that finds the checkpoint due, with its progress line after it.
     #[test]
     fn a_held_checkpoint_is_written_at_the_first_tick_it_is_due() {
-        let exp = tiny(8);
-        let mut core = coordinator(&exp, 0.0);
+        let mut core = started_with_a_token();
         core.checkpoint_ms = 100;
-        core.start(0);
         let mut sent: VecDeque<Batch> = VecDeque::new();
         let take = |effects: Vec<Effect>, sent: &mut VecDeque<Batch>| {
             let mut files = Vec::new();
@@ -1525,11 +1512,6 @@ max_generations = 2
             }
             files
         };
-        let token = Event::Token {
-            worker: "a".into(),
-            present: true,
-        };
-        take(core.handle(token, 0), &mut sent);
         let ready = Event::Ready {
             sender: "a".into(),
             payload: ready("a"),

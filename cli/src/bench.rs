@@ -43,10 +43,11 @@ pub struct Args {
     /// evaluations with 64 workers), `two-workers` (1 then 2 worker
     /// processes, real evaluator, one round) or `ceiling` (the 2-thread
     /// ceiling beside the same evaluations in 2 processes). With
-    /// `CAMBRAIN_BENCH_MARKS` set, each run prints when each of its
-    /// progress lines came (seconds, evaluations so far) on stderr: one a
-    /// generation with `CAMBRAIN_BENCH_CHECKPOINT_MS=0`, else in bursts,
-    /// as lines wait for their checkpoint.
+    /// `CAMBRAIN_BENCH_MARKS` set, each run prints each generation's time
+    /// (from close to close) and evaluations on stderr, with the share of
+    /// the cores each process was on a CPU. That share is read as each
+    /// progress line arrives: with `CAMBRAIN_BENCH_CHECKPOINT_MS=0` a line
+    /// a generation, else in bursts, as lines wait for their checkpoint.
     #[arg(long, hide = true)]
     only: Option<String>,
 }
@@ -264,7 +265,11 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
         } else {
             (0, 0)
         };
-        m.lock().expect("marks").push((Instant::now(), p.evaluations, ticks));
+        // A generation's progress line may wait for the next checkpoint (at
+        // most every 250 ms), so it is timed by when the generation closed
+        // (`elapsed_s`, the core's clock in ms), not by when it arrives.
+        let closed = p.elapsed_s.unwrap_or(f64::NAN);
+        m.lock().expect("marks").push((closed, p.evaluations, ticks));
     };
     let listen = cambrain_coordinator::cluster::free_endpoint()?;
     let engine = Engine::new(exp, &run);
@@ -291,7 +296,7 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
                     .args(["worker", "--connect", &listen, "--run", &run, "--threads", "1"])
                     .args(["--id", &format!("bench{k}")])
                     .stdout(std::process::Stdio::null())
-                    .stderr(worker_log(k)?)
+                    .stderr(worker_log(n, k)?)
                     .spawn()?;
                 pids.lock().expect("pids").push(child.id());
                 children.push(child);
@@ -312,7 +317,7 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
         let hz = 100.0; // USER_HZ, as /proc reports CPU time on Linux
         for w in marks.windows(2) {
             let ((t0, n0, (a0, b0)), (t1, n1, (a1, b1))) = (w[0], w[1]);
-            let dt = (t1 - t0).as_secs_f64();
+            let dt = t1 - t0;
             eprintln!(
                 "mark {count} {dt:.4} {} this-process {:.2} worker-processes {:.2}",
                 n1 - n0,
@@ -325,18 +330,20 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
         marks.first().expect("a generation"),
         marks.last().expect("a generation"),
     );
-    Ok(((last.0 - first.0).as_secs_f64(), last.1 - first.1))
+    let secs = last.0 - first.0;
+    anyhow::ensure!(secs > 0.0, "the bench run closed its generations in no measurable time");
+    Ok((secs, last.1 - first.1))
 }
 
-/// Where worker process `k` writes its log: `$CAMBRAIN_BENCH_WORKER_LOG/k.log`
-/// when that is set (with RUST_LOG for the child, say
-/// `cambrain_worker=debug`), else nowhere.
-fn worker_log(k: usize) -> Result<std::process::Stdio> {
+/// Where worker process `k` of `n` writes its log:
+/// `$CAMBRAIN_BENCH_WORKER_LOG/n-k.log` when that is set (with RUST_LOG for
+/// the child, say `cambrain_worker=debug`), else nowhere.
+fn worker_log(n: usize, k: usize) -> Result<std::process::Stdio> {
     Ok(match std::env::var_os("CAMBRAIN_BENCH_WORKER_LOG") {
         Some(dir) => {
             let dir = std::path::PathBuf::from(dir);
             std::fs::create_dir_all(&dir)?;
-            std::fs::File::create(dir.join(format!("{k}.log")))?.into()
+            std::fs::File::create(dir.join(format!("{n}-{k}.log")))?.into()
         }
         None => std::process::Stdio::null(),
     })
@@ -359,6 +366,15 @@ fn cpu_ticks(pid: Option<u32>) -> u64 {
         .sum()
 }
 
+/// Generations of 4,096 null evaluations in the 64-worker figure. Its
+/// window runs from the first generation's close to the run's end, so with
+/// 6 (as until 2026-12-24) it was about 40 ms, a fifth of it the run's end
+/// (the validation round, the artifact, the last checkpoint), and timed to
+/// the core's millisecond: 500,000-602,000 a second in six rounds where 30
+/// generations gave 649,000-675,000 (EXPERIMENTS, section 4). 30 measure
+/// the rate a long run of such generations holds, in a quarter of a second.
+const NULL64_GENERATIONS: u32 = 30;
+
 /// The dispatch section: per-genome overhead with a null evaluator, the
 /// speed-up of 2 workers over 1 with the real evaluator, and null
 /// evaluations per second with 64 workers.
@@ -376,7 +392,7 @@ fn dispatch(say: &dyn Fn(&str), small: bool) -> Result<Vec<(&'static str, f64)>>
     let overhead = secs / n as f64 * 1e6;
     say("dispatch: 64 workers, null evaluator, batches of 16");
     let (secs, n) = service_rate(
-        bench_experiment(4096 / k, 6, 10, 1),
+        bench_experiment(4096 / k, NULL64_GENERATIONS, 10, 1),
         Workers::InProcess { n: 64, null_eval: true },
         16,
     )?;
@@ -418,7 +434,7 @@ pub fn run(args: Args) -> Result<()> {
             let gens = std::env::var("CAMBRAIN_BENCH_GENS")
                 .ok()
                 .and_then(|g| g.parse().ok())
-                .unwrap_or(6);
+                .unwrap_or(NULL64_GENERATIONS);
             let (secs, n) = service_rate(
                 bench_experiment(4096, gens, 10, 1),
                 Workers::InProcess { n: 64, null_eval: true },
@@ -429,14 +445,20 @@ pub fn run(args: Args) -> Result<()> {
         }
         Some("two-workers") => {
             // CAMBRAIN_BENCH_POP changes the population (default 200), to
-            // tell a generation's fixed costs from its per-genome ones.
+            // tell a generation's fixed costs from its per-genome ones, and
+            // CAMBRAIN_BENCH_BATCH the batch size (default 2), to tell the
+            // cost of each message from the rest.
             let pop = std::env::var("CAMBRAIN_BENCH_POP")
                 .ok()
                 .and_then(|g| g.parse().ok())
                 .unwrap_or(200);
             let real = || real_experiment(pop, 800);
-            let (s1, n1) = service_rate(real(), Workers::Processes { n: 1 }, 2)?;
-            let (s2, n2) = service_rate(real(), Workers::Processes { n: 2 }, 2)?;
+            let batch = std::env::var("CAMBRAIN_BENCH_BATCH")
+                .ok()
+                .and_then(|g| g.parse().ok())
+                .unwrap_or(2);
+            let (s1, n1) = service_rate(real(), Workers::Processes { n: 1 }, batch)?;
+            let (s2, n2) = service_rate(real(), Workers::Processes { n: 2 }, batch)?;
             println!(
                 "{}",
                 json!({ "speedup_2_workers": (n2 as f64 / s2) / (n1 as f64 / s1) })

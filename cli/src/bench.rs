@@ -36,7 +36,7 @@ pub struct Args {
     /// Measure only evaluations (for profiling).
     #[arg(long, hide = true)]
     evals_only: bool,
-    /// Leave out the dispatch section (it runs the service: about a minute).
+    /// Leave out the dispatch section (it runs the service: about two minutes).
     #[arg(long)]
     no_dispatch: bool,
     /// Measure one dispatch figure alone, for profiling: `null64` (null
@@ -148,15 +148,33 @@ fn eval_rate(budget: Duration, prune: bool) -> f64 {
 /// evaluate: its brain, its first task and its first generation's genomes.
 /// What two cores give that evaluation at best (the evaluation of
 /// [`eval_rate`], a 24x24 brain in another arena, can scale differently).
-fn threads_ratio(exp: &Experiment, budget: Duration) -> f64 {
+/// With `pinned` CPUs (two of them), each thread is pinned to one, as
+/// `cambrain worker --cpus` pins its evaluation threads, and the one
+/// thread alone to the first.
+fn threads_ratio(exp: &Experiment, budget: Duration, pinned: Option<[usize; 2]>) -> f64 {
     let engine = Engine::new(exp.clone(), "ceiling");
-    let one = one_thread_rate(&engine, budget);
-    let two: f64 = std::thread::scope(|s| {
-        let a = s.spawn(|| one_thread_rate(&engine, budget));
-        let b = s.spawn(|| one_thread_rate(&engine, budget));
-        a.join().expect("a bench thread") + b.join().expect("a bench thread")
-    });
-    two / one
+    let on = |cpu: Option<usize>| {
+        if let Some(c) = cpu {
+            cambrain_worker::affinity::pin_current_thread(c).expect("the bench pins to a CPU it may use");
+        }
+        one_thread_rate(&engine, budget)
+    };
+    let cpu = |k: usize| pinned.map(|p| p[k]);
+    std::thread::scope(|s| {
+        let one = s.spawn(|| on(cpu(0))).join().expect("a bench thread");
+        let a = s.spawn(|| on(cpu(0)));
+        let b = s.spawn(|| on(cpu(1)));
+        (a.join().expect("a bench thread") + b.join().expect("a bench thread")) / one
+    })
+}
+
+/// Two CPUs this process may use, to pin two workers or threads to: `None`
+/// where threads cannot be pinned or fewer than two CPUs are there.
+fn two_cpus() -> Option<[usize; 2]> {
+    match cambrain_worker::affinity::allowed().ok()?.as_slice() {
+        [a, b, ..] => Some([*a, *b]),
+        _ => None,
+    }
 }
 
 /// Evaluations per second on this thread of `engine`'s brain, first task
@@ -216,8 +234,9 @@ fn real_experiment(pop: usize, steps: u32) -> Experiment {
 enum Workers {
     /// Worker sessions inside this process (as `cambrain run`).
     InProcess { n: usize, null_eval: bool },
-    /// `cambrain worker` child processes, one thread each (as deployed).
-    Processes { n: usize },
+    /// `cambrain worker` child processes, one thread each (as deployed),
+    /// each pinned to its own CPU of `pin` (`--cpus`) when it is given.
+    Processes { n: usize, pin: Option<[usize; 2]> },
 }
 
 /// Runs a bench experiment through the whole service path (the
@@ -226,7 +245,7 @@ enum Workers {
 /// start-up is left out.
 fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<(f64, u64)> {
     let count = match workers {
-        Workers::InProcess { n, .. } | Workers::Processes { n } => n,
+        Workers::InProcess { n, .. } | Workers::Processes { n, .. } => n,
     };
     let run = format!("bench-{count}-{}", exp.spec().ga.population);
     let out = std::env::temp_dir().join(format!("cambrain-bench-{}-{run}", std::process::id()));
@@ -288,21 +307,53 @@ fn service_rate(exp: Experiment, workers: Workers, batch_size: usize) -> Result<
                 mark,
             )?;
         }
-        Workers::Processes { n } => {
+        Workers::Processes { n, pin } => {
             let exe = std::env::current_exe()?;
             let mut children = Vec::new();
             for k in 0..n {
-                let child = std::process::Command::new(&exe)
-                    .args(["worker", "--connect", &listen, "--run", &run, "--threads", "1"])
-                    .args(["--id", &format!("bench{k}")])
+                let mut cmd = std::process::Command::new(&exe);
+                cmd.args(["worker", "--connect", &listen, "--run", &run, "--threads", "1"])
+                    .args(["--id", &format!("bench{k}")]);
+                if let Some(cpus) = pin {
+                    cmd.args(["--cpus", &cpus[k % 2].to_string()]);
+                }
+                let child = cmd
                     .stdout(std::process::Stdio::null())
                     .stderr(worker_log(n, k)?)
                     .spawn()?;
                 pids.lock().expect("pids").push(child.id());
                 children.push(child);
             }
+            // A worker that exits early would leave the run waiting for
+            // ever: say so and stop.
+            let children = std::sync::Arc::new(std::sync::Mutex::new(children));
+            let over = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+            let watch = {
+                let (children, over) = (children.clone(), over.clone());
+                std::thread::spawn(move || {
+                    while !over.load(std::sync::atomic::Ordering::Relaxed) {
+                        let mut cs = children.lock().expect("children");
+                        let gone = cs.iter_mut().position(|c| matches!(c.try_wait(), Ok(Some(_))));
+                        if let Some(k) = gone {
+                            cs.iter_mut().for_each(|c| {
+                                let _ = c.kill();
+                                let _ = c.wait();
+                            });
+                            eprintln!(
+                                "cambrain bench: worker process {k} exited before the run ended \
+                                 (CAMBRAIN_BENCH_WORKER_LOG=DIR keeps its log)"
+                            );
+                            std::process::exit(1);
+                        }
+                        drop(cs);
+                        std::thread::sleep(Duration::from_millis(100));
+                    }
+                })
+            };
             let result = cambrain_coordinator::cluster::coordinator_only(listen, engine, opts, mark);
-            for mut c in children {
+            over.store(true, std::sync::atomic::Ordering::Relaxed);
+            let _ = watch.join();
+            for c in children.lock().expect("children").iter_mut() {
                 let _ = c.kill();
                 let _ = c.wait();
             }
@@ -409,22 +460,39 @@ fn dispatch(say: &dyn Fn(&str), small: bool) -> Result<Vec<(&'static str, f64)>>
     // evaluations on two threads against one, with no zenoh and no
     // coordinator. On a shared 2-core machine two busy cores rarely give
     // twice one.
-    let (mut ratios, mut ceiling) = (Vec::new(), Vec::new());
+    // The same again with each worker process pinned to a CPU of its own
+    // (`cambrain worker --cpus`), beside the ceiling with each thread pinned
+    // likewise, where this system can pin.
+    let pin = two_cpus();
+    let (mut ratios, mut ceiling, mut pinned, mut pinned_ceiling) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let budget = Duration::from_millis(if small { 50 } else { 1500 });
     for _ in 0..(if small { 1 } else { 5 }) {
-        let (s1, n1) = service_rate(real(), Workers::Processes { n: 1 }, 2)?;
-        let (s2, n2) = service_rate(real(), Workers::Processes { n: 2 }, 2)?;
-        ratios.push((n2 as f64 / s2) / (n1 as f64 / s1));
-        ceiling.push(threads_ratio(&real(), budget));
+        ratios.push(two_worker_speedup(&real, None, 2)?);
+        ceiling.push(threads_ratio(&real(), budget, None));
+        if pin.is_some() {
+            pinned.push(two_worker_speedup(&real, pin, 2)?);
+            pinned_ceiling.push(threads_ratio(&real(), budget, pin));
+        }
     }
-    let speedup = median(ratios);
-    let machine = median(ceiling);
-    Ok(vec![
+    let mut out = vec![
         ("dispatch_overhead_us_per_genome", overhead),
         ("null_evals_per_s_64_workers", null64),
-        ("speedup_2_workers", speedup),
-        ("machine_speedup_2_threads", machine),
-    ])
+        ("speedup_2_workers", median(ratios)),
+        ("machine_speedup_2_threads", median(ceiling)),
+    ];
+    if pin.is_some() {
+        out.push(("speedup_2_workers_pinned", median(pinned)));
+        out.push(("machine_speedup_2_threads_pinned", median(pinned_ceiling)));
+    }
+    Ok(out)
+}
+
+/// Evaluations per second of 2 worker processes over 1, each run of
+/// `real()` through the whole service path; pinned to `pin`'s CPUs if given.
+fn two_worker_speedup(real: &dyn Fn() -> Experiment, pin: Option<[usize; 2]>, batch: usize) -> Result<f64> {
+    let (s1, n1) = service_rate(real(), Workers::Processes { n: 1, pin }, batch)?;
+    let (s2, n2) = service_rate(real(), Workers::Processes { n: 2, pin }, batch)?;
+    Ok((n2 as f64 / s2) / (n1 as f64 / s1))
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -457,23 +525,28 @@ pub fn run(args: Args) -> Result<()> {
                 .ok()
                 .and_then(|g| g.parse().ok())
                 .unwrap_or(2);
-            let (s1, n1) = service_rate(real(), Workers::Processes { n: 1 }, batch)?;
-            let (s2, n2) = service_rate(real(), Workers::Processes { n: 2 }, batch)?;
-            println!(
-                "{}",
-                json!({ "speedup_2_workers": (n2 as f64 / s2) / (n1 as f64 / s1) })
-            );
+            // Unpinned, then each worker pinned to a CPU of its own.
+            let free = two_worker_speedup(&real, None, batch)?;
+            let mut out = json!({ "speedup_2_workers": free });
+            if let Some(pin) = two_cpus() {
+                out["speedup_2_workers_pinned"] = json!(two_worker_speedup(&real, Some(pin), batch)?);
+            }
+            println!("{out}");
             return Ok(());
         }
         Some("ceiling") => {
             // The machine's 2-thread ceiling (as the dispatch section
             // measures it) beside the same evaluations in two processes.
             let real = real_experiment(200, 800);
-            let threads = threads_ratio(&real, budget);
+            let threads = threads_ratio(&real, budget, None);
             let processes = processes_ratio(&real, budget)?;
             println!(
                 "{}",
-                json!({ "machine_speedup_2_threads": threads, "machine_speedup_2_processes": processes })
+                json!({
+                    "machine_speedup_2_threads": threads,
+                    "machine_speedup_2_threads_pinned": two_cpus().map(|p| threads_ratio(&real, budget, Some(p))),
+                    "machine_speedup_2_processes": processes,
+                })
             );
             return Ok(());
         }
@@ -578,6 +651,14 @@ pub fn run(args: Args) -> Result<()> {
             ),
             "machine_speedup_2_threads" => (
                 "  the machine: 2 threads over 1, no zenoh",
+                "(the ceiling of the line above)".to_string(),
+            ),
+            "speedup_2_workers_pinned" => (
+                "  the same, each worker on a CPU (--cpus)",
+                format!(">= 1.8 {}", pass(*v >= 1.8)),
+            ),
+            "machine_speedup_2_threads_pinned" => (
+                "  the machine, each thread on a CPU",
                 "(the ceiling of the line above)".to_string(),
             ),
             _ => (

@@ -155,9 +155,15 @@ pub struct Worker {
     /// The run to serve (default: the first coordinator found).
     #[arg(long)]
     run: Option<String>,
-    /// Evaluation threads (default: the number of cores).
+    /// Evaluation threads (default: the number of cores, or of --cpus).
     #[arg(long)]
     threads: Option<usize>,
+    /// Pin the evaluation threads to these CPUs, thread k on the k-th (as
+    /// taskset writes them: 0-3, or 0,2). For machines the workers have to
+    /// themselves, e.g. one worker process a core: each thread keeps its
+    /// core and its caches. Linux only.
+    #[arg(long)]
+    cpus: Option<cambrain_worker::affinity::CpuList>,
     /// Worker id (default: worker-<host process id>).
     #[arg(long)]
     id: Option<String>,
@@ -481,7 +487,19 @@ pub fn worker(args: Worker) -> Result<()> {
     if args.connect.is_empty() && args.zenoh.config.is_none() {
         bail!("give the coordinator's endpoint with --connect (e.g. --connect tcp/127.0.0.1:7447)");
     }
-    let threads = args.threads.unwrap_or_else(cores).max(1);
+    let cpus = args.cpus.map(|c| c.0).unwrap_or_default();
+    if !cpus.is_empty() {
+        // The whole process, before any other thread starts: zenoh's threads
+        // stay on these CPUs too. Pinning the evaluation threads alone gave
+        // no gain (EXPERIMENTS.md section 4, 2026-12-24).
+        cambrain_worker::affinity::check(&cpus).map_err(anyhow::Error::msg)?;
+        cambrain_worker::affinity::pin_current_thread_to(&cpus)
+            .map_err(|e| anyhow::anyhow!("--cpus: pinning this process to CPUs {cpus:?}: {e}"))?;
+    }
+    let threads = args
+        .threads
+        .unwrap_or_else(|| if cpus.is_empty() { cores() } else { cpus.len() })
+        .max(1);
     let id = args.id.unwrap_or_else(|| format!("worker-{}", std::process::id()));
     block_on(async move {
         // Ctrl-C or SIGTERM (systemd, deploy/cluster.sh) stop the worker,
@@ -518,6 +536,7 @@ pub fn worker(args: Worker) -> Result<()> {
                     ..cambrain_worker::Limits::default()
                 },
                 tasks: Default::default(),
+                cpus,
             },
         };
         pool::serve(&session, pool, stop_rx.clone(), |w: &str| eprintln!("{w}")).await?;

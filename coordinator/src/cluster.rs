@@ -144,6 +144,7 @@ pub fn in_process(
                 pace: std::time::Duration::ZERO,
                 limits: cambrain_worker::Limits::default(),
                 tasks: tasks.clone(),
+                cpus: Vec::new(),
             };
             workers.push(tokio::spawn(async move {
                 // A short run can finish before every session has connected:

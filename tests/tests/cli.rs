@@ -224,6 +224,14 @@ fn bench_reports_every_key() {
         let x = v[key].as_f64().unwrap_or_else(|| panic!("no {key} in {v}"));
         assert!(x.is_finite() && x > 0.0, "{key} = {x}");
     }
+    // With two CPUs to pin to, the same figures with each worker process
+    // (and each ceiling thread) pinned to one.
+    if cfg!(target_os = "linux") && std::thread::available_parallelism().map_or(0, |n| n.get()) >= 2 {
+        for key in ["speedup_2_workers_pinned", "machine_speedup_2_threads_pinned"] {
+            let x = v[key].as_f64().unwrap_or_else(|| panic!("no {key} in {v}"));
+            assert!(x.is_finite() && x > 0.0, "{key} = {x}");
+        }
+    }
 }
 
 #[test]
@@ -961,4 +969,66 @@ fn a_reader_that_stops_early_gets_no_panic() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(out.status.code(), Some(141), "the exit status of a broken pipe");
+}
+
+/// The CPUs `pid`'s threads may each run on, as `/proc` lists them
+/// (`Cpus_allowed_list`), one entry a thread.
+#[cfg(target_os = "linux")]
+fn threads_cpus(pid: u32) -> Vec<String> {
+    let Ok(tasks) = std::fs::read_dir(format!("/proc/{pid}/task")) else {
+        return Vec::new();
+    };
+    tasks
+        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("status")).ok())
+        .filter_map(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))
+                .map(|v| v.trim().to_string())
+        })
+        .collect()
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_worker_given_cpus_keeps_every_thread_on_them() {
+    // This test process's own CPUs; the worker takes the last.
+    let mine = threads_cpus(std::process::id());
+    let last = mine[0]
+        .rsplit([',', '-'])
+        .next()
+        .and_then(|c| c.parse::<usize>().ok())
+        .expect("a CPU list");
+    // Nothing listens on loopback's port 9: the worker keeps trying to
+    // connect, with its threads (main, the runtime's, zenoh's) started.
+    let mut child = Command::new(cambrain_bin())
+        .args(["worker", "--connect", "tcp/127.0.0.1:9", "--run", "pin-test", "--cpus"])
+        .arg(last.to_string())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("starting a worker");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    let mut seen = Vec::new();
+    while std::time::Instant::now() < deadline {
+        seen = threads_cpus(child.id());
+        if seen.len() >= 4 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(seen.len() >= 4, "the worker started only {} threads", seen.len());
+    assert!(
+        seen.iter().all(|c| *c == last.to_string()),
+        "threads on {seen:?}, not all on CPU {last}"
+    );
+    fails_with(
+        &["worker", "--connect", "tcp/127.0.0.1:9", "--cpus", "4095"],
+        "CPU 4095 is not one this process may run on",
+    );
+    fails_with(
+        &["worker", "--connect", "tcp/127.0.0.1:9", "--cpus", "2-1"],
+        "runs backwards",
+    );
 }

@@ -15,6 +15,7 @@
 //! threads of its own, never on zenoh's: each takes the next batch from a
 //! queue as soon as it finishes one.
 
+pub mod affinity;
 pub mod session;
 
 use std::collections::HashMap;
@@ -72,6 +73,9 @@ pub struct WorkerOptions {
     pub pace: Duration,
     /// What one batch may cost this worker.
     pub limits: Limits,
+    /// CPUs to pin the evaluation threads to, thread k on `cpus[k % len]`
+    /// ([`affinity`]); empty: the scheduler places them.
+    pub cpus: Vec<usize>,
     /// Built tasks, by content hash. Worker sessions in one process (as
     /// `cambrain run` has them) share one, so a task is built once per
     /// process, not once per worker; a worker process has its own.
@@ -185,7 +189,7 @@ pub async fn run(
     // The null evaluator answers on zenoh's side, `threads` at a time; real
     // evaluations go to threads of their own.
     let pool = Arc::new(Semaphore::new(threads));
-    let evaluators = Evaluators::start(threads, &opts.id);
+    let evaluators = Evaluators::start(threads, &opts.id, &opts.cpus);
     let stats = Arc::new(Mutex::new(WorkerStats::default()));
     let mut tick = tokio::time::interval(READY_EVERY);
     // The round of the batch that arrived last among those whose task came
@@ -448,14 +452,23 @@ struct Evaluators {
 type Reply = tokio::sync::oneshot::Sender<Option<Result<Scores, String>>>;
 
 impl Evaluators {
-    fn start(threads: usize, id: &str) -> Self {
+    fn start(threads: usize, id: &str, cpus: &[usize]) -> Self {
         let (queue, rx) = std::sync::mpsc::channel::<(Job, Reply)>();
         let rx = Arc::new(Mutex::new(rx));
         for k in 0..threads {
             let rx = rx.clone();
+            let mut cpu = (!cpus.is_empty()).then(|| cpus[k % cpus.len()]);
+            let who = id.to_string();
             std::thread::Builder::new()
                 .name(format!("eval-{k}"))
                 .spawn(move || loop {
+                    if let Some(cpu) = cpu.take() {
+                        match affinity::pin_current_thread(cpu) {
+                            Ok(()) => debug!(worker = %who, thread = k, cpu, "evaluation thread pinned"),
+                            Err(e) => warn!(worker = %who, thread = k, cpu, error = %e,
+                                "could not pin an evaluation thread; it runs unpinned"),
+                        }
+                    }
                     // Ends when the worker has stopped and the queue is empty.
                     let Ok((job, reply)) = rx.lock().expect("queue").recv() else {
                         return;
@@ -570,7 +583,7 @@ mod tests {
     /// would be "an evaluation thread stopped" and the second could not run.
     #[tokio::test]
     async fn an_evaluation_that_panics_is_its_batchs_error_and_the_thread_goes_on() {
-        let evaluators = Evaluators::start(1, "t");
+        let evaluators = Evaluators::start(1, "t", &[]);
         let job = |newest| one_genome_job(3, 1, newest, 0);
         // A lock that a thread poisoned by panicking while it held it: the
         // evaluation panics when it reads the newest round from it.
@@ -602,7 +615,7 @@ mod tests {
     /// original came back first), and is not answered.
     #[tokio::test]
     async fn a_batch_being_evaluated_stops_when_a_later_round_arrives() {
-        let evaluators = Evaluators::start(1, "t");
+        let evaluators = Evaluators::start(1, "t", &[]);
         // Far more work than the test waits for: run to its end it would
         // take minutes.
         let newest = Arc::new(Mutex::new((1, 5)));

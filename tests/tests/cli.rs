@@ -1023,12 +1023,10 @@ fn a_worker_given_cpus_keeps_every_thread_on_them() {
         seen.iter().all(|c| *c == last.to_string()),
         "threads on {seen:?}, not all on CPU {last}"
     );
-    fails_with(
-        &["worker", "--connect", "tcp/127.0.0.1:9", "--cpus", "4095"],
-        "CPU 4095 is not one this process may run on",
-    );
-    fails_with(
-        &["worker", "--connect", "tcp/127.0.0.1:9", "--cpus", "2-1"],
-        "runs backwards",
-    );
+    for (cpus, why) in [
+        ("4095", "CPU 4095 is not one this process may run on"),
+        ("2-1", "runs backwards"),
+    ] {
+        fails_with(&["worker", "--connect", "tcp/127.0.0.1:9", "--cpus", cpus], why);
+    }
 }

@@ -158,10 +158,10 @@ pub struct Worker {
     /// Evaluation threads (default: the number of cores, or of --cpus).
     #[arg(long)]
     threads: Option<usize>,
-    /// Pin the evaluation threads to these CPUs, thread k on the k-th (as
-    /// taskset writes them: 0-3, or 0,2). For machines the workers have to
-    /// themselves, e.g. one worker process a core: each thread keeps its
-    /// core and its caches. Linux only.
+    /// Keep this worker process, zenoh's threads too, on these CPUs, and
+    /// evaluation thread k on the k-th (as taskset writes them: 0-3, or
+    /// 0,2). For machines the workers have to themselves, e.g. one worker
+    /// process a core, each with its own. Linux only.
     #[arg(long)]
     cpus: Option<cambrain_worker::affinity::CpuList>,
     /// Worker id (default: worker-<host process id>).

@@ -492,6 +492,14 @@ fn dispatch(say: &dyn Fn(&str), small: bool) -> Result<Vec<(&'static str, f64)>>
 fn two_worker_speedup(real: &dyn Fn() -> Experiment, pin: Option<[usize; 2]>, batch: usize) -> Result<f64> {
     let (s1, n1) = service_rate(real(), Workers::Processes { n: 1, pin }, batch)?;
     let (s2, n2) = service_rate(real(), Workers::Processes { n: 2, pin }, batch)?;
+    if std::env::var_os("CAMBRAIN_BENCH_MARKS").is_some() {
+        eprintln!(
+            "rates pinned {} 1 worker {:.1}/s 2 workers {:.1}/s",
+            pin.is_some(),
+            n1 as f64 / s1,
+            n2 as f64 / s2
+        );
+    }
     Ok((n2 as f64 / s2) / (n1 as f64 / s1))
 }
 

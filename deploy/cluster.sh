@@ -2,26 +2,30 @@
 # Start a coordinator and N workers on this machine, each in its own
 # process, and stop them cleanly.
 #
-#   deploy/cluster.sh start [--workers N] [--listen ENDPOINT] [--dir DIR] [-- COORDINATOR FLAGS...]
+#   deploy/cluster.sh start [--workers N] [--pin] [--listen ENDPOINT] [--dir DIR] [-- COORDINATOR FLAGS...]
 #   deploy/cluster.sh wait  [--dir DIR]     wait for the run to finish; print its summary
 #   deploy/cluster.sh stop  [--dir DIR]     stop every process started (SIGTERM; SIGKILL after 10 s)
 #   deploy/cluster.sh status [--dir DIR]    which processes are up
 #
 # The coordinator listens on ENDPOINT (default tcp/127.0.0.1:7447); workers
-# serve with --follow, so they stay for the next run until stopped. Logs and
-# process ids go to DIR (default cluster/): coordinator.log, worker-K.log,
-# pids. Flags after `--` go to `cambrain coordinator` (e.g. --preset quick
-# --out out/try, or --config deploy/secure/.../coordinator.json5). The
-# binary is `cambrain` on the PATH, or $CAMBRAIN.
+# serve with --follow, so they stay for the next run until stopped; with
+# --pin, worker K is kept on the K-th CPU this shell may use (round again
+# past the last; `cambrain worker --cpus`), for a machine they have to
+# themselves. Logs and process ids go to DIR (default cluster/):
+# coordinator.log, worker-K.log, pids. Flags after `--` go to `cambrain
+# coordinator` (e.g. --preset quick --out out/try, or --config
+# deploy/secure/.../coordinator.json5). The binary is `cambrain` on the
+# PATH, or $CAMBRAIN.
 set -euo pipefail
 
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-0}"; }
+usage() { sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-0}"; }
 [ $# -ge 1 ] || usage 1
 cmd=$1; shift
-n=2; listen=tcp/127.0.0.1:7447; dir=cluster; extra=()
+n=2; pin=0; listen=tcp/127.0.0.1:7447; dir=cluster; extra=()
 while [ $# -gt 0 ]; do
     case "$1" in
         --workers) n=$2; shift 2 ;;
+        --pin) pin=1; shift ;;
         --listen) listen=$2; shift 2 ;;
         --dir) dir=$2; shift 2 ;;
         --) shift; extra=("$@"); break ;;
@@ -45,9 +49,19 @@ case "$cmd" in
         : > "$dir/pids"
         "$bin" coordinator --listen "$listen" "${extra[@]+"${extra[@]}"}" > "$dir/coordinator.out" 2> "$dir/coordinator.log" &
         echo "coordinator $!" >> "$dir/pids"
+        # The CPUs this shell may use, one a line (taskset's list expanded).
+        cpus=()
+        if [ "$pin" = 1 ]; then
+            list=$(awk '/^Cpus_allowed_list/ { print $2 }' /proc/self/status)
+            for part in ${list//,/ }; do
+                cpus+=($(seq "${part%-*}" "${part#*-}"))
+            done
+        fi
         for k in $(seq 1 "$n"); do
+            cpu=()
+            [ "$pin" = 1 ] && cpu=(--cpus "${cpus[$(( (k - 1) % ${#cpus[@]} ))]}")
             "$bin" worker --connect "$connect" --id "$(hostname -s 2>/dev/null || echo host)-$k" --threads 1 --follow \
-                > /dev/null 2> "$dir/worker-$k.log" &
+                "${cpu[@]+"${cpu[@]}"}" > /dev/null 2> "$dir/worker-$k.log" &
             echo "worker-$k $!" >> "$dir/pids"
         done
         echo "started a coordinator on $listen and $n workers; logs in $dir/ (deploy/cluster.sh stop --dir $dir to stop)"

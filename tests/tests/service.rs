@@ -2165,6 +2165,7 @@ fn deploy_cluster_sh_starts_a_coordinator_and_workers_and_stops_them() {
         "start",
         "--workers",
         "2",
+        "--pin",
         "--listen",
         &listen,
         "--dir",
@@ -2176,13 +2177,36 @@ fn deploy_cluster_sh_starts_a_coordinator_and_workers_and_stops_them() {
         out.to_str().unwrap(),
     ]);
     sh(&["wait", "--dir", d]);
-    assert_eq!(summary(&out), want);
+    assert_eq!(summary(&out), want, "pinned workers give the same run");
     let up = sh(&["status", "--dir", d]);
     assert_eq!(
         up.matches(" up").count(),
         2,
         "the two --follow workers wait for the next run: {up}"
     );
+    // --pin: each worker process kept on one CPU, a different one each
+    // where there are two.
+    if cfg!(target_os = "linux") {
+        let on: Vec<String> = std::fs::read_to_string(state.join("pids"))
+            .unwrap()
+            .lines()
+            .filter(|l| l.starts_with("worker-"))
+            .filter_map(|l| l.split_whitespace().nth(1))
+            .map(|pid| {
+                let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+                let list = status.lines().find_map(|l| l.strip_prefix("Cpus_allowed_list:"));
+                list.unwrap().trim().to_string()
+            })
+            .collect();
+        assert_eq!(on.len(), 2);
+        assert!(
+            on.iter().all(|c| c.parse::<usize>().is_ok()),
+            "each worker on one CPU: {on:?}"
+        );
+        if std::thread::available_parallelism().map_or(1, |n| n.get()) >= 2 {
+            assert_ne!(on[0], on[1], "two workers, two CPUs");
+        }
+    }
     sh(&["stop", "--dir", d]);
     let pids: Vec<u32> = std::fs::read_to_string(state.join("pids")).map_or(vec![], |t| {
         t.lines()

@@ -2,7 +2,7 @@
 //! Avoiding Obstacle task and prints best and mean fitness per generation,
 //! then the champion's collision rate and speed in a KSim world.
 //!
-//! `cargo run --release -p cambrain-core --example probe -- [POP] [GENS] [SEED] [WORLD]`
+//! `cargo run --release -p cambrain-core --example evolvability -- [POP] [GENS] [SEED] [WORLD]`
 
 use std::sync::Arc;
 

@@ -3,8 +3,9 @@
 //! Two worker processes of one thread each on a 2-core machine scale better
 //! when each keeps a core of its own, zenoh's threads with it: `cambrain
 //! bench --only two-workers` gave 2 workers over 1 at 1.95 against 1.91 at
-//! the median of eight alternating pairs with `taskset`, higher in seven,
-//! and the same again with `--cpus` (EXPERIMENTS.md section 4, 2026-12-24).
+//! the median of eight alternating pairs with `taskset`, higher in seven;
+//! with the pairs of `--cpus` and of whole bench runs, 19 of 25
+//! (EXPERIMENTS.md section 4, 2026-12-24).
 //! Pinning the evaluation threads alone gave nothing: the gain is in
 //! keeping each process's wake-ups on its own core. Pinning is for machines
 //! the workers have to themselves: a pinned thread cannot move away from a

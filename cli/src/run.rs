@@ -519,7 +519,13 @@ pub fn worker(args: Worker) -> Result<()> {
         let role = format!("worker {id}");
         let session = tokio::select! {
             s = open_client(cfg, &args.connect, &role, None) => s?,
-            _ = stopped() => return Ok(()),
+            // Stopped while still connecting (nothing answered yet: say so,
+            // as a stop later does; deploy/cluster.sh's test saw a worker
+            // started with the coordinator stopped so, and its log empty).
+            _ = stopped() => {
+                eprintln!("worker {id}: stopped before it connected");
+                return Ok(());
+            }
         };
         let pool = pool::Pool {
             run: args.run.clone(),

@@ -52,10 +52,14 @@ case "$cmd" in
         # The CPUs this shell may use, one a line (taskset's list expanded).
         cpus=()
         if [ "$pin" = 1 ]; then
-            list=$(awk '/^Cpus_allowed_list/ { print $2 }' /proc/self/status)
+            list=$(awk '/^Cpus_allowed_list/ { print $2 }' /proc/self/status 2>/dev/null || true)
             for part in ${list//,/ }; do
                 cpus+=($(seq "${part%-*}" "${part#*-}"))
             done
+            if [ ${#cpus[@]} = 0 ]; then
+                echo "cluster.sh: --pin needs /proc/self/status (Linux) to list the CPUs; start without it" >&2
+                exit 1
+            fi
         fi
         for k in $(seq 1 "$n"); do
             cpu=()

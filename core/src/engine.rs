@@ -34,7 +34,7 @@ use cambrain_eval::{Task, EVALUATOR_VERSION};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::experiment::{family_arenas, stage_key, Arenas, Experiment};
+use crate::experiment::{family_arenas, stage_key, validation_family, Arenas, Experiment};
 use crate::ga;
 
 pub use cambrain_protocol::VALIDATION_ROUND;
@@ -649,10 +649,12 @@ impl Engine {
             }
             Phase::Validate { .. } => {
                 task.trials = stage.validation_trials;
+                task.fitness = stage.validation_fitness;
                 // From the run's seed as it is now (a command line may have
                 // changed the file's).
                 if let Arenas::Generated(f) = &stage.arenas {
-                    task.worlds = family_arenas(self.exp.spec().seed, m, st, f, None);
+                    let f = validation_family(f, stage.validation_arenas);
+                    task.worlds = family_arenas(self.exp.spec().seed, m, st, &f, None);
                 }
             }
         }

@@ -107,6 +107,19 @@ pub struct StageSpec {
     /// the best of the last generation). Default: twice `trials`, at least 20.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub validation_trials: Option<u32>,
+    /// For a generated family: the number of fixed validation arenas its
+    /// validation rounds use, of the family's kinds (default: the family's
+    /// `count`; the first `count` are the same either way). A run's own 8
+    /// arenas rank finished modules badly; 24 rank them as other arenas do
+    /// (EXPERIMENTS.md section 5, "The best of several runs").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation_arenas: Option<u32>,
+    /// The fitness validation rounds score by, and so the one that chooses
+    /// the module's champion in its last stage and that the target is
+    /// judged on there (default: the stage's own). Training is scored as
+    /// before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation_fitness: Option<Fitness>,
     /// This stage's fitness, over the module's: an early stage can teach a
     /// part of the behaviour (Following Light's "wander without hitting
     /// anything" before it sees a lamp) with the score made for it.
@@ -198,6 +211,11 @@ pub struct Stage {
     pub arenas: Arenas,
     /// Re-evaluation trials (0: none).
     pub validation_trials: u32,
+    /// The number of a generated family's validation arenas, if not its
+    /// `count`.
+    pub validation_arenas: Option<u32>,
+    /// The fitness of its validation rounds.
+    pub validation_fitness: Fitness,
     /// Target fitness.
     pub target: f64,
     /// Generation cap.
@@ -366,8 +384,19 @@ impl Experiment {
                     };
                     loaded.push(Arc::new(find_world(w, dir).map_err(|why| bad(field, why))?));
                 }
+                if let Some(n) = ss.validation_arenas {
+                    if ss.generate.is_none() {
+                        return Err(bad(
+                            at(".validation_arenas"),
+                            "only a generated family (generate = { ... }) has validation arenas to count".into(),
+                        ));
+                    }
+                    if n == 0 {
+                        return Err(bad(at(".validation_arenas"), "must be at least 1".into()));
+                    }
+                }
                 if let Arenas::Generated(f) = &arenas {
-                    loaded = validation_arenas(spec.seed, m, s, f);
+                    loaded = validation_arenas(spec.seed, m, s, &validation_family(f, ss.validation_arenas));
                 }
                 let task = Task {
                     worlds: loaded,
@@ -385,6 +414,8 @@ impl Experiment {
                     task,
                     arenas,
                     validation_trials: ss.validation_trials(),
+                    validation_arenas: ss.validation_arenas,
+                    validation_fitness: ss.validation_fitness.or(ss.fitness).unwrap_or(ms.fitness),
                     target: ss.target,
                     max_generations: ss.max_generations,
                 });
@@ -451,6 +482,16 @@ pub fn family_arenas(seed: u64, module: usize, stage: usize, family: &Family, ep
 
 fn validation_arenas(seed: u64, module: usize, stage: usize, family: &Family) -> Vec<Arc<World>> {
     family_arenas(seed, module, stage, family, None)
+}
+
+/// `family` with `count` arenas if given: what a stage with
+/// `validation_arenas = count` validates on (arena `i` is the same arena
+/// whatever the count).
+pub fn validation_family(family: &Family, count: Option<u32>) -> Family {
+    Family {
+        count: count.unwrap_or(family.count),
+        ..family.clone()
+    }
 }
 
 /// The experiment's brain with a module's overrides merged in, key by key.
@@ -680,6 +721,63 @@ mod tests {
             &DEFAULT_EXPERIMENT[..stage],
             &DEFAULT_EXPERIMENT[stage..]
         )
+    }
+
+    #[test]
+    fn validation_arenas_and_fitness_are_checked_and_default_to_the_stages() {
+        let last = DEFAULT_EXPERIMENT.rfind("max_generations").expect("the last stage");
+        let with = |lines: &str| {
+            format!(
+                "{}{lines}\n{}",
+                &DEFAULT_EXPERIMENT[..last],
+                &DEFAULT_EXPERIMENT[last..]
+            )
+        };
+        let e = Experiment::parse(
+            &with("validation_arenas = 24\nvalidation_fitness = \"reach_light_bar\""),
+            "x.toml",
+            None,
+        )
+        .unwrap();
+        let d = Experiment::parse(DEFAULT_EXPERIMENT, "x.toml", None).unwrap();
+        let (s, plain) = (e.modules[1].stages.last().unwrap(), d.modules[1].stages.last().unwrap());
+        assert_eq!(
+            (s.validation_fitness, plain.validation_fitness),
+            (Fitness::ReachLightBar, Fitness::ReachLight)
+        );
+        assert_eq!(
+            s.task.fitness,
+            Fitness::ReachLight,
+            "training keeps the stage's fitness"
+        );
+        assert_eq!((s.task.worlds.len(), plain.task.worlds.len()), (24, 8));
+        let names = |w: &[Arc<World>]| w.iter().map(|w| w.name.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&s.task.worlds[..8]), names(&plain.task.worlds));
+        // Every other stage is as before.
+        assert_eq!(
+            e.modules[0].stages[2].validation_fitness,
+            Fitness::AvoidObstacleCautious
+        );
+        assert_eq!(e.modules[1].stages[0].validation_arenas, None);
+        for (lines, field) in [
+            ("validation_arenas = 0", "module[1].stage[2].validation_arenas"),
+            ("validation_fitness = \"fast\"", "validation_fitness"),
+        ] {
+            let err = Experiment::parse(&with(lines), "x.toml", None).unwrap_err().to_string();
+            assert!(err.contains(field), "{lines}: {err}");
+        }
+        // A stage of world files has no family to draw more arenas from.
+        let first = DEFAULT_EXPERIMENT.find("max_generations").unwrap();
+        let text = format!(
+            "{}validation_arenas = 4\n{}",
+            &DEFAULT_EXPERIMENT[..first],
+            &DEFAULT_EXPERIMENT[first..]
+        );
+        let err = Experiment::parse(&text, "x.toml", None).unwrap_err().to_string();
+        assert!(
+            err.contains("module[0].stage[0].validation_arenas") && err.contains("generated"),
+            "{err}"
+        );
     }
 
     #[test]

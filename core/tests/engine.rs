@@ -327,6 +327,41 @@ fn the_champion_is_the_best_on_validation_not_on_training() {
     assert_eq!(summary.modules["avoid_obstacle"].fitness, 0.6);
 }
 
+/// `validation_arenas` and `validation_fitness`: the validation rounds
+/// (and so the champion's choice) run on more fixed arenas, the first of
+/// them the default's, and score by their own fitness; training keeps the
+/// stage's arenas and fitness.
+#[test]
+fn validation_can_score_by_its_own_fitness_on_more_arenas() {
+    use cambrain_eval::Fitness;
+    let more = "validation_arenas = 7\nvalidation_fitness = \"avoid_obstacle_cautious\"";
+    let to_validation = |e: &mut Engine| {
+        feed(e, |_| 0.0);
+        feed(e, |_| 0.0);
+        for _ in 0..4 {
+            feed(e, |j| j.index as f64 / 100.0);
+            assert_eq!(e.task().fitness, Fitness::AvoidObstacle, "training");
+            assert_eq!(e.task().worlds.len(), 3, "training");
+        }
+        feed(e, |j| j.index as f64 / 100.0);
+        assert!(e.pending().iter().all(|j| j.generation & VALIDATION_ROUND != 0));
+    };
+    let (mut plain, mut wide) = (Engine::new(generated(3, ""), "r"), Engine::new(generated(3, more), "r"));
+    to_validation(&mut plain);
+    to_validation(&mut wide);
+    assert_eq!(plain.task().fitness, Fitness::AvoidObstacle);
+    assert_eq!(wide.task().fitness, Fitness::AvoidObstacleCautious);
+    let (p, w) = (names(&plain), names(&wide));
+    assert_eq!((p.len(), w.len()), (3, 7));
+    assert_eq!(w[..3], p[..], "the first three are the default's");
+    assert!(w[3..].iter().all(|n| !p.contains(n)));
+    assert_eq!(plain.task().trials, wide.task().trials);
+    let Advance::Finished(_, artifact, _) = feed(&mut wide, |j| [0.3, 0.2, 0.6][j.index]) else {
+        panic!("not finished")
+    };
+    assert_eq!(artifact.validation.expect("validation figures").worlds, w);
+}
+
 #[test]
 fn islands_and_generated_arenas_give_the_same_summary_for_1_and_3_evaluators_and_after_restarts() {
     let run = |threads| {

@@ -261,11 +261,21 @@ pub enum Fitness {
     /// pushes through obstacles to the lamp scores less than a clean one
     /// that closes most of the distance without arriving.
     ReachLightStrict,
+    /// Following Light's bar in one score, made to choose between finished
+    /// modules on validation rather than to train by: 1 for a trial that
+    /// reaches the lamp and 0 for one that does not, less
+    /// [`BAR_COLLISION_WEIGHT`] times the share of its steps on the way
+    /// (before arriving, or all of them) that collided. Its mean over the
+    /// trials is the reach rate less twice the mean collision rate on the
+    /// way, so it can be negative. Over 110 tuning runs (EXPERIMENTS.md
+    /// section 5, "The best of several runs") it ranked runs by what they
+    /// do on other arenas far better than `reach_light` did.
+    ReachLightBar,
 }
 
 impl Fitness {
     /// Every fitness, as [`ModuleInputs::ALL`] lists every input.
-    pub const ALL: [Fitness; 7] = [
+    pub const ALL: [Fitness; 8] = [
         Fitness::AvoidObstacle,
         Fitness::FollowLight,
         Fitness::AvoidObstacleSafe,
@@ -273,6 +283,7 @@ impl Fitness {
         Fitness::ReachLight,
         Fitness::ReachLightExplore,
         Fitness::ReachLightStrict,
+        Fitness::ReachLightBar,
     ];
 }
 
@@ -320,7 +331,9 @@ impl Fitness {
             Fitness::AvoidObstacle | Fitness::AvoidObstacleSafe => base,
             Fitness::AvoidObstacleCautious => v.min(CAUTIOUS_SPEED) / CAUTIOUS_SPEED * (1.0 - sqrt(dv)) * (1.0 - i),
             Fitness::FollowLight => base * ((500.0 - s.min_light() as f64) / 450.0).clamp(0.0, 1.0),
-            Fitness::ReachLight | Fitness::ReachLightExplore | Fitness::ReachLightStrict => 0.0,
+            Fitness::ReachLight | Fitness::ReachLightExplore | Fitness::ReachLightStrict | Fitness::ReachLightBar => {
+                0.0
+            }
         }
     }
 
@@ -332,6 +345,11 @@ impl Fitness {
             Fitness::AvoidObstacleSafe | Fitness::AvoidObstacleCautious => {
                 let free = (1.0 - lamp.collisions as f64 / steps.max(1) as f64).clamp(0.0, 1.0);
                 mean_step_score * libm::pow(free, REACH_COLLISION_POWER)
+            }
+            Fitness::ReachLightBar => {
+                let window = lamp.reached.map_or(steps, |at| at.max(1)).max(1) as f64;
+                let reached = if lamp.reached.is_some() { 1.0 } else { 0.0 };
+                reached - BAR_COLLISION_WEIGHT * (lamp.collisions_before as f64 / window).min(1.0)
             }
             Fitness::ReachLight | Fitness::ReachLightExplore | Fitness::ReachLightStrict => {
                 let t = steps as f64;
@@ -830,6 +848,11 @@ pub const REACH_COLLISION_POWER: f64 = 4.0;
 /// of today's default that miss the bar mostly reach the lamp but collide
 /// on the way in 9-20 % of their steps (EXPERIMENTS.md section 5).
 pub const STRICT_COLLISION_POWER: f64 = 8.0;
+
+/// What a share of collisions on the way costs in [`Fitness::ReachLightBar`]
+/// against reaching the lamp: at 5 % collisions (the bar's limit) a trial
+/// that arrives loses a tenth of its score. A first guess, not tuned.
+pub const BAR_COLLISION_WEIGHT: f64 = 2.0;
 
 /// The share of full speed above which [`Fitness::AvoidObstacleCautious`]
 /// rewards no more speed.

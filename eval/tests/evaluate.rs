@@ -367,6 +367,37 @@ fn the_strict_fitness_costs_collisions_on_the_way_to_the_eighth_power() {
     assert!(strict.fitness < reach.fitness);
 }
 
+/// `reach_light_bar` scores a trial 1 for arriving and 0 for not, less
+/// twice its share of collided steps on the way: a clean arrival scores 1
+/// however late, a bumpy one 1 - 2 c / t, and a clean miss 0 however close
+/// it came.
+#[test]
+fn the_bar_fitness_counts_arriving_less_twice_the_collisions_on_the_way() {
+    use cambrain_eval::{Fitness, BAR_COLLISION_WEIGHT};
+    let run =
+        |at: [f64; 3], phases: &[(u32, (i32, i32))]| scripted(&lamp_ahead_task(Fitness::ReachLightBar, at), phases);
+    let ahead = [500.0, 430.0, 90.0];
+    let clean = run(ahead, &[(300, (10, 10))]);
+    assert!(clean.trials[0].reached_lamp.is_some());
+    assert_eq!(clean.trials[0].collisions_on_the_way, 0);
+    assert_eq!(clean.fitness, 1.0);
+    // Into the bottom wall for 45 steps, round, and to the lamp.
+    let bumpy = run(
+        [500.0, 930.0, -90.0],
+        &[(45, (10, 10)), (16, (-10, 10)), (150, (10, 10))],
+    );
+    let (c, at) = (
+        bumpy.trials[0].collisions_on_the_way,
+        bumpy.trials[0].reached_lamp.expect("arrives"),
+    );
+    assert!(c > 20, "{bumpy:?}");
+    assert!((bumpy.fitness - (1.0 - BAR_COLLISION_WEIGHT * c as f64 / at as f64)).abs() < 1e-12);
+    // Standing still in front of the lamp: no arrival, no collision.
+    let still = run(ahead, &[(300, (0, 0))]);
+    assert!(still.trials[0].reached_lamp.is_none());
+    assert_eq!(still.fitness, 0.0);
+}
+
 /// The artifact's JSON schema names every input and every fitness an
 /// artifact can carry, by the names serde writes.
 #[test]
@@ -381,7 +412,8 @@ fn the_artifact_schema_lists_every_input_and_fitness() {
             | Fitness::AvoidObstacleCautious
             | Fitness::ReachLight
             | Fitness::ReachLightExplore
-            | Fitness::ReachLightStrict => {}
+            | Fitness::ReachLightStrict
+            | Fitness::ReachLightBar => {}
         }
     }
     for i in ModuleInputs::ALL {

@@ -473,6 +473,16 @@ pub fn coordinator(args: Coordinator) -> Result<()> {
         opts.run,
         opts.out.display()
     );
+    let (work, budget) = (
+        engine.experiment().largest_genome_work(),
+        cambrain_worker::Limits::default().max_work,
+    );
+    if work > budget {
+        eprintln!(
+            "run {}: this experiment's largest round takes {work} CA cell updates a genome, over a worker's default budget of {budget}: start its workers with --max-work {work}",
+            opts.run
+        );
+    }
     let out = opts.out.clone();
     let mut view = ProgressView::new();
     let summary = block_on(async { Ok(cluster::serve_with(cfg, engine, opts, |p: &Progress| view.update(p)).await?) });

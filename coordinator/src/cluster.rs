@@ -117,6 +117,7 @@ pub fn in_process(
     on_progress: impl FnMut(&Progress) + Send,
 ) -> Result<Summary, ServiceError> {
     let run_id = opts.run.clone();
+    let largest_work = engine.experiment().largest_genome_work();
     let rt = runtime()?;
     let result = rt.block_on(async move {
         // The router first, so the workers connect at their first attempt.
@@ -129,6 +130,14 @@ pub fn in_process(
         // (its worlds parsed and their clearance maps drawn) once, not n
         // times.
         let tasks = TaskCache::default();
+        // These workers serve this process's own experiment, which the user
+        // gave it: their budget fits its largest round (a validation round
+        // of many trials can be over the default, which guards a worker
+        // against tasks from anyone).
+        let own_limits = cambrain_worker::Limits {
+            max_work: cambrain_worker::Limits::default().max_work.max(largest_work),
+            ..cambrain_worker::Limits::default()
+        };
         for k in 0..n {
             let cfg = config(
                 &SessionConfig::endpoints(Role::Worker, std::slice::from_ref(&listen)),
@@ -142,7 +151,7 @@ pub fn in_process(
                 lie_by: None,
                 null_eval,
                 pace: std::time::Duration::ZERO,
-                limits: cambrain_worker::Limits::default(),
+                limits: own_limits,
                 tasks: tasks.clone(),
                 cpus: Vec::new(),
             };

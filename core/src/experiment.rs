@@ -282,6 +282,29 @@ impl Experiment {
         Self::from_spec(spec, file, dir)
     }
 
+    /// The most CA cell updates one genome's evaluation takes in any round
+    /// of any stage, training or validation (cells x K x steps x trials, as
+    /// a worker's budget counts them): what a worker must accept to serve
+    /// this experiment.
+    pub fn largest_genome_work(&self) -> u64 {
+        self.modules
+            .iter()
+            .flat_map(|m| {
+                let per_step = m
+                    .brain
+                    .space()
+                    .map_or(u64::MAX, |d| d.cells() as u64)
+                    .saturating_mul(m.brain.io.ca_steps_per_robot_step as u64);
+                m.stages.iter().map(move |s| {
+                    per_step
+                        .saturating_mul(s.task.steps as u64)
+                        .saturating_mul(s.task.trials.max(s.validation_trials) as u64)
+                })
+            })
+            .max()
+            .unwrap_or(0)
+    }
+
     /// What the file says (with any preset or seed applied).
     pub fn spec(&self) -> &ExperimentSpec {
         &self.spec
@@ -759,6 +782,10 @@ mod tests {
             Fitness::AvoidObstacleCautious
         );
         assert_eq!(e.modules[1].stages[0].validation_arenas, None);
+        // The largest round a worker must take: Following Light's last
+        // validation round, 192 cells x 32 CA steps x 1000 steps x 24
+        // trials as shipped.
+        assert_eq!(d.largest_genome_work(), 192 * 32 * 1000 * 24);
         for (lines, field) in [
             ("validation_arenas = 0", "module[1].stage[2].validation_arenas"),
             ("validation_fitness = \"fast\"", "validation_fitness"),

@@ -1030,3 +1030,107 @@ fn a_worker_given_cpus_keeps_every_thread_on_them() {
         fails_with(&["worker", "--connect", "tcp/127.0.0.1:9", "--cpus", cpus], why);
     }
 }
+
+/// A validation round of many trials can take more per genome than a
+/// worker's default budget, which guards workers against tasks from
+/// anyone. `cambrain run`'s own workers serve its own experiment, so they
+/// take it: the run finishes, where they would refuse every validation
+/// batch and it would never end. A coordinator says what its remote
+/// workers need.
+#[test]
+fn a_run_whose_validation_round_is_over_a_workers_default_budget_finishes() {
+    let dir = cambrain_tests::scratch("big-validation");
+    // 144 cells x 32 CA steps x 1000 steps x 440 trials = 2,027,520,000
+    // CA cell updates a genome, over the default 2,000,000,000.
+    let exp = dir.join("big-validation.toml");
+    std::fs::write(
+        &exp,
+        r#"
+name = "big-validation"
+seed = 1
+[brain]
+dims = [12, 12, 1]
+[ga]
+population = 4
+islands = 1
+validate_top = 1
+[[module]]
+name = "avoid_obstacle"
+inputs = "ir"
+fitness = "avoid_obstacle"
+[[module.stage]]
+name = "straight"
+world = "corridor-straight.world"
+start = { kind = "fixed", poses = [[500, 860, 90]], jitter_mm = 10, jitter_deg = 15 }
+steps = 1000
+trials = 1
+target = 0.99
+max_generations = 1
+validation_trials = 440
+"#,
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let mut child = Command::new(cambrain_bin())
+        .args([
+            "run",
+            "--experiment",
+            exp.to_str().unwrap(),
+            "--no-survive",
+            "--workers",
+            "1",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("starting a run");
+    // Seconds of work; a run whose workers refuse its batches never ends.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(300);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break Some(s);
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
+    let mut err = String::new();
+    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut err).unwrap();
+    assert!(status.is_some(), "the run did not finish in 300 s: {err}");
+    assert!(status.unwrap().success(), "{err}");
+    let artifact = cambrain_eval::artifact::find_module(&out.join("artifacts"), "avoid_obstacle")
+        .unwrap()
+        .expect("the module's artifact");
+    assert_eq!(artifact.validation.expect("validation figures").trials, 440);
+    // A coordinator alone says what its workers need (it is stopped once it
+    // has said so).
+    let mut coordinator = Command::new(cambrain_bin())
+        .args([
+            "coordinator",
+            "--experiment",
+            exp.to_str().unwrap(),
+            "--listen",
+            "tcp/127.0.0.1:0",
+            "--out",
+        ])
+        .arg(dir.join("coordinator"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("starting a coordinator");
+    let mut lines = std::io::BufRead::lines(std::io::BufReader::new(coordinator.stderr.take().unwrap()));
+    let said = lines
+        .by_ref()
+        .take(5)
+        .map_while(Result::ok)
+        .find(|l| l.contains("--max-work"));
+    let _ = coordinator.kill();
+    let _ = coordinator.wait();
+    let said = said.expect("the coordinator names the budget its workers need");
+    assert!(said.contains("start its workers with --max-work 2027520000"), "{said}");
+}

@@ -8,11 +8,15 @@ their mean reach (range), median reach and collisions, seeds at the bar
 (reach >= 80 %, collisions < 5 %), and the paired one-sided Wilcoxon
 signed-rank tests, on the seeds both have, that the variant's reach is
 higher than the control's and that its collisions on the way are lower
-(the exact test of `confirm-121-140/decide.py`, ties kept). The
+(the exact test of `confirm-121-140/decide.py`, ties kept), and the
+one-sided exact McNemar test that more of the variant's seeds are at the
+bar (of the seeds at the bar for one of the two only, how many are the
+variant's, against a fair coin). The
 rule a screen is judged by is written down in EXPERIMENTS.md before its
 runs; this only computes.
 """
 
+import math
 import statistics
 import sys
 from pathlib import Path
@@ -23,6 +27,18 @@ from decide import rows, signed_rank  # noqa: E402
 
 def pct(x):
     return f"{100 * x:.1f} %"
+
+
+def at_bar(reach, collisions):
+    return reach >= 0.8 and collisions < 0.05
+
+
+def mcnemar(only_variant, only_control):
+    """One-sided exact McNemar p: P(X >= only_variant), X ~ Bin(n, 1/2)."""
+    n = only_variant + only_control
+    if n == 0:
+        return 1.0
+    return sum(math.comb(n, k) for k in range(only_variant, n + 1)) / 2**n
 
 
 def main():
@@ -41,12 +57,12 @@ def main():
     for t in (control, variant):
         reach = [t[n][0] for n in seeds]
         coll = [t[n][1] for n in seeds]
-        at_bar = sum(1 for n in seeds if t[n][0] >= 0.8 and t[n][1] < 0.05)
+        n_bar = sum(1 for n in seeds if at_bar(*t[n][:2]))
         cols.append(
             (
                 f"{pct(statistics.mean(reach))} ({100 * min(reach):.1f}-{100 * max(reach):.1f})",
                 f"{pct(statistics.median(reach))}; {pct(statistics.median(coll))}",
-                f"{at_bar} of {len(seeds)}",
+                f"{n_bar} of {len(seeds)}",
             )
         )
     for k, label in enumerate(["mean reach (range)", "median reach; median collisions", "seeds at the bar (>= 80 %, < 5 %)"]):
@@ -64,6 +80,12 @@ def main():
     print(
         f"| collisions on the way: fewer / more; W+ / W-; one-sided p | | "
         f"{fewer} / {more}; {w_plus:g} / {w_minus:g}; **{p:.4g}** |"
+    )
+    only_v = sum(1 for n in seeds if at_bar(*variant[n][:2]) and not at_bar(*control[n][:2]))
+    only_c = sum(1 for n in seeds if at_bar(*control[n][:2]) and not at_bar(*variant[n][:2]))
+    print(
+        f"| the bar: seeds the variant's only / the control's only; one-sided exact McNemar p | | "
+        f"{only_v} / {only_c}; **{mcnemar(only_v, only_c):.4g}** |"
     )
 
 

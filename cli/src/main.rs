@@ -111,6 +111,15 @@ say nothing. An experiment with only one of the two modules is measured on that 
     Experiment(experiment::Command),
 }
 
+/// The log filter without RUST_LOG (which replaces it): our warnings and
+/// zenoh's errors, less one. Zenoh's channel handlers log "sending on a
+/// closed channel" at error level when a sample or reply lands just after
+/// we stopped listening (a subscriber dropped at a run's end while a
+/// worker's last message is in flight, a query left once its first reply
+/// came). Nothing is wrong then, and a user who sees ERROR at the end of
+/// `cambrain bench` (once in five full benches here) would think something was.
+const DEFAULT_LOG: &str = "warn,zenoh=error,zenoh::api::handlers=off";
+
 fn main() -> ExitCode {
     // `cambrain ... | head` closes our stdout (or stderr) early: stop quietly, as other
     // command-line tools do, instead of a panic message (Rust's print macros
@@ -131,9 +140,7 @@ fn main() -> ExitCode {
     }));
     let cli = Cli::parse();
     tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "warn,zenoh=error".into()),
-        )
+        .with_env_filter(tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| DEFAULT_LOG.into()))
         .with_writer(std::io::stderr)
         .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .init();
@@ -164,6 +171,32 @@ fn main() -> ExitCode {
             }
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod log_filter {
+    use tracing::Level;
+
+    /// Whether the default filter lets an event of `level` from `target` through.
+    macro_rules! shown {
+        ($target:literal, $level:expr) => {{
+            let filter = tracing_subscriber::EnvFilter::new(super::DEFAULT_LOG);
+            let subscriber = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::sink).finish();
+            tracing::subscriber::with_default(subscriber, || tracing::event_enabled!(target: $target, $level))
+        }};
+    }
+
+    #[test]
+    fn the_default_log_hides_zenohs_closed_channel_errors_and_nothing_else_of_its_errors() {
+        assert!(!shown!("zenoh::api::handlers::fifo", Level::ERROR));
+        assert!(!shown!("zenoh::api::handlers::ring", Level::ERROR));
+        assert!(shown!("zenoh::net::routing::dispatcher::pubsub", Level::ERROR));
+        assert!(shown!("zenoh::api::session", Level::ERROR));
+        assert!(!shown!("zenoh::net::runtime::orchestrator", Level::WARN));
+        assert!(shown!("cambrain_worker", Level::WARN));
+        assert!(shown!("cambrain_coordinator::service", Level::ERROR));
+        assert!(!shown!("cambrain_worker", Level::INFO));
     }
 }
 

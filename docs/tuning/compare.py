@@ -16,7 +16,7 @@ rule a screen is judged by is written down in EXPERIMENTS.md before its
 runs; this only computes.
 """
 
-import math
+import importlib.util
 import statistics
 import sys
 from pathlib import Path
@@ -33,12 +33,18 @@ def at_bar(reach, collisions):
     return reach >= 0.8 and collisions < 0.05
 
 
-def mcnemar(only_variant, only_control):
-    """One-sided exact McNemar p: P(X >= only_variant), X ~ Bin(n, 1/2)."""
-    n = only_variant + only_control
-    if n == 0:
-        return 1.0
-    return sum(math.comb(n, k) for k in range(only_variant, n + 1)) / 2**n
+def _sign_p():
+    """The exact one-sided sign test of `survival-2026-12-21/decide.py`
+    (a module of the same name as the one above, so loaded by its path):
+    on the discordant seeds it is the exact McNemar test."""
+    path = Path(__file__).resolve().parent / "survival-2026-12-21" / "decide.py"
+    spec = importlib.util.spec_from_file_location("survival_decide", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.sign_p
+
+
+mcnemar = _sign_p()
 
 
 def main():

@@ -44,8 +44,8 @@ pub fn run(cmd: Command) -> Result<()> {
         if m.ga != *g {
             let o = &m.ga;
             println!(
-                "  its own GA: tournament {}, elitism {}, crossover {}, mutation {}, seed density {}, carry {}, migration every {} ({} migrants), {} validated",
-                o.tournament, o.elitism, o.crossover, o.mutation, o.seed_density, o.carry, o.migration_interval, o.migrants, o.validate_top
+                "  its own GA: population {} in {} island(s), tournament {}, elitism {}, crossover {}, mutation {}, seed density {}, carry {}, migration every {} ({} migrants), {} validated",
+                o.population, o.islands.max(1), o.tournament, o.elitism, o.crossover, o.mutation, o.seed_density, o.carry, o.migration_interval, o.migrants, o.validate_top
             );
         }
         for (k, s) in m.stages.iter().enumerate() {
@@ -77,7 +77,7 @@ pub fn run(cmd: Command) -> Result<()> {
                 "  stage {k} {:?}: {} trials x {} steps in {arenas}; target {} (validated over {} trials), at most {} generations{scored}",
                 s.name, s.task.trials, s.task.steps, s.target, s.validation_trials, s.max_generations
             );
-            most += s.max_generations as u64 * g.population as u64;
+            most += s.max_generations as u64 * m.ga.population as u64;
         }
     }
     println!("at most {most} training evaluations (plus validation rounds); the file is valid");

@@ -465,11 +465,12 @@ impl Engine {
             .get(cp.stage)
             .ok_or("the checkpoint names a stage the module lacks")?;
         if !cp.done {
-            if population.len() != exp.spec().ga.population {
+            if population.len() != module.ga.population {
                 return Err(format!(
-                    "the checkpoint holds {} genomes, the experiment's population is {}",
+                    "the checkpoint holds {} genomes, the population of module {:?} is {}",
                     population.len(),
-                    exp.spec().ga.population
+                    module.name,
+                    module.ga.population
                 ));
             }
             if cp.generation >= stage.max_generations {

@@ -161,9 +161,10 @@ pub struct ModuleSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub start_from: Option<String>,
     /// Its own breeding settings over the experiment's `[ga]`, key by key
-    /// (a `[module.ga]` table: tournament, elitism, crossover, mutation,
-    /// seed_density, carry, migration_interval, migrants, validate_top).
-    /// The population and islands are the experiment's.
+    /// (a `[module.ga]` table: population, islands, tournament, elitism,
+    /// crossover, mutation, seed_density, carry, migration_interval,
+    /// migrants, validate_top, selection). A module that starts from the
+    /// one before keeps that one's population and islands.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ga: Option<GaOverrides>,
     /// Its stages, easiest first.
@@ -339,6 +340,9 @@ impl Experiment {
                 e.name = "bench".into();
                 e.ga.population = population;
                 e.modules.truncate(1);
+                if let Some(o) = e.modules[0].ga.as_mut() {
+                    o.population = None;
+                }
                 e.modules[0].stages.truncate(1);
                 let s = &mut e.modules[0].stages[0];
                 (s.max_generations, s.target, s.steps, s.trials) = (generations, 2.0, steps, trials);
@@ -354,6 +358,7 @@ impl Experiment {
             e.ga.population = 12;
             e.ga.elitism = e.ga.elitism.min(2);
             for o in e.modules.iter_mut().filter_map(|m| m.ga.as_mut()) {
+                o.population = None;
                 o.elitism = o.elitism.map(|x| x.min(2));
             }
             for ss in e.modules.iter_mut().flat_map(|m| m.stages.iter_mut()) {
@@ -465,6 +470,16 @@ impl Experiment {
                         field,
                         format!(
                             "{from:?} has another brain space or other inputs, so its genomes do not fit this module"
+                        ),
+                    ));
+                }
+                let (a, b) = (&modules[k].ga, module_ga(&spec, m));
+                if (a.population, a.islands) != (b.population, b.islands) {
+                    return Err(bad(
+                        field,
+                        format!(
+                            "{from:?} has a population of {} in {} island(s), this module {} in {}: a module that starts from another takes over its population as it is, so give both the same sizes",
+                            a.population, a.islands, b.population, b.islands
                         ),
                     ));
                 }
@@ -885,6 +900,14 @@ mod tests {
             ..base
         };
         assert_eq!(e.modules[0].ga, want);
+        // A population and islands of its own, the other module keeping the
+        // experiment's.
+        let text = with_module_lines("[module.ga]\npopulation = 400\nislands = 4");
+        let e = Experiment::parse(&text, "x.toml", None).unwrap();
+        assert_eq!((e.modules[0].ga.population, e.modules[0].ga.islands), (400, 4));
+        assert_eq!(e.modules[1].ga.population, e.spec.ga.population);
+        // The quick preset's 12 is every module's.
+        assert!(e.quick().modules().iter().all(|m| m.ga.population == 12));
         // The shipped file's own table for Following Light: its mutation
         // rate, nothing else.
         let follow = GaParams {
@@ -910,11 +933,12 @@ mod tests {
             e.contains("module[0].ga.elitism") && e.contains("below the population"),
             "{e}"
         );
-        // The population and its islands are the experiment's alone.
-        for key in ["population = 50", "islands = 2"] {
-            let e = err(&with_module_lines(&format!("[module.ga]\n{key}")));
-            assert!(e.contains("unknown field"), "{key}: {e}");
-        }
+        let e = err(&with_module_lines("[module.ga]\npopulation = 1"));
+        assert!(e.contains("module[0].ga.population") && e.contains("at least 2"), "{e}");
+        let e = err(&with_module_lines("[module.ga]\nelitism = 20\npopulation = 20"));
+        assert!(e.contains("module[0].ga.elitism") && e.contains("(20)"), "{e}");
+        let e = err(&with_module_lines("[module.ga]\npopulations = 50"));
+        assert!(e.contains("unknown field"), "{e}");
     }
 
     #[test]

@@ -118,13 +118,19 @@ impl Default for GaParams {
 }
 
 /// A module's own breeding settings (`[module.ga]`), each over the
-/// experiment's `[ga]` when given. The population and its islands stay the
-/// experiment's: a module that starts from the one before (`start_from`)
-/// takes over its population as it is, and a checkpoint's population has
-/// the experiment's size whatever module it is in.
+/// experiment's `[ga]` when given. A module may have a population and
+/// islands of its own, unless it starts from the one before
+/// (`start_from`): that one takes over its population as it is, so the
+/// experiment refuses sizes that differ there.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct GaOverrides {
+    /// Genomes in the module's population.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub population: Option<usize>,
+    /// Islands the population is split into.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub islands: Option<usize>,
     /// Tournament size.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tournament: Option<usize>,
@@ -161,8 +167,8 @@ impl GaOverrides {
     /// `base` with these settings put over it.
     pub fn over(&self, base: &GaParams) -> GaParams {
         GaParams {
-            population: base.population,
-            islands: base.islands,
+            population: self.population.unwrap_or(base.population),
+            islands: self.islands.unwrap_or(base.islands),
             tournament: self.tournament.unwrap_or(base.tournament),
             elitism: self.elitism.unwrap_or(base.elitism),
             crossover: self.crossover.unwrap_or(base.crossover),

@@ -2,7 +2,7 @@
 //! whatever the number of evaluators, the order results arrive in, or a
 //! restart from a checkpoint.
 
-use cambrain_core::engine::{Advance, Checkpoint, Engine, Summary, VALIDATION_ROUND};
+use cambrain_core::engine::{Advance, Checkpoint, Engine, Genomes, Summary, VALIDATION_ROUND};
 use cambrain_core::experiment::Experiment;
 use cambrain_core::ga::Selection;
 use cambrain_core::local::run_local;
@@ -567,6 +567,55 @@ fn a_module_that_starts_from_another_begins_with_its_best_genomes() {
     // Without it the second module starts from random genomes.
     let (last, next) = across_modules(chained(""));
     assert!(next.iter().all(|c| !last.contains(c)));
+}
+
+#[test]
+fn a_module_may_have_a_population_of_its_own() {
+    let own = "[module.ga]\npopulation = 6\nislands = 2";
+    let (last, next) = across_modules(chained(own));
+    assert_eq!(
+        (last.len(), next.len()),
+        (8, 6),
+        "the first module's 8, the second's own 6"
+    );
+    // A restart inside either module gives the uninterrupted run's summary.
+    let reference = summary_of(run_local(&mut Engine::new(chained(own), "r"), 2, |_, _| {}).unwrap());
+    let mut sizes = Vec::new();
+    for stop_after in 1..=5usize {
+        let mut e = Engine::new(chained(own), "r");
+        let (mut generations, mut saved) = (0, None);
+        let _ = run_local(&mut e, 2, |eng, _| {
+            generations += 1;
+            if generations == stop_after {
+                saved = Some(eng.checkpoint().clone());
+            }
+        });
+        let cp = saved.unwrap();
+        sizes.push(cp.population.len());
+        if stop_after == 4 {
+            // A checkpoint whose population does not fit its module is refused.
+            let mut wrong = cp.clone();
+            wrong.population = Genomes::new(cp.population.iter().take(5).map(<[u8]>::to_vec).collect());
+            let err = Engine::restore(chained(own), wrong).unwrap_err();
+            assert!(err.contains("5 genomes") && err.contains("\"second\" is 6"), "{err}");
+        }
+        let mut resumed = Engine::restore(chained(own), cp).unwrap();
+        let summary = summary_of(run_local(&mut resumed, 1, |_, _| {}).unwrap());
+        assert_eq!(summary, reference, "restart after generation {stop_after}");
+    }
+    assert!(
+        sizes.contains(&8) && sizes.contains(&6),
+        "checkpoints in both modules: {sizes:?}"
+    );
+    // A module that starts from another takes over its population, so the
+    // sizes must agree.
+    let text = toml::to_string(chained(own).spec()).unwrap();
+    let text = text.replacen("name = \"second\"\n", "name = \"second\"\nstart_from = \"first\"\n", 1);
+    let e = Experiment::parse(&text, "chained.toml", None).unwrap_err().to_string();
+    assert!(
+        e.contains("module[1].start_from") && e.contains("population of 8 in 1") && e.contains("6 in 2"),
+        "{e}"
+    );
 }
 
 #[test]

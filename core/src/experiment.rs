@@ -730,19 +730,19 @@ mod tests {
             (e.spec.modules[0].inputs, e.spec.modules[0].fitness),
             (ModuleInputs::Ir, Fitness::AvoidObstacle)
         );
-        // Following Light departs in three more: it sees the IR sensors too
-        // (ordered by side), in a 12x16 space so the 16 inputs fit, and is
-        // scored by reaching the lamp.
+        // Following Light departs in more: it sees the IR sensors too
+        // (ordered by side) and a cell for a blocked move, in a 12x17 space
+        // so the 17 inputs fit, and is scored by reaching the lamp.
         assert_eq!(
             e.modules[1].brain,
             BrainConfig {
-                dims: [12, 16, 1],
+                dims: [12, 17, 1],
                 ..want
             }
         );
         assert_eq!(
             (e.spec.modules[1].inputs, e.spec.modules[1].fitness),
-            (ModuleInputs::LightAndIrBySide, Fitness::ReachLight)
+            (ModuleInputs::LightAndIrBySideStall, Fitness::ReachLight)
         );
         assert!(e.modules[1].stages[0].task.worlds[0].lamps().len() == 1);
     }
@@ -763,21 +763,15 @@ mod tests {
 
     #[test]
     fn validation_arenas_and_fitness_are_checked_and_default_to_the_stages() {
-        let last = DEFAULT_EXPERIMENT.rfind("max_generations").expect("the last stage");
-        let with = |lines: &str| {
-            format!(
-                "{}{lines}\n{}",
-                &DEFAULT_EXPERIMENT[..last],
-                &DEFAULT_EXPERIMENT[last..]
-            )
-        };
-        let e = Experiment::parse(
-            &with("validation_arenas = 24\nvalidation_fitness = \"reach_light_bar\""),
-            "x.toml",
-            None,
-        )
-        .unwrap();
-        let d = Experiment::parse(DEFAULT_EXPERIMENT, "x.toml", None).unwrap();
+        // The shipped file's last Following Light stage sets both; without
+        // them it validates on its family's 8 arenas by its own fitness.
+        let e = Experiment::parse(DEFAULT_EXPERIMENT, "x.toml", None).unwrap();
+        let bare = DEFAULT_EXPERIMENT
+            .replace("validation_arenas = 24\n", "")
+            .replace("validation_fitness = \"reach_light_bar\"\n", "");
+        let last = bare.rfind("max_generations").expect("the last stage");
+        let with = |lines: &str| format!("{}{lines}\n{}", &bare[..last], &bare[last..]);
+        let d = Experiment::parse(&bare, "x.toml", None).unwrap();
         let (s, plain) = (e.modules[1].stages.last().unwrap(), d.modules[1].stages.last().unwrap());
         assert_eq!(
             (s.validation_fitness, plain.validation_fitness),
@@ -798,9 +792,9 @@ mod tests {
         );
         assert_eq!(e.modules[1].stages[0].validation_arenas, None);
         // The largest round a worker must take: Following Light's last
-        // validation round, 192 cells x 32 CA steps x 1000 steps x 24
+        // validation round, 204 cells x 32 CA steps x 1000 steps x 384
         // trials as shipped.
-        assert_eq!(d.largest_genome_work(), 192 * 32 * 1000 * 24);
+        assert_eq!(e.largest_genome_work(), 204 * 32 * 1000 * 384);
         for (lines, field) in [
             ("validation_arenas = 0", "module[1].stage[2].validation_arenas"),
             ("validation_fitness = \"fast\"", "validation_fitness"),
@@ -885,7 +879,7 @@ mod tests {
         let e = err(&with_module_lines("[module.brain]\ndims = [12, 4, 1]\n"));
         assert!(e.contains("module[0].brain") && e.contains("inputs"), "{e}");
         // Nor do Following Light's sixteen fit the experiment's 12x12.
-        let e = err(&DEFAULT_EXPERIMENT.replace("[module.brain]\ndims = [12, 16, 1]", "[module.brain]"));
+        let e = err(&DEFAULT_EXPERIMENT.replace("[module.brain]\ndims = [12, 17, 1]", "[module.brain]"));
         assert!(e.contains("module[1].brain"), "{e}");
     }
 
@@ -900,24 +894,27 @@ mod tests {
             ..base
         };
         assert_eq!(e.modules[0].ga, want);
-        // A population and islands of its own, the other module keeping the
-        // experiment's.
-        let text = with_module_lines("[module.ga]\npopulation = 400\nislands = 4");
-        let e = Experiment::parse(&text, "x.toml", None).unwrap();
-        assert_eq!((e.modules[0].ga.population, e.modules[0].ga.islands), (400, 4));
-        assert_eq!(e.modules[1].ga.population, e.spec.ga.population);
+        // A population and islands of its own, the experiment's staying as
+        // they are.
+        let text = with_module_lines("[module.ga]\npopulation = 50\nislands = 2");
+        let own = Experiment::parse(&text, "x.toml", None).unwrap();
+        assert_eq!((own.modules[0].ga.population, own.modules[0].ga.islands), (50, 2));
+        assert_eq!((own.spec.ga.population, own.spec.ga.islands), (100, 4));
         // The quick preset's 12 is every module's.
-        assert!(e.quick().modules().iter().all(|m| m.ga.population == 12));
+        assert!(own.quick().modules().iter().all(|m| m.ga.population == 12));
         // The shipped file's own table for Following Light: its mutation
-        // rate, nothing else.
+        // rate, and a population of 400 in the experiment's 4 islands with
+        // no migrants: four searches apart.
         let follow = GaParams {
+            population: 400,
+            migrants: 0,
             mutation: 0.001,
             ..base
         };
         assert_eq!(e.modules[1].ga, follow);
         assert_eq!(Experiment::default_experiment().modules[1].ga, follow);
         // A file without the tables reads as before, and writes no such key.
-        let text = DEFAULT_EXPERIMENT.replace("[module.ga]\nmutation = 0.001\n", "");
+        let text = DEFAULT_EXPERIMENT.replace("[module.ga]\npopulation = 400\nmigrants = 0\nmutation = 0.001\n", "");
         let plain = Experiment::parse(&text, "x.toml", None).unwrap();
         assert!(plain.spec.modules.iter().all(|m| m.ga.is_none()));
         assert!(!toml::to_string(&plain.spec).unwrap().contains("module.ga"));

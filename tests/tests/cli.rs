@@ -725,7 +725,11 @@ fn experiment_check_prints_the_schedule_or_names_what_is_wrong() {
     let text = String::from_utf8_lossy(&out.stdout);
     for needle in [
         "module avoid_obstacle ([12, 12, 1] space; inputs ir, fitness avoid_obstacle)",
-        "module follow_light ([12, 16, 1] space; inputs light_and_ir_by_side, fitness reach_light)",
+        "module follow_light ([12, 17, 1] space; inputs light_and_ir_by_side_stall, fitness reach_light)",
+        "its own GA: population 400 in 4 island(s)",
+        "(validated over 384 trials), at most 100 generations",
+        // 110 generations of Avoiding Obstacle's 100, 160 of Following Light's 400.
+        "at most 75000 training evaluations",
         "rooms, corridors and mazes",
         "at most 60 generations; fitness avoid_obstacle_cautious",
         "generated (lamp)",
@@ -1040,8 +1044,8 @@ fn a_worker_given_cpus_keeps_every_thread_on_them() {
 #[test]
 fn a_run_whose_validation_round_is_over_a_workers_default_budget_finishes() {
     let dir = cambrain_tests::scratch("big-validation");
-    // 144 cells x 32 CA steps x 1000 steps x 440 trials = 2,027,520,000
-    // CA cell updates a genome, over the default 2,000,000,000.
+    // 144 cells x 32 CA steps x 1000 steps x 660 trials = 3,041,280,000
+    // CA cell updates a genome, over the default 3,000,000,000.
     let exp = dir.join("big-validation.toml");
     std::fs::write(
         &exp,
@@ -1066,7 +1070,7 @@ steps = 1000
 trials = 1
 target = 0.99
 max_generations = 1
-validation_trials = 440
+validation_trials = 660
 "#,
     )
     .unwrap();
@@ -1106,7 +1110,7 @@ validation_trials = 440
     let artifact = cambrain_eval::artifact::find_module(&out.join("artifacts"), "avoid_obstacle")
         .unwrap()
         .expect("the module's artifact");
-    assert_eq!(artifact.validation.expect("validation figures").trials, 440);
+    assert_eq!(artifact.validation.expect("validation figures").trials, 660);
     // A coordinator alone says what its workers need (it is stopped once it
     // has said so).
     let mut coordinator = Command::new(cambrain_bin())
@@ -1132,5 +1136,5 @@ validation_trials = 440
     let _ = coordinator.kill();
     let _ = coordinator.wait();
     let said = said.expect("the coordinator names the budget its workers need");
-    assert!(said.contains("start its workers with --max-work 2027520000"), "{said}");
+    assert!(said.contains("start its workers with --max-work 3041280000"), "{said}");
 }

@@ -88,8 +88,9 @@ pub struct WorkerOptions {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Limits {
     /// CA cell updates one genome may take: cells x K x steps x trials.
-    /// Default 2e9, about 14 times the shipped experiment's largest
-    /// (Following Light's validation round: 192 x 32 x 1000 x 24).
+    /// Default 3e9, a fifth over the shipped experiment's largest
+    /// (Following Light's last validation round: 204 x 32 x 1000 x 384 =
+    /// 2.5e9, about a second of one core a genome).
     pub max_work: u64,
     /// Genomes in one batch. Default 4096.
     pub max_genomes: usize,
@@ -103,7 +104,7 @@ pub struct Limits {
 impl Default for Limits {
     fn default() -> Self {
         Limits {
-            max_work: 2_000_000_000,
+            max_work: 3_000_000_000,
             max_genomes: 4096,
             max_task_bytes: 32 << 20,
             queue_per_thread: 8,

@@ -878,7 +878,7 @@ mod tests {
         // not when a worker first grows a brain.
         let e = err(&with_module_lines("[module.brain]\ndims = [12, 4, 1]\n"));
         assert!(e.contains("module[0].brain") && e.contains("inputs"), "{e}");
-        // Nor do Following Light's sixteen fit the experiment's 12x12.
+        // Nor do Following Light's seventeen fit the experiment's 12x12.
         let e = err(&DEFAULT_EXPERIMENT.replace("[module.brain]\ndims = [12, 17, 1]", "[module.brain]"));
         assert!(e.contains("module[1].brain"), "{e}");
     }

@@ -27,15 +27,10 @@ shift 2
 cambrain="${CAMBRAIN:-$root/target/release/cambrain}"
 [ -x "$cambrain" ] || (cd "$root" && cargo build --release -p cambrain)
 mkdir -p "$out" "$surv"
-for run in 101 102; do
-  [ -d "$surv/run-$run/artifacts" ] ||
-    "$cambrain" run --seed "$run" --no-survive --out "$surv/run-$run" >"$surv/run-$run.log" 2>&1
-done
-for k in 904 905 906 907; do
-  seed=$(python3 -c "print(2**63 + $k)")
-  [ -f "$surv/arena-$k.world" ] ||
-    "$cambrain" world generate --kind survival --seed "$seed" --out "$surv/arena-$k.world" >/dev/null
-done
+# shellcheck source=survival-common.sh
+. "$here/survival-common.sh"
+out="$surv" tuning_runs
+out="$surv" training_arenas 904 905 906 907
 labels=()
 for pair in "$@"; do
   v="${pair%%=*}" src="${pair#*=}"

@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """The decision of run.sh, by the rule written down before its runs
-(EXPERIMENTS.md section 3, "The parameters again, with today's modules").
+(EXPERIMENTS.md section 3, "The parameters again, with today's modules";
+the same rule decides docs/tuning/survival-2026-12-24/run.sh, "The
+parameters a third time").
 
     decide.py OUT               the tables of both steps and the decision
     decide.py OUT --candidates  step 2's sets: the default and step 1's best two
@@ -64,7 +66,7 @@ def main():
     if "--candidates" in sys.argv:
         print("\n".join([DEFAULT] + cands))
         return
-    print("Step 1 (arenas 901-903, 10 seeds each, both runs' modules): runs reaching 4690")
+    print("Step 1 (the arenas, seeds and modules of run.sh's step 1): runs reaching 4690")
     print("\n| set | reach 4690 | at the cap (20,000) |\n|---|---|---|")
     for n in order:
         ok, cap = score(step1[n])
@@ -78,7 +80,7 @@ def main():
         print(f"\nStep 2 not complete: {sorted(step2)}")
         return
     d = step2[DEFAULT]
-    print("\nStep 2 (arenas 904-907, 20 seeds each, both runs' modules)")
+    print("\nStep 2 (the fresh arenas, seeds and modules of run.sh's step 2)")
     print("\n| set | reach 4690 | better / worse than the default | one-sided p |\n|---|---|---|---|")
     print(f"| {DEFAULT} (default) | {score(d)[0]}/{len(d)} | | |")
     best = None

@@ -24,25 +24,10 @@ cambrain="${CAMBRAIN:-$root/target/release/cambrain}"
 [ -x "$cambrain" ] || (cd "$root" && cargo build --release -p cambrain)
 mkdir -p "$out/nets" "$out/step1" "$out/step2"
 
-for run in 101 102; do
-  if [ ! -d "$out/run-$run/artifacts" ]; then
-    echo "$(date +%T) tuning run $run"
-    "$cambrain" run --seed "$run" --no-survive --out "$out/run-$run" >"$out/run-$run.log" 2>&1
-  fi
-done
-
-for k in 901 902 903 904 905 906 907; do
-  seed=$(python3 -c "print(2**63 + $k)")
-  [ -f "$out/arena-$k.world" ] || "$cambrain" world generate --kind survival --seed "$seed" --out "$out/arena-$k.world" >/dev/null
-done
-
-# A network file: the default's nodes with the given parameters.
-net() { # name pi theta phi gamma delta
-  local f="$out/nets/$1.toml"
-  sed -n '/^\[params\]/q;p' "$root/action/networks/paper.toml" >"$f"
-  printf '[params]\npi = %s\ntheta = %s\nphi = %s\ngamma = %s\ndelta = %s\n' "$2" "$3" "$4" "$5" "$6" >>"$f"
-  echo "$f"
-}
+# shellcheck source=../survival-common.sh
+. "$here/../survival-common.sh"
+tuning_runs
+training_arenas 901 902 903 904 905 906 907
 
 study() { # network step arena seeds
   local name; name=$(basename "$1" .toml)

@@ -1,0 +1,32 @@
+# Shared by the survival tunings' run.sh files (sourced, not run): the
+# Avoiding Obstacle tuning runs, the training survival arenas and the
+# network files of a parameter grid. Each needs $cambrain, $out and $root.
+
+# Tuning runs 101 and 102 in $out/run-N (`cambrain run --seed N --no-survive`),
+# made if missing.
+tuning_runs() {
+  for run in 101 102; do
+    if [ ! -d "$out/run-$run/artifacts" ]; then
+      echo "$(date +%T) tuning run $run"
+      "$cambrain" run --seed "$run" --no-survive --out "$out/run-$run" >"$out/run-$run.log" 2>&1
+    fi
+  done
+}
+
+# Training survival arenas $out/arena-K.world from seeds 2^63 + K (top bit
+# set: the training seed space; the study's test arenas never come from it).
+training_arenas() { # K...
+  local k seed
+  for k in "$@"; do
+    seed=$(python3 -c "print(2**63 + $k)")
+    [ -f "$out/arena-$k.world" ] || "$cambrain" world generate --kind survival --seed "$seed" --out "$out/arena-$k.world" >/dev/null
+  done
+}
+
+# A network file: the default's nodes with the given parameters.
+net() { # name pi theta phi gamma delta
+  local f="$out/nets/$1.toml"
+  sed -n '/^\[params\]/q;p' "$root/action/networks/paper.toml" >"$f"
+  printf '[params]\npi = %s\ntheta = %s\nphi = %s\ngamma = %s\ndelta = %s\n' "$2" "$3" "$4" "$5" "$6" >>"$f"
+  echo "$f"
+}

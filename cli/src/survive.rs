@@ -73,6 +73,19 @@ pub struct Setup {
     /// Switch sensor and motor noise off.
     #[arg(long)]
     no_noise: bool,
+    /// What "Obstacles are close" and "Nothing around the robot" read.
+    #[arg(long, value_enum, default_value_t = Obstacles::Ir)]
+    obstacles: Obstacles,
+}
+
+/// The flag's values: how the two obstacle states are read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Obstacles {
+    /// The paper's text: the IR maximum alone (above 700: close; below: nothing around).
+    Ir,
+    /// The same, and a move that KSim's collision rule blocked counts as an
+    /// obstacle close at the next step.
+    IrOrBlocked,
 }
 
 fn start_pose(s: &str) -> Result<[f64; 3], String> {
@@ -124,6 +137,7 @@ impl Setup {
             steps: 20_000,
             start: None,
             no_noise: false,
+            obstacles: Obstacles::Ir,
         }
     }
 
@@ -155,6 +169,7 @@ impl Setup {
             max_steps: self.steps,
             noise: !self.no_noise,
             start: self.start,
+            blocked_is_close: self.obstacles == Obstacles::IrOrBlocked,
             ..SurvivalConfig::default()
         };
         let light = match self.controllers {

@@ -83,6 +83,14 @@ pub struct SurvivalConfig {
     pub noise: bool,
     /// "Not zero battery" as (m/2 - n)/(m/2) clamped to [0, 1] instead of 0/1.
     pub continuous_not_zero: bool,
+    /// Count a move that KSim's collision rule blocked as "Obstacles are
+    /// close" (and not "Nothing around the robot") at the next step. The
+    /// paper defines both by the IR maximum alone (`false`): a cork that
+    /// touches the robot between two sensors' rays then reads below 700,
+    /// only Going Straight is executable far from the lamp, and it drives
+    /// into the cork until the battery is empty (EXPERIMENTS.md section 3,
+    /// "A blocked move as an obstacle close").
+    pub blocked_is_close: bool,
     /// Where the robot starts (x mm, y mm, heading degrees); `None` uses the
     /// world's start: the corner farthest from the lamp, facing the centre.
     pub start: Option<[f64; 3]>,
@@ -102,6 +110,7 @@ impl Default for SurvivalConfig {
             max_steps: 20_000,
             noise: true,
             continuous_not_zero: false,
+            blocked_is_close: false,
             start: None,
         }
     }
@@ -284,12 +293,13 @@ pub fn situation(
 ) -> ([bool; 5], [f64; 2]) {
     let d = ((pose.x - lamp.0).powi(2) + (pose.y - lamp.1).powi(2)).sqrt();
     let max_ir = s.max_ir();
+    let blocked = cfg.blocked_is_close && s.stalled;
     let props = [
         d <= cfg.recharge_radius_mm,
-        max_ir > cfg.ir_close,
+        max_ir > cfg.ir_close || blocked,
         d < cfg.near_mm,
         s.min_light() > cfg.light_low,
-        max_ir < cfg.ir_close,
+        max_ir < cfg.ir_close && !blocked,
     ];
     let m = cfg.battery_max;
     let full = ((m - battery) / m).clamp(0.0, 1.0);

@@ -50,6 +50,87 @@ fn the_states_use_the_papers_thresholds() {
 }
 
 #[test]
+fn a_blocked_move_counts_as_an_obstacle_close_only_when_asked() {
+    let lamp = (800.0, 200.0);
+    let far = Pose::from_degrees(100.0, 900.0, 0.0);
+    let blocked = SensorReadings {
+        stalled: true,
+        ..readings(600, 500)
+    };
+    let paper = SurvivalConfig::default();
+    let (p, _) = situation(&paper, &blocked, &far, lamp, 2500.0);
+    assert_eq!(
+        p,
+        [false, false, false, true, true],
+        "the paper's states read the IR maximum alone: 600 is nothing around, blocked or not"
+    );
+    let cfg = SurvivalConfig {
+        blocked_is_close: true,
+        ..SurvivalConfig::default()
+    };
+    let (p, _) = situation(&cfg, &blocked, &far, lamp, 2500.0);
+    assert_eq!(
+        p,
+        [false, true, false, true, false],
+        "blocked: obstacles close, not nothing around"
+    );
+    let (p, _) = situation(&cfg, &readings(600, 500), &far, lamp, 2500.0);
+    assert_eq!(
+        p,
+        [false, false, false, true, true],
+        "not blocked: the IR maximum decides"
+    );
+}
+
+#[test]
+fn a_cork_between_two_sensors_rays_pins_going_straight_unless_blocked_moves_count() {
+    // A pose from a training survival run that ended pinned (arena 2^63 +
+    // 907, EXPERIMENTS.md section 3, "A blocked move as an obstacle close"):
+    // a cork touches the robot ahead and to its right, between two IR
+    // sensors' rays (one side sensor reads 600, the others 0), 830 mm from
+    // the lamp.
+    use cambrain_eval::generate::{generate, ArenaKind, TRAINING_SEED_BIT};
+    let world = generate(ArenaKind::Survival, TRAINING_SEED_BIT + 907);
+    let lamp = world.lamps().iter().find(|l| l.on).map(|l| (l.x, l.y)).unwrap();
+    let pose = Pose::from_degrees(297.705, 870.201, 157.072);
+    let mut robot = Robot::new(pose);
+    let mut rng = stream(1, 0, Stream::Sim);
+    let before = robot.sense(&world, &mut rng, false);
+    assert!(before.max_ir() < 700, "the cork reads {:?}", before.ir);
+    assert!(
+        robot.act(&world, 5, 5, &mut rng, false),
+        "Going Straight drives into the cork"
+    );
+    assert_eq!(
+        robot.pose, pose,
+        "KSim's collision rule puts the robot back where it was"
+    );
+    let after = robot.sense(&world, &mut rng, false);
+    assert!(after.stalled && after.max_ir() < 700);
+    let d = ((pose.x - lamp.0).powi(2) + (pose.y - lamp.1).powi(2)).sqrt();
+    assert!(
+        d > 800.0,
+        "far from the lamp ({d:.0} mm): Following Light is not executable"
+    );
+    let (paper, _) = situation(&SurvivalConfig::default(), &after, &pose, lamp, 2500.0);
+    assert_eq!(
+        paper,
+        [false, false, false, true, true],
+        "the paper's states: nothing around, so Going Straight again, for ever"
+    );
+    let cfg = SurvivalConfig {
+        blocked_is_close: true,
+        ..SurvivalConfig::default()
+    };
+    let (p, _) = situation(&cfg, &after, &pose, lamp, 2500.0);
+    assert_eq!(
+        p,
+        [false, true, false, true, false],
+        "obstacles close: Avoiding Obstacle's turn"
+    );
+}
+
+#[test]
 fn the_battery_drains_one_per_step_and_recharges_200_inside_the_area() {
     let world = survival_arena();
     let t = run(

@@ -30,3 +30,20 @@ net() { # name pi theta phi gamma delta
   printf '[params]\npi = %s\ntheta = %s\nphi = %s\ngamma = %s\ndelta = %s\n' "$2" "$3" "$4" "$5" "$6" >>"$f"
   echo "$f"
 }
+
+# A folder $out/modules/fl<S>ao<RUN> for each Following Light champion kept
+# in KEPT/seed-S (S = FIRST..LAST) with the Avoiding Obstacle module of
+# each of tuning runs 101 and 102 (tuning_runs first).
+module_pairs() { # KEPT FIRST LAST
+  local s ao d
+  for s in $(seq "$2" "$3"); do
+    for ao in 101 102; do
+      d="$out/modules/fl${s}ao$ao"
+      [ -d "$d" ] && continue
+      mkdir -p "$d.part"
+      cp "$out"/run-$ao/artifacts/avoid_obstacle-*.json "$d.part/"
+      cp "$1"/seed-$s/artifacts/follow_light-*.json "$d.part/"
+      mv "$d.part" "$d"
+    done
+  done
+}

@@ -39,16 +39,7 @@ mkdir -p "$out/nets" "$out/modules" "$out/step1" "$out/step2"
 tuning_runs
 training_arenas 901 902 903 904 905 906 907
 # A folder per pair of modules: fl<SEED>ao<RUN>.
-for s in $(seq 291 310); do
-  for ao in 101 102; do
-    d="$out/modules/fl${s}ao$ao"
-    [ -d "$d" ] && continue
-    mkdir -p "$d.part"
-    cp "$out"/run-$ao/artifacts/avoid_obstacle-*.json "$d.part/"
-    cp "$kept"/seed-$s/artifacts/follow_light-*.json "$d.part/"
-    mv "$d.part" "$d"
-  done
-done
+module_pairs "$kept" 291 310
 
 # The calls of one step, one per line: network step arena seeds modules...
 calls() { # network step seeds first last arenas...

@@ -26,16 +26,7 @@ mkdir -p "$out/modules" "$out/runs"
 . "$here/../survival-common.sh"
 tuning_runs
 training_arenas 908 909 910 911
-for s in $(seq 291 310); do
-  for ao in 101 102; do
-    d="$out/modules/fl${s}ao$ao"
-    [ -d "$d" ] && continue
-    mkdir -p "$d.part"
-    cp "$out"/run-$ao/artifacts/avoid_obstacle-*.json "$d.part/"
-    cp "$kept"/seed-$s/artifacts/follow_light-*.json "$d.part/"
-    mv "$d.part" "$d"
-  done
-done
+module_pairs "$kept" 291 310
 one() { # obstacles modules arena
   local f="$OUT/runs/$1-$2-arena$3.jsonl"
   [ -f "$f" ] && return 0

@@ -286,7 +286,12 @@ fn a_coordinator_killed_mid_run_resumes_to_the_same_summary() {
         listening.load(std::sync::atomic::Ordering::SeqCst)
     });
     std::thread::sleep(Duration::from_millis(500));
-    let mut workers = spawn_workers(&ep, 2, "r");
+    // Paced (PACE_MS a batch), so the kill lands mid-run: unpaced, this
+    // run's 40-odd generations once closed in the moment between the fifth
+    // progress line and the kill, on a busy host, and left a summary.
+    let mut workers: Vec<Proc> = (0..2)
+        .map(|k| spawn_worker(&ep, &format!("r{k}"), &["--pace-ms", PACE_MS]))
+        .collect();
     wait_until("a few generations", Duration::from_secs(120), || {
         progress_lines(&out) >= 5
     });

@@ -50,39 +50,6 @@ fn the_states_use_the_papers_thresholds() {
 }
 
 #[test]
-fn a_blocked_move_counts_as_an_obstacle_close_only_when_asked() {
-    let lamp = (800.0, 200.0);
-    let far = Pose::from_degrees(100.0, 900.0, 0.0);
-    let blocked = SensorReadings {
-        stalled: true,
-        ..readings(600, 500)
-    };
-    let paper = SurvivalConfig::default();
-    let (p, _) = situation(&paper, &blocked, &far, lamp, 2500.0);
-    assert_eq!(
-        p,
-        [false, false, false, true, true],
-        "the paper's states read the IR maximum alone: 600 is nothing around, blocked or not"
-    );
-    let cfg = SurvivalConfig {
-        blocked_is_close: true,
-        ..SurvivalConfig::default()
-    };
-    let (p, _) = situation(&cfg, &blocked, &far, lamp, 2500.0);
-    assert_eq!(
-        p,
-        [false, true, false, true, false],
-        "blocked: obstacles close, not nothing around"
-    );
-    let (p, _) = situation(&cfg, &readings(600, 500), &far, lamp, 2500.0);
-    assert_eq!(
-        p,
-        [false, false, false, true, true],
-        "not blocked: the IR maximum decides"
-    );
-}
-
-#[test]
 fn a_cork_between_two_sensors_rays_pins_going_straight_unless_blocked_moves_count() {
     // A pose from a training survival run that ended pinned (arena 2^63 +
     // 907, EXPERIMENTS.md section 3, "A blocked move as an obstacle close"):
@@ -127,6 +94,12 @@ fn a_cork_between_two_sensors_rays_pins_going_straight_unless_blocked_moves_coun
         p,
         [false, true, false, true, false],
         "obstacles close: Avoiding Obstacle's turn"
+    );
+    let (p, _) = situation(&cfg, &before, &pose, lamp, 2500.0);
+    assert_eq!(
+        p,
+        [false, false, false, true, true],
+        "before the blocked move the IR maximum decides, with the option too"
     );
 }
 

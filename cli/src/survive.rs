@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use cambrain_action::{NetworkSpec, PAPER_NETWORK};
-use cambrain_eval::artifact::find_modules;
+use cambrain_eval::artifact::{find_modules, Artifact};
 use cambrain_eval::Braitenberg;
 use cambrain_khepera::worldfile;
-use cambrain_survival::setup::{self as survival, study_header, PolicyKind};
+use cambrain_survival::setup::{self as survival, study_header, Controller, PolicyKind};
 use cambrain_survival::{Summary, SurvivalConfig};
 use clap::{Args as ClapArgs, ValueEnum};
 use serde_json::json;
@@ -46,6 +46,15 @@ pub enum Controllers {
     BraitenbergStraight,
 }
 
+/// The flag's values for Avoiding Obstacle alone.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum AvoidArg {
+    /// The evolved module in --modules.
+    Evolved,
+    /// The hand-written Braitenberg obstacle avoider.
+    Braitenberg,
+}
+
 /// Where the modules, world and network come from (shared by both commands).
 #[derive(ClapArgs, Debug, Clone)]
 pub struct Setup {
@@ -63,6 +72,13 @@ pub struct Setup {
     /// Use the hand-written modules instead of evolved ones.
     #[arg(long, value_enum, default_value_t = Controllers::Evolved)]
     controllers: Controllers,
+    /// Avoiding Obstacle alone: evolved or hand-written, whatever
+    /// --controllers says (to tell which module limits survival).
+    #[arg(long, value_enum, value_name = "CONTROLLER")]
+    avoid: Option<AvoidArg>,
+    /// Following Light alone, the same way.
+    #[arg(long, value_enum, value_name = "CONTROLLER")]
+    follow: Option<Controllers>,
     /// Step cap.
     #[arg(long, default_value_t = 20_000)]
     steps: u32,
@@ -134,6 +150,8 @@ impl Setup {
             world: None,
             network: None,
             controllers: Controllers::Evolved,
+            avoid: None,
+            follow: None,
             steps: 20_000,
             start: None,
             no_noise: false,
@@ -156,15 +174,34 @@ impl Setup {
             .as_ref()
             .map_or("the built-in network".to_string(), |p| p.display().to_string());
         let spec = NetworkSpec::from_toml(&text).with_context(|| format!("in {where_}"))?;
-        let modules = match (self.controllers, &self.modules) {
-            (Controllers::Braitenberg | Controllers::BraitenbergStraight, _) => None,
-            (Controllers::Evolved, Some(dir)) => {
-                Some(find_modules(dir).context("give a run's artifacts/ folder, or use --controllers braitenberg")?)
-            }
-            (Controllers::Evolved, None) => {
-                bail!("give --modules DIR (a run's artifacts/ folder), or --controllers braitenberg")
-            }
+        let avoid = self.avoid.unwrap_or(match self.controllers {
+            Controllers::Evolved => AvoidArg::Evolved,
+            _ => AvoidArg::Braitenberg,
+        });
+        let follow = self.follow.unwrap_or(self.controllers);
+        let evolved = if avoid == AvoidArg::Evolved || follow == Controllers::Evolved {
+            let Some(dir) = &self.modules else {
+                bail!("give --modules DIR (a run's artifacts/ folder), or --controllers braitenberg");
+            };
+            Some(find_modules(dir).context("give a run's artifacts/ folder, or use --controllers braitenberg")?)
+        } else {
+            None
         };
+        let pick = |evolved: Option<Artifact>, hand: Braitenberg| match evolved {
+            Some(a) => Controller::Evolved(a),
+            None => Controller::Hand(hand),
+        };
+        let (a, f) = evolved.unzip();
+        let modules = (
+            pick(a.filter(|_| avoid == AvoidArg::Evolved), Braitenberg::AvoidObstacle),
+            pick(
+                f.filter(|_| follow == Controllers::Evolved),
+                match follow {
+                    Controllers::BraitenbergStraight => Braitenberg::FollowLightStraight,
+                    _ => Braitenberg::FollowLight,
+                },
+            ),
+        );
         let cfg = SurvivalConfig {
             max_steps: self.steps,
             noise: !self.no_noise,
@@ -172,11 +209,7 @@ impl Setup {
             blocked_is_close: self.obstacles == Obstacles::IrOrBlocked,
             ..SurvivalConfig::default()
         };
-        let light = match self.controllers {
-            Controllers::BraitenbergStraight => Braitenberg::FollowLightStraight,
-            _ => Braitenberg::FollowLight,
-        };
-        survival::Setup::new(world, spec, modules, light, cfg).with_context(|| format!("in {where_}"))
+        survival::Setup::new(world, spec, modules, cfg).with_context(|| format!("in {where_}"))
     }
 }
 

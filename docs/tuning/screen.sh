@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# A Following Light screen, one tuning seed at a time: runs
+# A screen of a variant, one tuning seed at a time: runs
 # experiments/variants/VARIANT.toml for each seed of FIRST..LAST with
 # `cambrain study --material tuning` (tuning seeds and arenas; never the
 # study's test material) and keeps each finished seed's one-row study.csv
-# as docs/tuning/VARIANT/seed-N.csv and its Following Light champion (2 KB)
-# as docs/tuning/VARIANT/seed-N/artifacts/, so that docs/tuning/survival.sh
+# as docs/tuning/VARIANT/seed-N.csv and its champions (2 KB each; Following
+# Light's, Avoiding Obstacle's, or both) as docs/tuning/VARIANT/seed-N/artifacts/,
+# so that docs/tuning/survival.sh
 # can take docs/tuning/VARIANT as its FOLDER on any machine. A kept seed is
 # not run again, so a screen can go on across sessions and machines. The
 # rule a screen is judged by is written down in EXPERIMENTS.md section 5
@@ -34,7 +35,7 @@ for seed in $(seq "$first" "$last"); do
   if "$cambrain" study --seeds "$seed" --material tuning \
       --experiment "$experiment" --out "$out" >"$out.log" 2>&1; then
     mkdir -p "$keep/seed-$seed/artifacts"
-    cp "$out/seed-$seed"/artifacts/follow_light-*.json "$keep/seed-$seed/artifacts/"
+    cp "$out/seed-$seed"/artifacts/*.json "$keep/seed-$seed/artifacts/"
     cp "$out/study.csv" "$kept"
   else
     echo "seed $seed failed: see $out.log" >&2

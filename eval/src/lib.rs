@@ -109,6 +109,15 @@ pub enum ModuleInputs {
     /// way come from"). The cell lies as far from one wheel's output as from
     /// the other's, so neither side is favoured.
     LightAndIrBySideStall,
+    /// The 8 IR values ordered by the wheel they should steer
+    /// ([`IR_BY_SIDE`]), as [`ModuleInputs::LightAndIrBySide`] orders its
+    /// IR half: first the four on the robot's right (an obstacle there calls
+    /// for a left turn; the cells next to the left wheel's output), then
+    /// their mirror images, read from the far end. In sensor order (`Ir`)
+    /// IR 0-2 and 3-5 each lie in one run down the border, and evolved
+    /// avoiders turn one way only (EXPERIMENTS.md section 3, "Which module
+    /// limits survival").
+    IrBySide,
 }
 
 /// [`ModuleInputs::LightAndIrBySide`]'s order: input cell `k` gets
@@ -118,6 +127,12 @@ pub enum ModuleInputs {
 /// and 7, swap sides), read from the far end.
 pub const BY_SIDE: [usize; 16] = [0, 1, 2, 13, 12, 11, 7, 14, 15, 6, 10, 9, 8, 3, 4, 5];
 
+/// [`ModuleInputs::IrBySide`]'s order: input cell `k` gets IR `IR_BY_SIDE[k]`.
+/// It is [`BY_SIDE`] with the light cells left out (IR 5, 4, 3, 6, then the
+/// mirror images 7, 2, 1, 0): cells `k` and `7 - k` hold mirror-image
+/// sensors.
+pub const IR_BY_SIDE: [usize; 8] = [5, 4, 3, 6, 7, 2, 1, 0];
+
 /// [`ModuleInputs::LightAndIrBySideFrontMiddle`]'s order: [`BY_SIDE`] with
 /// IR 3 and IR 6 swapped, and IR 2 and IR 7 (their mirror images), so that
 /// IR 3 and IR 2 take cells 7 and 8.
@@ -126,19 +141,20 @@ pub const BY_SIDE_FRONT_MIDDLE: [usize; 16] = [0, 1, 2, 13, 12, 14, 7, 11, 10, 6
 impl ModuleInputs {
     /// Every kind of input, for what must list them all (the artifact's
     /// JSON schema, checked by a test against this list).
-    pub const ALL: [ModuleInputs; 6] = [
+    pub const ALL: [ModuleInputs; 7] = [
         ModuleInputs::Ir,
         ModuleInputs::Light,
         ModuleInputs::LightAndIr,
         ModuleInputs::LightAndIrBySide,
         ModuleInputs::LightAndIrBySideFrontMiddle,
         ModuleInputs::LightAndIrBySideStall,
+        ModuleInputs::IrBySide,
     ];
 
     /// Number of sensor input cells.
     pub fn count(&self) -> usize {
         match self {
-            ModuleInputs::Ir | ModuleInputs::Light => 8,
+            ModuleInputs::Ir | ModuleInputs::Light | ModuleInputs::IrBySide => 8,
             ModuleInputs::LightAndIr | ModuleInputs::LightAndIrBySide | ModuleInputs::LightAndIrBySideFrontMiddle => 16,
             ModuleInputs::LightAndIrBySideStall => 17,
         }
@@ -151,7 +167,7 @@ impl ModuleInputs {
         match self {
             ModuleInputs::LightAndIrBySide | ModuleInputs::LightAndIrBySideStall => Some(&BY_SIDE),
             ModuleInputs::LightAndIrBySideFrontMiddle => Some(&BY_SIDE_FRONT_MIDDLE),
-            ModuleInputs::Ir | ModuleInputs::Light | ModuleInputs::LightAndIr => None,
+            ModuleInputs::Ir | ModuleInputs::Light | ModuleInputs::LightAndIr | ModuleInputs::IrBySide => None,
         }
     }
 
@@ -172,6 +188,11 @@ impl ModuleInputs {
                 ModuleInputs::Ir => out.extend(ir),
                 ModuleInputs::Light => out.extend(light),
                 ModuleInputs::LightAndIr => out.extend(light.chain(ir)),
+                ModuleInputs::IrBySide => {
+                    let mut all = [0u64; 8];
+                    all.iter_mut().zip(ir).for_each(|(a, t)| *a = t);
+                    out.extend(IR_BY_SIDE.iter().map(|&k| all[k]));
+                }
                 // `by_side_order` gave these an order.
                 ModuleInputs::LightAndIrBySide
                 | ModuleInputs::LightAndIrBySideFrontMiddle
@@ -951,6 +972,34 @@ mod tests {
             .filter(|&v| cell(&BY_SIDE, v) != cell(&BY_SIDE_FRONT_MIDDLE, v))
             .collect();
         assert_eq!(moved, vec![8 + 2, 8 + 3, 8 + 6, 8 + 7]);
+    }
+
+    #[test]
+    fn ir_by_side_is_by_sides_ir_half_right_side_first_and_mirrored() {
+        let s = SensorReadings {
+            ir: std::array::from_fn(|i| 10 * (i as u16 + 1)),
+            light: std::array::from_fn(|i| 100 + i as u16),
+            ..SensorReadings::default()
+        };
+        let (mut plain, mut sided) = (Vec::new(), Vec::new());
+        ModuleInputs::Ir.probabilities(&s, &mut plain);
+        ModuleInputs::IrBySide.probabilities(&s, &mut sided);
+        assert_eq!((sided.len(), ModuleInputs::IrBySide.count()), (8, 8));
+        for (k, &from) in IR_BY_SIDE.iter().enumerate() {
+            assert_eq!(sided[k], plain[from], "input cell {k}");
+        }
+        // BY_SIDE's IR entries, in its order, light left out.
+        let ir_half: Vec<usize> = BY_SIDE.iter().filter(|&&k| k >= 8).map(|&k| k - 8).collect();
+        assert_eq!(ir_half, IR_BY_SIDE.to_vec());
+        // The right side first (an obstacle there calls for a left turn),
+        // and cell 7 - k the mirror image of cell k.
+        let mut first = IR_BY_SIDE[..4].to_vec();
+        first.sort();
+        assert_eq!(first, vec![3, 4, 5, 6]);
+        let mirror = |i: usize| if i < 6 { 5 - i } else { 13 - i };
+        for k in 0..4 {
+            assert_eq!(IR_BY_SIDE[7 - k], mirror(IR_BY_SIDE[k]), "cells {k} and {}", 7 - k);
+        }
     }
 
     #[test]

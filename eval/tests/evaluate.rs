@@ -423,7 +423,8 @@ fn the_artifact_schema_lists_every_input_and_fitness() {
             | ModuleInputs::LightAndIr
             | ModuleInputs::LightAndIrBySide
             | ModuleInputs::LightAndIrBySideFrontMiddle
-            | ModuleInputs::LightAndIrBySideStall => {}
+            | ModuleInputs::LightAndIrBySideStall
+            | ModuleInputs::IrBySide => {}
         }
     }
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../protocol/schemas/artifact.schema.json");

@@ -328,7 +328,11 @@ fn measure(
     let mut maes = Vec::new();
     let mut rand = Vec::new();
     for w in &set.survival {
-        let l = survival::Setup::paper(w.clone(), modules.clone(), light, cfg.survival_steps)?;
+        let l = survival::Setup::paper(
+            w.clone(),
+            survival::Controller::pair(modules.clone(), light),
+            cfg.survival_steps,
+        )?;
         for s in 1..=cfg.survival_seeds {
             maes.push(l.run(PolicyKind::Maes, s)?.summary.steps_survived);
             rand.push(l.run(PolicyKind::Random, s)?.summary.steps_survived);

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use cambrain_action::{Network, NetworkError, NetworkSpec, PAPER_NETWORK};
 use cambrain_eval::artifact::Artifact;
-use cambrain_eval::Braitenberg;
+use cambrain_eval::{Braitenberg, Driver};
 use cambrain_khepera::World;
 use serde::{Deserialize, Serialize};
 
@@ -66,6 +66,39 @@ pub enum SetupError {
     },
 }
 
+/// One of the two behaviour modules a survival run drives with: an evolved
+/// brain or a hand-written controller. The two are chosen apart, so that a
+/// study can tell which of them limits survival (an evolved Avoiding
+/// Obstacle with a hand-written Following Light, say).
+#[derive(Clone, Debug)]
+pub enum Controller {
+    /// An evolved module (a run's artifact).
+    Evolved(Artifact),
+    /// A hand-written Braitenberg controller.
+    Hand(Braitenberg),
+}
+
+impl Controller {
+    /// Both modules: the evolved pair, or without one the Braitenberg
+    /// baselines with `light` following the light.
+    pub fn pair(modules: Option<(Artifact, Artifact)>, light: Braitenberg) -> (Controller, Controller) {
+        match modules {
+            Some((a, f)) => (Controller::Evolved(a), Controller::Evolved(f)),
+            None => (Controller::Hand(Braitenberg::AvoidObstacle), Controller::Hand(light)),
+        }
+    }
+
+    fn driver(&self) -> Result<Box<dyn Driver>, SetupError> {
+        Ok(match self {
+            Controller::Evolved(a) => Box::new(a.driver().map_err(|e| SetupError::Module {
+                module: a.module.clone(),
+                why: e.to_string(),
+            })?),
+            Controller::Hand(b) => Box::new(*b),
+        })
+    }
+}
+
 /// Everything a survival run needs, checked once.
 #[derive(Clone, Debug)]
 pub struct Setup {
@@ -73,11 +106,10 @@ pub struct Setup {
     pub world: World,
     /// The action-selection network.
     pub spec: NetworkSpec,
-    /// The evolved Avoiding Obstacle and Following Light; `None`: the
-    /// Braitenberg baselines.
-    pub modules: Option<(Artifact, Artifact)>,
-    /// The hand-written light-follower used without evolved modules.
-    pub light: Braitenberg,
+    /// The Avoiding Obstacle module.
+    pub avoid: Controller,
+    /// The Following Light module.
+    pub follow: Controller,
     /// Battery, propositions, step cap, noise, start.
     pub cfg: SurvivalConfig,
 }
@@ -87,15 +119,14 @@ impl Setup {
     pub fn new(
         world: World,
         spec: NetworkSpec,
-        modules: Option<(Artifact, Artifact)>,
-        light: Braitenberg,
+        (avoid, follow): (Controller, Controller),
         cfg: SurvivalConfig,
     ) -> Result<Self, SetupError> {
         let s = Setup {
             world,
             spec,
-            modules,
-            light,
+            avoid,
+            follow,
             cfg,
         };
         Network::new(s.spec.clone())?;
@@ -103,39 +134,22 @@ impl Setup {
         Ok(s)
     }
 
-    /// The paper's network in `world` with these modules (`None`: the
-    /// Braitenberg baselines, `light` following the light), capped at
-    /// `steps`, the other settings the defaults.
-    pub fn paper(
-        world: World,
-        modules: Option<(Artifact, Artifact)>,
-        light: Braitenberg,
-        steps: u32,
-    ) -> Result<Self, SetupError> {
+    /// The paper's network in `world` with these modules (Avoiding
+    /// Obstacle, Following Light), capped at `steps`, the other settings the
+    /// defaults.
+    pub fn paper(world: World, modules: (Controller, Controller), steps: u32) -> Result<Self, SetupError> {
         let spec = NetworkSpec::from_toml(PAPER_NETWORK)?;
         let cfg = SurvivalConfig {
             max_steps: steps,
             ..SurvivalConfig::default()
         };
-        Self::new(world, spec, modules, light, cfg)
+        Self::new(world, spec, modules, cfg)
     }
 
     fn modules(&self) -> Result<Modules, SetupError> {
-        let brain = |a: &Artifact| {
-            a.driver().map_err(|e| SetupError::Module {
-                module: a.module.clone(),
-                why: e.to_string(),
-            })
-        };
-        Ok(match &self.modules {
-            Some((a, f)) => Modules {
-                avoid: Box::new(brain(a)?),
-                follow: Box::new(brain(f)?),
-            },
-            None => Modules {
-                avoid: Box::new(Braitenberg::AvoidObstacle),
-                follow: Box::new(self.light),
-            },
+        Ok(Modules {
+            avoid: self.avoid.driver()?,
+            follow: self.follow.driver()?,
         })
     }
 
@@ -297,8 +311,7 @@ mod tests {
     fn many_runs_are_in_seed_order_and_the_same_as_one_by_one() {
         let mut s = Setup::paper(
             cambrain_eval::arenas::survival_arena(),
-            None,
-            Braitenberg::FollowLight,
+            Controller::pair(None, Braitenberg::FollowLight),
             600,
         )
         .unwrap();
@@ -322,5 +335,63 @@ mod tests {
         assert!(md.starts_with("| random | "), "{md}");
         assert!(md.contains("/5 |"), "{md}");
         assert_eq!(quantiles(&mut [5, 1, 3, 2, 4]), (1, 2, 3, 4, 5));
+    }
+
+    /// A random brain as an Avoiding Obstacle artifact: it drives unlike the
+    /// Braitenberg avoider, which is all the test below needs.
+    fn random_avoider() -> Artifact {
+        use cambrain_brain::{BrainConfig, Chromosome, Pcg64Fast};
+        use cambrain_eval::{Fitness, ModuleInputs};
+        use rand::SeedableRng;
+        let cfg = BrainConfig::default();
+        let c = Chromosome::random(cfg.space().unwrap(), 0.08, &mut Pcg64Fast::seed_from_u64(3));
+        Artifact::new(
+            "avoid_obstacle",
+            "test",
+            3,
+            0,
+            cfg,
+            ModuleInputs::Ir,
+            Fitness::AvoidObstacle,
+            vec![],
+            &c,
+        )
+    }
+
+    #[test]
+    fn each_module_slot_drives_only_its_own_behaviour() {
+        use crate::{AO, FL};
+        let arena = cambrain_eval::arenas::survival_arena();
+        let setup = |m| Setup::paper(arena.clone(), m, 3000).unwrap();
+        let hand = setup(Controller::pair(None, Braitenberg::FollowLight));
+        let other_avoid = setup((
+            Controller::Evolved(random_avoider()),
+            Controller::Hand(Braitenberg::FollowLight),
+        ));
+        let other_follow = setup((
+            Controller::Hand(Braitenberg::AvoidObstacle),
+            Controller::Hand(Braitenberg::FollowLightStraight),
+        ));
+        let base = hand.run(PolicyKind::Random, 4).unwrap().rows;
+        for (swapped, slot) in [(&other_avoid, AO), (&other_follow, FL)] {
+            let first = base
+                .iter()
+                .position(|r| r.selected == Some(slot))
+                .expect("the baseline run selects both modules, so each slot is tried");
+            let rows = swapped.run(PolicyKind::Random, 4).unwrap().rows;
+            // Until the swapped module first drives, nothing differs: the
+            // other slot, the policy and the simulator are untouched.
+            for (a, b) in base[..first].iter().zip(&rows[..first]) {
+                assert_eq!((a.x, a.y, a.motors, a.selected), (b.x, b.y, b.motors, b.selected));
+            }
+            assert_eq!(rows[first].selected, Some(slot));
+            // From there on the swapped module's own commands show.
+            let differs = base[first..]
+                .iter()
+                .zip(&rows[first..])
+                .take_while(|(a, b)| a.selected == b.selected)
+                .any(|(a, b)| a.motors != b.motors);
+            assert!(differs, "slot {slot}: the swapped module never drove differently");
+        }
     }
 }

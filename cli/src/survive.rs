@@ -188,7 +188,7 @@ impl Setup {
             None
         };
         let pick = |evolved: Option<Artifact>, hand: Braitenberg| match evolved {
-            Some(a) => Controller::Evolved(a),
+            Some(a) => Controller::Evolved(Box::new(a)),
             None => Controller::Hand(hand),
         };
         let (a, f) = evolved.unzip();

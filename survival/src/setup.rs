@@ -73,7 +73,7 @@ pub enum SetupError {
 #[derive(Clone, Debug)]
 pub enum Controller {
     /// An evolved module (a run's artifact).
-    Evolved(Artifact),
+    Evolved(Box<Artifact>),
     /// A hand-written Braitenberg controller.
     Hand(Braitenberg),
 }
@@ -83,7 +83,7 @@ impl Controller {
     /// baselines with `light` following the light.
     pub fn pair(modules: Option<(Artifact, Artifact)>, light: Braitenberg) -> (Controller, Controller) {
         match modules {
-            Some((a, f)) => (Controller::Evolved(a), Controller::Evolved(f)),
+            Some((a, f)) => (Controller::Evolved(Box::new(a)), Controller::Evolved(Box::new(f))),
             None => (Controller::Hand(Braitenberg::AvoidObstacle), Controller::Hand(light)),
         }
     }
@@ -365,7 +365,7 @@ mod tests {
         let setup = |m| Setup::paper(arena.clone(), m, 3000).unwrap();
         let hand = setup(Controller::pair(None, Braitenberg::FollowLight));
         let other_avoid = setup((
-            Controller::Evolved(random_avoider()),
+            Controller::Evolved(Box::new(random_avoider())),
             Controller::Hand(Braitenberg::FollowLight),
         ));
         let other_follow = setup((

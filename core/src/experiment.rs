@@ -728,7 +728,7 @@ mod tests {
         assert_eq!(e.modules[0].brain, want);
         assert_eq!(
             (e.spec.modules[0].inputs, e.spec.modules[0].fitness),
-            (ModuleInputs::Ir, Fitness::AvoidObstacle)
+            (ModuleInputs::IrBySide, Fitness::AvoidObstacle)
         );
         // Following Light departs in more: it sees the IR sensors too
         // (ordered by side) and a cell for a blocked move, in a 12x17 space

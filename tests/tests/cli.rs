@@ -724,7 +724,7 @@ fn experiment_check_prints_the_schedule_or_names_what_is_wrong() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
     for needle in [
-        "module avoid_obstacle ([12, 12, 1] space; inputs ir, fitness avoid_obstacle)",
+        "module avoid_obstacle ([12, 12, 1] space; inputs ir_by_side, fitness avoid_obstacle)",
         "module follow_light ([12, 17, 1] space; inputs light_and_ir_by_side_stall, fitness reach_light)",
         "its own GA: population 400 in 4 island(s)",
         "(validated over 384 trials), at most 100 generations",

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use cambrain_action::{NetworkSpec, PAPER_NETWORK};
-use cambrain_eval::artifact::{find_modules, Artifact};
+use cambrain_eval::artifact::find_modules;
 use cambrain_eval::Braitenberg;
 use cambrain_khepera::worldfile;
 use cambrain_survival::setup::{self as survival, study_header, Controller, PolicyKind};
@@ -174,33 +174,32 @@ impl Setup {
             .as_ref()
             .map_or("the built-in network".to_string(), |p| p.display().to_string());
         let spec = NetworkSpec::from_toml(&text).with_context(|| format!("in {where_}"))?;
-        let avoid = self.avoid.unwrap_or(match self.controllers {
-            Controllers::Evolved => AvoidArg::Evolved,
-            _ => AvoidArg::Braitenberg,
-        });
+        // --avoid and --follow each override what --controllers says for
+        // their module.
+        let avoid_evolved = self
+            .avoid
+            .map_or(self.controllers == Controllers::Evolved, |a| a == AvoidArg::Evolved);
         let follow = self.follow.unwrap_or(self.controllers);
-        let evolved = if avoid == AvoidArg::Evolved || follow == Controllers::Evolved {
+        let (a, f) = if avoid_evolved || follow == Controllers::Evolved {
             let Some(dir) = &self.modules else {
-                bail!("give --modules DIR (a run's artifacts/ folder), or --controllers braitenberg");
+                bail!("an evolved module needs --modules DIR (a run's artifacts/ folder); or use --controllers braitenberg");
             };
-            Some(find_modules(dir).context("give a run's artifacts/ folder, or use --controllers braitenberg")?)
+            let (a, f) =
+                find_modules(dir).context("give a run's artifacts/ folder, or use --controllers braitenberg")?;
+            (Some(a), Some(f))
         } else {
-            None
+            (None, None)
         };
-        let pick = |evolved: Option<Artifact>, hand: Braitenberg| match evolved {
-            Some(a) => Controller::Evolved(Box::new(a)),
-            None => Controller::Hand(hand),
-        };
-        let (a, f) = evolved.unzip();
         let modules = (
-            pick(a.filter(|_| avoid == AvoidArg::Evolved), Braitenberg::AvoidObstacle),
-            pick(
-                f.filter(|_| follow == Controllers::Evolved),
-                match follow {
-                    Controllers::BraitenbergStraight => Braitenberg::FollowLightStraight,
-                    _ => Braitenberg::FollowLight,
-                },
-            ),
+            match a {
+                Some(a) if avoid_evolved => Controller::Evolved(Box::new(a)),
+                _ => Controller::Hand(Braitenberg::AvoidObstacle),
+            },
+            match f {
+                Some(f) if follow == Controllers::Evolved => Controller::Evolved(Box::new(f)),
+                _ if follow == Controllers::BraitenbergStraight => Controller::Hand(Braitenberg::FollowLightStraight),
+                _ => Controller::Hand(Braitenberg::FollowLight),
+            },
         );
         let cfg = SurvivalConfig {
             max_steps: self.steps,

@@ -1,12 +1,13 @@
 //! Would a choice between independent runs pick good modules? For the kept
-//! Following Light champions of tuning runs (`docs/tuning/VARIANT/seed-N/`),
+//! champions of tuning runs (`docs/tuning/VARIANT/seed-N/`) of one module
+//! (Following Light's, or the one `ACROSS_RUNS_MODULE` names),
 //! this measures each on one common set of validation arenas (the last
 //! stage's fixed validation arenas of run seeds 1-3 or those that
 //! `ACROSS_RUNS_ARENA_SEEDS` names, from seeds with the
 //! training bit set: none of them a test or a tuning lamp arena),
 //! `TRIALS` trials in all, and prints a CSV row per champion: the variant,
-//! the run seed, and the validation fitness, reach rate and collisions on
-//! the way. `docs/tuning/across_runs.py` sets them beside the tuning rows.
+//! the run seed, and the validation fitness, reach rate, collisions on
+//! the way, collisions and mean speed. `docs/tuning/across_runs.py` sets them beside the tuning rows.
 //!
 //! `cargo run --release -p cambrain-core --example across_runs -- TRIALS VARIANT...`
 //!
@@ -35,10 +36,16 @@ fn arena_seeds() -> Vec<u64> {
 /// and noise for all.
 const EVAL_SEED: u64 = 0xac05_5000;
 
+/// The module measured: `ACROSS_RUNS_MODULE`, `follow_light` by default.
+fn module_name() -> String {
+    std::env::var("ACROSS_RUNS_MODULE").unwrap_or_else(|_| "follow_light".into())
+}
+
 fn main() {
     let mut args = std::env::args().skip(1);
     let trials: u32 = args.next().and_then(|s| s.parse().ok()).expect("TRIALS");
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let name = module_name();
     let mut jobs: Vec<(String, u64, PathBuf, Task)> = Vec::new();
     for variant in args {
         let exp = Experiment::load(&root.join(format!("experiments/variants/{variant}.toml"))).expect("the variant");
@@ -46,8 +53,8 @@ fn main() {
             .modules()
             .iter()
             .enumerate()
-            .find(|(_, m)| m.name == "follow_light")
-            .expect("a Following Light module");
+            .find(|(_, m)| m.name == name)
+            .expect("the module in the variant");
         let st = module.stages.len() - 1;
         let stage = &module.stages[st];
         let Arenas::Generated(f) = &stage.arenas else {
@@ -84,13 +91,14 @@ fn main() {
         let hs: Vec<_> = chunks
             .into_iter()
             .map(|chunk| {
+                let name = &name;
                 s.spawn(move || {
                     chunk
                         .into_iter()
                         .map(|(v, seed, dir, task)| {
-                            let a = cambrain_eval::artifact::find_module(&dir, "follow_light")
+                            let a = cambrain_eval::artifact::find_module(&dir, name)
                                 .expect("the artifacts folder")
-                                .expect("a Following Light artifact");
+                                .expect("the module's artifact");
                             let mut d = a.driver().expect("a brain");
                             let e = run_trials(&mut d, &task, EVAL_SEED, false).expect("trials");
                             (v, seed, Metrics::of(&e, task.steps))
@@ -102,11 +110,14 @@ fn main() {
         hs.into_iter().flat_map(|h| h.join().expect("a thread")).collect()
     });
     rows.sort_by(|a, b| (&a.0, a.1).cmp(&(&b.0, b.1)));
-    println!("variant,seed,validation_fitness,validation_reach,validation_collisions_on_way");
+    println!(
+        "variant,seed,validation_fitness,validation_reach,validation_collisions_on_way,\
+         validation_collisions,validation_speed"
+    );
     for (v, seed, m) in rows {
         println!(
-            "{v},{seed},{:.6},{:.6},{:.6}",
-            m.fitness, m.reach_rate, m.collision_rate_before_reach
+            "{v},{seed},{:.6},{:.6},{:.6},{:.6},{:.6}",
+            m.fitness, m.reach_rate, m.collision_rate_before_reach, m.collision_rate, m.mean_speed
         );
     }
 }

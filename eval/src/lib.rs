@@ -292,11 +292,20 @@ pub enum Fitness {
     /// section 5, "The best of several runs") it ranked runs by what they
     /// do on other arenas far better than `reach_light` did.
     ReachLightBar,
+    /// Avoiding Obstacle's bar in one score, made to choose between finished
+    /// modules on validation as [`Fitness::ReachLightBar`] is for Following
+    /// Light: a trial's mean per-step speed capped at [`CAUTIOUS_SPEED`]
+    /// (scaled so the cap scores 1; a collided step scores 0, as every step
+    /// score does), less [`AVOID_BAR_COLLISION_WEIGHT`] times its share of
+    /// collided steps. Neither turning nor nearness to a wall costs
+    /// anything: the bar asks only speed and no collisions. It can be
+    /// negative.
+    AvoidObstacleBar,
 }
 
 impl Fitness {
     /// Every fitness, as [`ModuleInputs::ALL`] lists every input.
-    pub const ALL: [Fitness; 8] = [
+    pub const ALL: [Fitness; 9] = [
         Fitness::AvoidObstacle,
         Fitness::FollowLight,
         Fitness::AvoidObstacleSafe,
@@ -305,6 +314,7 @@ impl Fitness {
         Fitness::ReachLightExplore,
         Fitness::ReachLightStrict,
         Fitness::ReachLightBar,
+        Fitness::AvoidObstacleBar,
     ];
 }
 
@@ -351,6 +361,7 @@ impl Fitness {
         match self {
             Fitness::AvoidObstacle | Fitness::AvoidObstacleSafe => base,
             Fitness::AvoidObstacleCautious => v.min(CAUTIOUS_SPEED) / CAUTIOUS_SPEED * (1.0 - sqrt(dv)) * (1.0 - i),
+            Fitness::AvoidObstacleBar => v.min(CAUTIOUS_SPEED) / CAUTIOUS_SPEED,
             Fitness::FollowLight => base * ((500.0 - s.min_light() as f64) / 450.0).clamp(0.0, 1.0),
             Fitness::ReachLight | Fitness::ReachLightExplore | Fitness::ReachLightStrict | Fitness::ReachLightBar => {
                 0.0
@@ -366,6 +377,10 @@ impl Fitness {
             Fitness::AvoidObstacleSafe | Fitness::AvoidObstacleCautious => {
                 let free = (1.0 - lamp.collisions as f64 / steps.max(1) as f64).clamp(0.0, 1.0);
                 mean_step_score * libm::pow(free, REACH_COLLISION_POWER)
+            }
+            Fitness::AvoidObstacleBar => {
+                let share = (lamp.collisions as f64 / steps.max(1) as f64).min(1.0);
+                mean_step_score - AVOID_BAR_COLLISION_WEIGHT * share
             }
             Fitness::ReachLightBar => {
                 let window = lamp.reached.map_or(steps, |at| at.max(1)).max(1) as f64;
@@ -875,8 +890,16 @@ pub const STRICT_COLLISION_POWER: f64 = 8.0;
 /// that arrives loses a tenth of its score. A first guess, not tuned.
 pub const BAR_COLLISION_WEIGHT: f64 = 2.0;
 
+/// What a share of collided steps costs in [`Fitness::AvoidObstacleBar`]
+/// against speed: at 5 % collisions (the bar's limit) a trial loses half
+/// of what driving at the cap earns. Chosen on tuning material
+/// (EXPERIMENTS.md section 5, "Avoiding Obstacle: the best of four
+/// searches"): over 32 tuning champions, weights 2 and 5 chose runs
+/// worse for their room collisions than 10 did.
+pub const AVOID_BAR_COLLISION_WEIGHT: f64 = 10.0;
+
 /// The share of full speed above which [`Fitness::AvoidObstacleCautious`]
-/// rewards no more speed.
+/// (and [`Fitness::AvoidObstacleBar`]) rewards no more speed.
 pub const CAUTIOUS_SPEED: f64 = 0.75;
 
 /// A robot within this distance of a lamp (centre to centre, mm) has reached it.

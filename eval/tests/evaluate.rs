@@ -398,6 +398,44 @@ fn the_bar_fitness_counts_arriving_less_twice_the_collisions_on_the_way() {
     assert_eq!(still.fitness, 0.0);
 }
 
+/// `avoid_obstacle_bar` scores a trial its per-step speed capped at 3/4 of
+/// full speed (the cap scores 1, a collided step 0), less ten times its
+/// share of collided steps: turning and nearness to walls cost nothing,
+/// collisions cost far more than the speed they buy.
+#[test]
+fn the_avoid_bar_fitness_is_capped_speed_less_ten_times_the_collisions() {
+    use cambrain_eval::{Fitness, AVOID_BAR_COLLISION_WEIGHT, CAUTIOUS_SPEED};
+    assert_eq!(AVOID_BAR_COLLISION_WEIGHT, 10.0);
+    let run =
+        |at: [f64; 3], phases: &[(u32, (i32, i32))]| scripted(&lamp_ahead_task(Fitness::AvoidObstacleBar, at), phases);
+    // Full speed into the bottom wall, and pushing on against it: every
+    // step that moved scores the cap's 1.
+    let wall = run([500.0, 930.0, -90.0], &[(300, (10, 10))]);
+    let c = wall.trials[0].collisions;
+    assert!(c > 20 && c < 300, "{wall:?}");
+    let expected = (300 - c) as f64 / 300.0 - 10.0 * c as f64 / 300.0;
+    assert!(
+        (wall.fitness - expected).abs() < 1e-12,
+        "{} against {expected}",
+        wall.fitness
+    );
+    assert!(wall.fitness < 0.0);
+    // 0.6 of full speed for 20 steps, then still: no collision, 0.6 / 0.75
+    // a moving step.
+    let slow = run([500.0, 930.0, 90.0], &[(20, (6, 6)), (280, (0, 0))]);
+    assert_eq!(slow.trials[0].collisions, 0, "{slow:?}");
+    let expected = 20.0 * 0.6 / CAUTIOUS_SPEED / 300.0;
+    assert!(
+        (slow.fitness - expected).abs() < 1e-12,
+        "{} against {expected}",
+        slow.fitness
+    );
+    // Turning on the spot moves nothing forward: 0, where a robot
+    // driving straight at the cap would score 1.
+    let spin = run([500.0, 930.0, 90.0], &[(300, (-10, 10))]);
+    assert_eq!(spin.fitness, 0.0);
+}
+
 /// The artifact's JSON schema names every input and every fitness an
 /// artifact can carry, by the names serde writes.
 #[test]
@@ -413,7 +451,8 @@ fn the_artifact_schema_lists_every_input_and_fitness() {
             | Fitness::ReachLight
             | Fitness::ReachLightExplore
             | Fitness::ReachLightStrict
-            | Fitness::ReachLightBar => {}
+            | Fitness::ReachLightBar
+            | Fitness::AvoidObstacleBar => {}
         }
     }
     for i in ModuleInputs::ALL {

@@ -1,0 +1,83 @@
+#!/usr/bin/env bash
+# Avoiding Obstacle: the best of four searches, chosen by collisions, on
+# sixteen fresh tuning seeds (EXPERIMENTS.md section 5, "Avoiding Obstacle:
+# the best of four searches, chosen by collisions": the procedure and its
+# rule were written down before any of these runs).
+#
+#   bash docs/tuning/ao-runs4-bar-327-342/run.sh [OUT]   (OUT default: out/ao-runs4-bar-327-342)
+#
+# 1. For each tuning seed 327-342 in turn, the control
+#    (experiments/variants/ao-by-side.toml, paper.toml's module) and then
+#    the variant (ao-runs4-bar.toml), by docs/tuning/screen.sh, which keeps
+#    each seed's study row and champion in docs/tuning/NAME/ (UNTIL=HH:MM
+#    stops before a seed after then; a later call goes on).
+# 2. Until all 32 are kept it prints how many are, and nothing else.
+# 3. Then survival on training material: each seed's Avoiding Obstacle
+#    with each Following Light champion kept in docs/tuning/fl-stall-runs4-bar
+#    for seeds 291-300, 10 survival seeds in each of the fresh training
+#    survival arenas 2^63 + 916 ... 919 (400 runs a module, 6,400 an arm),
+#    and decide.py prints the tables and the decision.
+set -eu
+here="$(cd "$(dirname "$0")" && pwd)"
+tuning="$here/.."
+root="$(cd "$here/../../.." && pwd)"
+out="${1:-$root/out/ao-runs4-bar-327-342}"
+cambrain="${CAMBRAIN:-$root/target/release/cambrain}"
+[ -x "$cambrain" ] || (cd "$root" && cargo build --release -p cambrain)
+export CAMBRAIN="$cambrain"
+arms="ao-by-side ao-runs4-bar"
+seeds="$(seq 327 342)"
+until=""
+if [ -n "${UNTIL:-}" ]; then
+  until=$(date -d "$UNTIL" +%s)
+  if [[ "$UNTIL" =~ ^[0-9]{1,2}:[0-9]{2}$ ]] && [ "$until" -le "$(date +%s)" ]; then
+    until=$((until + 86400))
+  fi
+fi
+for seed in $seeds; do
+  for v in $arms; do
+    [ -f "$tuning/$v/seed-$seed.csv" ] && continue
+    if [ -n "$until" ] && [ "$(date +%s)" -ge "$until" ]; then
+      echo "$(date +%T) stopping before $v seed $seed (UNTIL=$UNTIL)"
+      break 2
+    fi
+    bash "$tuning/screen.sh" "$v" "$seed" "$seed" >/dev/null
+  done
+done
+n=0
+for v in $arms; do for s in $seeds; do [ -f "$tuning/$v/seed-$s.csv" ] && n=$((n + 1)); done; done
+echo "kept: $n of 32 runs"
+[ "$n" = 32 ] || exit 0
+for v in $arms; do # the kept rows under one header
+  { head -n 1 "$tuning/$v/seed-327.csv"
+    for s in $seeds; do tail -n +2 "$tuning/$v/seed-$s.csv"; done; } >"$tuning/$v-327-342.csv"
+done
+mkdir -p "$out/modules" "$out/runs"
+# shellcheck source=../survival-common.sh
+. "$tuning/survival-common.sh"
+training_arenas 916 917 918 919
+for v in $arms; do
+  for s in $seeds; do
+    for fl in $(seq 291 300); do
+      d="$out/modules/$v-ao$s-fl$fl"
+      [ -d "$d" ] && continue
+      mkdir -p "$d.part"
+      cp "$tuning/$v/seed-$s"/artifacts/avoid_obstacle-*.json "$d.part/"
+      cp "$tuning/fl-stall-runs4-bar/seed-$fl"/artifacts/follow_light-*.json "$d.part/"
+      mv "$d.part" "$d"
+    done
+  done
+done
+one() { # modules arena
+  local f="$OUT/runs/$1-arena$2.jsonl"
+  [ -f "$f" ] && return 0
+  "$CAMBRAIN" survival-study --modules "$OUT/modules/$1" --world "$OUT/arena-$2.world" \
+    --steps 5000 --seeds 10 --jsonl "$f.part" >/dev/null
+  mv "$f.part" "$f"
+}
+export -f one
+export OUT="$out"
+for m in $(cd "$out/modules" && ls); do
+  for a in 916 917 918 919; do echo "$m $a"; done
+done | xargs -r -P "${JOBS:-2}" -L 1 bash -c 'one "$@"' _
+python3 "$here/decide.py" "$out" "$tuning/ao-by-side-327-342.csv" "$tuning/ao-runs4-bar-327-342.csv"

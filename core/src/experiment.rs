@@ -747,18 +747,22 @@ mod tests {
         assert!(e.modules[1].stages[0].task.worlds[0].lamps().len() == 1);
     }
 
-    /// The shipped file with `extra` lines added to the Avoiding Obstacle
-    /// module (which has no brain of its own), before its stages.
+    /// The shipped file's own GA table for Avoiding Obstacle: four searches
+    /// of 100 apart.
+    const AVOID_GA: &str = "[module.ga]\npopulation = 400\nmigrants = 0\n\n";
+
+    /// The shipped file without Avoiding Obstacle's GA table, with `extra`
+    /// lines added to that module (which has no brain of its own), before
+    /// its stages.
     fn with_module_lines(extra: &str) -> String {
-        let at = DEFAULT_EXPERIMENT
-            .find("name = \"avoid_obstacle\"")
-            .expect("the module");
-        let stage = at + DEFAULT_EXPERIMENT[at..].find("[[module.stage]]").expect("its stages");
-        format!(
-            "{}{extra}\n\n{}",
-            &DEFAULT_EXPERIMENT[..stage],
-            &DEFAULT_EXPERIMENT[stage..]
-        )
+        assert!(
+            DEFAULT_EXPERIMENT.contains(AVOID_GA),
+            "the shipped Avoiding Obstacle's GA table"
+        );
+        let text = DEFAULT_EXPERIMENT.replacen(AVOID_GA, "", 1);
+        let at = text.find("name = \"avoid_obstacle\"").expect("the module");
+        let stage = at + text[at..].find("[[module.stage]]").expect("its stages");
+        format!("{}{extra}\n\n{}", &text[..stage], &text[stage..])
     }
 
     #[test]
@@ -785,11 +789,19 @@ mod tests {
         assert_eq!((s.task.worlds.len(), plain.task.worlds.len()), (24, 8));
         let names = |w: &[Arc<World>]| w.iter().map(|w| w.name.clone()).collect::<Vec<_>>();
         assert_eq!(names(&s.task.worlds[..8]), names(&plain.task.worlds));
-        // Every other stage is as before.
+        // Avoiding Obstacle's last stage chooses by its own bar, on 24
+        // arenas too; every other stage validates as it trains.
+        let ao = &e.modules[0].stages[2];
         assert_eq!(
-            e.modules[0].stages[2].validation_fitness,
-            Fitness::AvoidObstacleCautious
+            (
+                ao.validation_fitness,
+                ao.task.fitness,
+                ao.validation_arenas,
+                ao.validation_trials
+            ),
+            (Fitness::AvoidObstacleBar, Fitness::AvoidObstacleCautious, Some(24), 384)
         );
+        assert_eq!(e.modules[0].stages[1].validation_fitness, Fitness::AvoidObstacle);
         assert_eq!(e.modules[1].stages[0].validation_arenas, None);
         // The largest round a worker must take: Following Light's last
         // validation round, 204 cells x 32 CA steps x 1000 steps x 384
@@ -913,8 +925,18 @@ mod tests {
         };
         assert_eq!(e.modules[1].ga, follow);
         assert_eq!(Experiment::default_experiment().modules[1].ga, follow);
+        // And for Avoiding Obstacle: four searches of 100, the experiment's
+        // rates.
+        let avoid = GaParams {
+            population: 400,
+            migrants: 0,
+            ..base
+        };
+        assert_eq!(Experiment::default_experiment().modules[0].ga, avoid);
         // A file without the tables reads as before, and writes no such key.
-        let text = DEFAULT_EXPERIMENT.replace("[module.ga]\npopulation = 400\nmigrants = 0\nmutation = 0.001\n", "");
+        let text = DEFAULT_EXPERIMENT
+            .replace("[module.ga]\npopulation = 400\nmigrants = 0\nmutation = 0.001\n", "")
+            .replacen(AVOID_GA, "", 1);
         let plain = Experiment::parse(&text, "x.toml", None).unwrap();
         assert!(plain.spec.modules.iter().all(|m| m.ga.is_none()));
         assert!(!toml::to_string(&plain.spec).unwrap().contains("module.ga"));

@@ -728,8 +728,9 @@ fn experiment_check_prints_the_schedule_or_names_what_is_wrong() {
         "module follow_light ([12, 17, 1] space; inputs light_and_ir_by_side_stall, fitness reach_light)",
         "its own GA: population 400 in 4 island(s)",
         "(validated over 384 trials), at most 100 generations",
-        // 110 generations of Avoiding Obstacle's 100, 160 of Following Light's 400.
-        "at most 75000 training evaluations",
+        // 110 generations of Avoiding Obstacle's 400, 160 of Following Light's 400.
+        "at most 108000 training evaluations",
+        "(validated over 384 trials), at most 60 generations",
         "rooms, corridors and mazes",
         "at most 60 generations; fitness avoid_obstacle_cautious",
         "generated (lamp)",

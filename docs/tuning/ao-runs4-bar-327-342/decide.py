@@ -19,7 +19,6 @@ and ao-runs4-bar).
 Reported, deciding nothing: the random policy, survival by arena, the
 champions' validation figures.
 """
-import csv
 import glob
 import importlib.util
 import json
@@ -27,38 +26,24 @@ import os
 import statistics
 import sys
 
-PAPER = 4690
 ARMS = ("ao-by-side", "ao-runs4-bar")
 SEEDS = range(327, 343)
 HERE = os.path.dirname(os.path.abspath(__file__))
 TUNING = os.path.dirname(HERE)
 
-spec = importlib.util.spec_from_file_location("confirm", os.path.join(TUNING, "confirm-121-140", "decide.py"))
-confirm = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(confirm)
+
+def load(name, path):
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
-def survival(out, arm, policy):
-    """{seed: (reached, runs)} and {arena: (reached, runs)} of one arm."""
-    by_seed, by_arena = {}, {}
-    for f in sorted(glob.glob(os.path.join(out, "runs", f"{arm}-ao*-fl*-arena*.jsonl"))):
-        name = os.path.basename(f)[: -len(".jsonl")]
-        seed = int(name[len(arm) + 3 :].split("-")[0])
-        arena = name.rsplit("-arena", 1)[1]
-        for line in open(f):
-            row = json.loads(line)
-            if row["setting"] != policy:
-                continue
-            ok = row["summary"]["steps_survived"] >= PAPER
-            for d, k in ((by_seed, seed), (by_arena, arena)):
-                r, n = d.get(k, (0, 0))
-                d[k] = (r + ok, n + 1)
-    return by_seed, by_arena
-
-
-def study(path):
-    with open(path, newline="") as f:
-        return {int(r["seed"]): r for r in csv.DictReader(f) if r.get("seed", "").strip().isdigit()}
+confirm = load("confirm", os.path.join(TUNING, "confirm-121-140", "decide.py"))
+# The survival counts of an arm's runs and the study rows, read as the test
+# of the inputs by side read them.
+by_side = load("by_side", os.path.join(TUNING, "ao-by-side-311-326", "decide.py"))
+survival, study = by_side.survival, by_side.study
 
 
 def validation(arm, seed):

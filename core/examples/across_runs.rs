@@ -7,7 +7,9 @@
 //! training bit set: none of them a test or a tuning lamp arena),
 //! `TRIALS` trials in all, and prints a CSV row per champion: the variant,
 //! the run seed, and the validation fitness, reach rate, collisions on
-//! the way, collisions and mean speed. `docs/tuning/across_runs.py` sets them beside the tuning rows.
+//! the way, collisions and mean speed. `docs/tuning/across_runs.py`
+//! (Following Light) and `docs/tuning/ao-choice/sizing.py` (Avoiding
+//! Obstacle) set them beside the tuning rows.
 //!
 //! `cargo run --release -p cambrain-core --example across_runs -- TRIALS VARIANT...`
 //!

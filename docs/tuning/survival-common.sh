@@ -47,3 +47,41 @@ module_pairs() { # KEPT FIRST LAST
     done
   done
 }
+
+# Survival of Avoiding Obstacle champions on training material: a folder
+# $out/modules/ARM-aoS-flF for each arm's champion kept in
+# $tuning/ARM/seed-S (S = FIRST..LAST) with each Following Light champion
+# of docs/tuning/fl-stall-runs4-bar/seed-F (F = 291..300), then
+# `survival-study` (10 seeds, 5000 steps) of each in each training arena
+# $out/arena-K.world (made here), as $out/runs/ARM-aoS-flF-arenaK.jsonl;
+# JOBS (default 2) at a time. Needs $tuning too.
+ao_survival() { # "ARMS" FIRST LAST K...
+  local arms="$1" first="$2" last="$3" v s fl d m a
+  shift 3
+  mkdir -p "$out/modules" "$out/runs"
+  training_arenas "$@"
+  for v in $arms; do
+    for s in $(seq "$first" "$last"); do
+      for fl in $(seq 291 300); do
+        d="$out/modules/$v-ao$s-fl$fl"
+        [ -d "$d" ] && continue
+        mkdir -p "$d.part"
+        cp "$tuning/$v/seed-$s"/artifacts/avoid_obstacle-*.json "$d.part/"
+        cp "$tuning/fl-stall-runs4-bar/seed-$fl"/artifacts/follow_light-*.json "$d.part/"
+        mv "$d.part" "$d"
+      done
+    done
+  done
+  one() { # modules arena
+    local f="$OUT/runs/$1-arena$2.jsonl"
+    [ -f "$f" ] && return 0
+    "$CAMBRAIN" survival-study --modules "$OUT/modules/$1" --world "$OUT/arena-$2.world" \
+      --steps 5000 --seeds 10 --jsonl "$f.part" >/dev/null
+    mv "$f.part" "$f"
+  }
+  export -f one
+  export OUT="$out" CAMBRAIN="$cambrain"
+  for m in $(cd "$out/modules" && ls); do
+    for a in "$@"; do echo "$m $a"; done
+  done | xargs -r -P "${JOBS:-2}" -L 1 bash -c 'one "$@"' _
+}

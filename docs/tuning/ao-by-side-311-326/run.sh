@@ -51,34 +51,9 @@ for v in $arms; do # the kept rows under one header
   { head -n 1 "$tuning/$v/seed-311.csv"
     for s in $(seq 311 326); do tail -n +2 "$tuning/$v/seed-$s.csv"; done; } >"$tuning/$v-311-326.csv"
 done
-mkdir -p "$out/modules" "$out/runs"
 # shellcheck source=../survival-common.sh
 . "$tuning/survival-common.sh"
-training_arenas 912 913 914 915
-for v in $arms; do
-  for s in $(seq 311 326); do
-    for fl in $(seq 291 300); do
-      d="$out/modules/$v-ao$s-fl$fl"
-      [ -d "$d" ] && continue
-      mkdir -p "$d.part"
-      cp "$tuning/$v/seed-$s"/artifacts/avoid_obstacle-*.json "$d.part/"
-      cp "$tuning/fl-stall-runs4-bar/seed-$fl"/artifacts/follow_light-*.json "$d.part/"
-      mv "$d.part" "$d"
-    done
-  done
-done
-one() { # modules arena
-  local f="$OUT/runs/$1-arena$2.jsonl"
-  [ -f "$f" ] && return 0
-  "$CAMBRAIN" survival-study --modules "$OUT/modules/$1" --world "$OUT/arena-$2.world" \
-    --steps 5000 --seeds 10 --jsonl "$f.part" >/dev/null
-  mv "$f.part" "$f"
-}
-export -f one
-export OUT="$out"
-for m in $(cd "$out/modules" && ls); do
-  for a in 912 913 914 915; do echo "$m $a"; done
-done | xargs -r -P "${JOBS:-2}" -L 1 bash -c 'one "$@"' _
+ao_survival "$arms" 311 326 912 913 914 915
 # The sides each champion turns to (reported, deciding nothing): one traced
 # run of it with Following Light 291 in arena 912.
 for m in $(cd "$out/modules" && ls | grep -- '-fl291$'); do

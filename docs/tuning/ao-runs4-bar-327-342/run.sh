@@ -52,32 +52,7 @@ for v in $arms; do # the kept rows under one header
   { head -n 1 "$tuning/$v/seed-327.csv"
     for s in $seeds; do tail -n +2 "$tuning/$v/seed-$s.csv"; done; } >"$tuning/$v-327-342.csv"
 done
-mkdir -p "$out/modules" "$out/runs"
 # shellcheck source=../survival-common.sh
 . "$tuning/survival-common.sh"
-training_arenas 916 917 918 919
-for v in $arms; do
-  for s in $seeds; do
-    for fl in $(seq 291 300); do
-      d="$out/modules/$v-ao$s-fl$fl"
-      [ -d "$d" ] && continue
-      mkdir -p "$d.part"
-      cp "$tuning/$v/seed-$s"/artifacts/avoid_obstacle-*.json "$d.part/"
-      cp "$tuning/fl-stall-runs4-bar/seed-$fl"/artifacts/follow_light-*.json "$d.part/"
-      mv "$d.part" "$d"
-    done
-  done
-done
-one() { # modules arena
-  local f="$OUT/runs/$1-arena$2.jsonl"
-  [ -f "$f" ] && return 0
-  "$CAMBRAIN" survival-study --modules "$OUT/modules/$1" --world "$OUT/arena-$2.world" \
-    --steps 5000 --seeds 10 --jsonl "$f.part" >/dev/null
-  mv "$f.part" "$f"
-}
-export -f one
-export OUT="$out"
-for m in $(cd "$out/modules" && ls); do
-  for a in 916 917 918 919; do echo "$m $a"; done
-done | xargs -r -P "${JOBS:-2}" -L 1 bash -c 'one "$@"' _
+ao_survival "$arms" 327 342 916 917 918 919
 python3 "$here/decide.py" "$out" "$tuning/ao-by-side-327-342.csv" "$tuning/ao-runs4-bar-327-342.csv"

@@ -65,9 +65,22 @@ def best_of(key, value, r):
     return sum(value[i] * comb(pos, r - 1) for pos, i in enumerate(order)) / total
 
 
-def main():
-    if len(sys.argv) != 2:
+def weights_of(args):
+    """The weights after `--weights`, or none."""
+    if not args:
+        return []
+    if len(args) != 2 or args[0] != "--weights":
         raise SystemExit(__doc__)
+    try:
+        return [float(w) for w in args[1].split(",")]
+    except ValueError:
+        raise SystemExit(f"--weights {args[1]}: numbers, comma-separated")
+
+
+def main():
+    if len(sys.argv) < 2:
+        raise SystemExit(__doc__)
+    weights = weights_of(sys.argv[2:])
     validation = {}
     for row in csv.DictReader(open(sys.argv[1])):
         validation.setdefault(row["variant"], {})[int(row["seed"])] = (
@@ -103,6 +116,17 @@ def main():
             anyone = 1 - comb(n - sum(ok), r) / comb(n, r)
             print(f"| {r} | {cells[0]} | {cells[1]} | {100 * anyone:.0f} % |")
         print()
+        if weights:
+            head = " | ".join(f"reach - {w:g} x collisions" for w in weights)
+            print(f"| R | {head} |")
+            print("|---|" + "---|" * len(weights))
+            for r in (1, 2, 4, 8):
+                cells = []
+                for w in weights:
+                    key = [a - w * c for a, c in zip(vr, vc)]
+                    cells.append(f"{100 * best_of(key, bar, r):.0f} % / {100 * best_of(key, reach, r):.1f} %")
+                print(f"| {r} | " + " | ".join(cells) + " |")
+            print()
 
 
 if __name__ == "__main__":

@@ -179,6 +179,9 @@ pub struct SurvivalFigures {
     pub random_reached_paper: f64,
     /// Median steps of the random baseline.
     pub random_median_steps: f64,
+    /// By survival arena, in the study's order: its name and the share of
+    /// its runs that lived the paper's steps with the Maes network.
+    pub by_arena: Vec<(String, f64)>,
 }
 
 /// One row of the table: a run seed's champions (or the baseline).
@@ -327,23 +330,27 @@ fn measure(
     };
     let mut maes = Vec::new();
     let mut rand = Vec::new();
+    let share = |v: &[u32]| v.iter().filter(|&&s| s >= PAPER_STEPS).count() as f64 / v.len().max(1) as f64;
+    let mut by_arena = Vec::new();
     for w in &set.survival {
         let l = survival::Setup::paper(
             w.clone(),
             survival::Controller::pair(modules.clone(), light),
             cfg.survival_steps,
         )?;
+        let first = maes.len();
         for s in 1..=cfg.survival_seeds {
             maes.push(l.run(PolicyKind::Maes, s)?.summary.steps_survived);
             rand.push(l.run(PolicyKind::Random, s)?.summary.steps_survived);
         }
+        by_arena.push((w.name.clone(), share(&maes[first..])));
     }
-    let share = |v: &[u32]| v.iter().filter(|&&s| s >= PAPER_STEPS).count() as f64 / v.len().max(1) as f64;
     row.survival = Some(SurvivalFigures {
         reached_paper: share(&maes),
         median_steps: median(&mut maes),
         random_reached_paper: share(&rand),
         random_median_steps: median(&mut rand),
+        by_arena,
     });
     Ok(row)
 }
@@ -702,6 +709,11 @@ fn markdown(cfg: &StudyConfig, rows: &[Row], base: &Row, straight: &Row, secs: f
             pct(all),
             pct(random)
         );
+        let arenas: Vec<String> = pooled_by_arena(rows)
+            .iter()
+            .map(|(name, v)| format!("`{name}` {} %", pct(*v)))
+            .collect();
+        let _ = writeln!(s, "By survival arena, all seeds: {}.", arenas.join(", "));
     } else {
         let _ = writeln!(s, "\nNo run has both modules, so none is in the survival experiment.");
     }
@@ -721,6 +733,24 @@ pub fn pooled_survival(rows: &[Row]) -> Option<(f64, f64)> {
             survived.iter().map(|f| f.random_reached_paper).sum::<f64>() / n,
         )
     })
+}
+
+/// The share of the seeds' survival runs in each survival arena that lived
+/// the paper's steps with the Maes network (every seed has as many runs in
+/// each, so it is the mean of the seeds' shares there), named as the first
+/// surviving row names them.
+pub fn pooled_by_arena(rows: &[Row]) -> Vec<(String, f64)> {
+    let survived: Vec<&SurvivalFigures> = rows.iter().filter_map(|r| r.survival.as_ref()).collect();
+    let Some(first) = survived.first() else {
+        return Vec::new();
+    };
+    let n = survived.len() as f64;
+    (0..first.by_arena.len())
+        .map(|i| {
+            let sum: f64 = survived.iter().filter_map(|f| f.by_arena.get(i)).map(|(_, v)| v).sum();
+            (first.by_arena[i].0.clone(), sum / n)
+        })
+        .collect()
 }
 
 /// The seeds' rows, each named by its seed, then the baselines' under their names.
@@ -826,6 +856,45 @@ mod tests {
         std::fs::write(dir.join("checkpoint.json"), "{}").unwrap();
         assert!(read_identity(&dir).unwrap_err().contains("does not say its experiment"));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn survival_is_pooled_by_arena_over_the_seeds() {
+        let row = |seed, shares: [f64; 2]| Row {
+            seed: Some(seed),
+            survival: Some(SurvivalFigures {
+                reached_paper: (shares[0] + shares[1]) / 2.0,
+                by_arena: vec![("survival".into(), shares[0]), ("survival-0-corner3".into(), shares[1])],
+                ..SurvivalFigures::default()
+            }),
+            ..Row::default()
+        };
+        let rows = [row(1, [1.0, 0.6]), row(2, [0.8, 0.2]), Row::default()];
+        let by = pooled_by_arena(&rows);
+        assert_eq!(by.len(), 2);
+        assert_eq!(by[0].0, "survival");
+        assert_eq!(by[1].0, "survival-0-corner3");
+        assert!((by[0].1 - 0.9).abs() < 1e-12 && (by[1].1 - 0.4).abs() < 1e-12, "{by:?}");
+        assert!(pooled_by_arena(&[Row::default()]).is_empty());
+        let cfg = StudyConfig {
+            seeds: vec![1, 2],
+            seeds_label: "1-2".into(),
+            experiment: Experiment::default_experiment(),
+            quick: false,
+            out: PathBuf::new(),
+            material: Material::Test,
+            arenas: 1,
+            trials: 1,
+            steps: 1,
+            survival_seeds: 1,
+            survival_steps: 1,
+            threads: 1,
+        };
+        let text = markdown(&cfg, &rows[..2], &Row::default(), &Row::default(), 1.0);
+        assert!(
+            text.contains("By survival arena, all seeds: `survival` 90.0 %, `survival-0-corner3` 40.0 %."),
+            "{text}"
+        );
     }
 
     #[test]

@@ -131,6 +131,7 @@ fn the_study_figure_puts_each_seed_at_its_figures_against_the_bar() {
         median_steps: 5000.0,
         random_reached_paper: 0.5,
         random_median_steps: 4000.0,
+        by_arena: Vec::new(),
     };
     let good = Row {
         seed: Some(7),

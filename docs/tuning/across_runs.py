@@ -65,6 +65,12 @@ def best_of(key, value, r):
     return sum(value[i] * comb(pos, r - 1) for pos, i in enumerate(order)) / total
 
 
+def cell(key, bar, reach, r):
+    """A table cell: the chance that the best of r by key is at the bar, and
+    its mean reach."""
+    return f"{100 * best_of(key, bar, r):.0f} % / {100 * best_of(key, reach, r):.1f} %"
+
+
 def weights_of(args):
     """The weights after `--weights`, or none."""
     if not args:
@@ -110,9 +116,7 @@ def main():
         print("|---|---|---|---|")
         score = [r - 2 * c for r, c in zip(vr, vc)]
         for r in (1, 2, 4, 8):
-            cells = []
-            for key in (vf, score):
-                cells.append(f"{100 * best_of(key, bar, r):.0f} % / {100 * best_of(key, reach, r):.1f} %")
+            cells = [cell(key, bar, reach, r) for key in (vf, score)]
             anyone = 1 - comb(n - sum(ok), r) / comb(n, r)
             print(f"| {r} | {cells[0]} | {cells[1]} | {100 * anyone:.0f} % |")
         print()
@@ -121,10 +125,8 @@ def main():
             print(f"| R | {head} |")
             print("|---|" + "---|" * len(weights))
             for r in (1, 2, 4, 8):
-                cells = []
-                for w in weights:
-                    key = [a - w * c for a, c in zip(vr, vc)]
-                    cells.append(f"{100 * best_of(key, bar, r):.0f} % / {100 * best_of(key, reach, r):.1f} %")
+                keys = ([a - w * c for a, c in zip(vr, vc)] for w in weights)
+                cells = [cell(key, bar, reach, r) for key in keys]
                 print(f"| {r} | " + " | ".join(cells) + " |")
             print()
 

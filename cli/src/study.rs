@@ -47,6 +47,11 @@ pub struct Args {
     /// Evaluator threads [default: one per core].
     #[arg(long)]
     threads: Option<usize>,
+    /// Measure the champions kept in DIR/seed-N/artifacts (any run's, a
+    /// kept tuning run's say) instead of evolving: nothing is evolved, and
+    /// nothing is written into DIR; the tables go to --out.
+    #[arg(long, value_name = "DIR")]
+    champions: Option<PathBuf>,
 }
 
 /// The arenas a study measures in (the flag's values).
@@ -108,6 +113,7 @@ pub fn run(args: Args) -> Result<()> {
         survival_seeds: args.survival_seeds,
         survival_steps: args.survival_steps,
         threads: args.threads.unwrap_or_else(crate::run::cores).max(1),
+        champions: args.champions.clone(),
     };
     let mut transient = false;
     let tables = study(&cfg, |n| match n {

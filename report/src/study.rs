@@ -54,6 +54,10 @@ pub struct StudyConfig {
     pub survival_steps: u32,
     /// Evaluator threads.
     pub threads: usize,
+    /// Measure the champions kept in `DIR/seed-N/artifacts`, whatever run
+    /// made them (a kept tuning run, say), instead of evolving or reusing
+    /// runs in `out`; nothing is written into `DIR`.
+    pub champions: Option<PathBuf>,
 }
 
 /// The arenas a study measures in.
@@ -480,6 +484,22 @@ fn evolve(cfg: &StudyConfig, seed: u64, dir: &Path, note: &mut dyn FnMut(Note)) 
     champions(&artifacts)
 }
 
+/// Seed `seed`'s champions kept in `dir/artifacts` (`--champions`).
+fn kept(dir: &Path, seed: u64, note: &mut dyn FnMut(Note)) -> Result<Champions, StudyError> {
+    let artifacts = dir.join("artifacts");
+    if !artifacts.is_dir() {
+        return Err(StudyError::Config(format!(
+            "seed {seed}: no champions to measure: {} is not a folder",
+            artifacts.display()
+        )));
+    }
+    note(Note::Line(&format!(
+        "seed {seed}: measuring the champions in {}",
+        artifacts.display()
+    )));
+    champions(&artifacts)
+}
+
 /// Runs the study: evolves (or finds, finished, in `out`) each seed's run,
 /// measures its champions and the baselines on the test material, and
 /// writes `study.md`, `study.csv` and the figure `study.png` / `study.svg`
@@ -498,8 +518,10 @@ pub fn study(cfg: &StudyConfig, mut note: impl FnMut(Note)) -> Result<Tables, St
     let started = std::time::Instant::now();
     let mut rows = Vec::new();
     for &seed in &cfg.seeds {
-        let dir = cfg.out.join(format!("seed-{seed}"));
-        let (a, f) = evolve(cfg, seed, &dir, &mut note)?;
+        let (a, f) = match &cfg.champions {
+            Some(from) => kept(&from.join(format!("seed-{seed}")), seed, &mut note)?,
+            None => evolve(cfg, seed, &cfg.out.join(format!("seed-{seed}")), &mut note)?,
+        };
         let (mut da, mut df) = (
             a.as_ref().map(Artifact::driver).transpose()?,
             f.as_ref().map(Artifact::driver).transpose()?,
@@ -591,7 +613,7 @@ fn markdown(cfg: &StudyConfig, rows: &[Row], base: &Row, straight: &Row, secs: f
     let from = |base: u32| if cfg.material == Material::Tuning { base } else { 0 };
     let _ = writeln!(
         s,
-        "Run seeds {}; {material}: rooms, corridors and mazes from {seeds} {}..{} each, lamp arenas from {seeds} {}..{}; {} trials of {} steps in each from random start poses (Following Light at least {AWAY_FROM_LAMP_MM} mm from the lamp); survival: 3 arenas x {} seeds, cap {} steps. This invocation took {:.0} s (seeds already evolved in --out are measured, not evolved again).\n",
+        "Run seeds {}; {material}: rooms, corridors and mazes from {seeds} {}..{} each, lamp arenas from {seeds} {}..{}; {} trials of {} steps in each from random start poses (Following Light at least {AWAY_FROM_LAMP_MM} mm from the lamp); survival: 3 arenas x {} seeds, cap {} steps. This invocation took {:.0} s ({}).\n",
         cfg.seeds_label,
         from(701),
         from(701) + cfg.arenas,
@@ -601,7 +623,14 @@ fn markdown(cfg: &StudyConfig, rows: &[Row], base: &Row, straight: &Row, secs: f
         cfg.steps,
         cfg.survival_seeds,
         cfg.survival_steps,
-        secs
+        secs,
+        match &cfg.champions {
+            Some(dir) => format!(
+                "the champions kept in {}/seed-N/artifacts, measured; nothing evolved",
+                dir.display()
+            ),
+            None => "seeds already evolved in --out are measured, not evolved again".into(),
+        }
     );
     let yes = |b: bool| if b { "yes" } else { "no" };
     let val = |v: Option<f64>| v.map(|v| format!("{v:.3}")).unwrap_or("-".into());
@@ -889,6 +918,7 @@ mod tests {
             survival_seeds: 1,
             survival_steps: 1,
             threads: 1,
+            champions: None,
         };
         let text = markdown(&cfg, &rows[..2], &Row::default(), &Row::default(), 1.0);
         assert!(

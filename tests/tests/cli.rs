@@ -682,6 +682,42 @@ fn study_evolves_each_seed_tests_its_champions_and_writes_the_tables() {
         said.contains("seed-5 holds a run of experiment \"fl-default\", not \"paper\""),
         "{said}"
     );
+    // Kept champions are measured as they are, whatever run made them and
+    // whatever --experiment says: the same rows as the study that evolved
+    // them, and nothing written where they are kept.
+    let again = dir.join("again");
+    let kept_csv = std::fs::read(out.join("study.csv")).unwrap();
+    let o = study(
+        &[
+            "--seeds",
+            "3,4",
+            "--champions",
+            out.to_str().unwrap(),
+            "--experiment",
+            fl_only.to_str().unwrap(),
+        ],
+        &again,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("seed 3: measuring the champions in "));
+    assert_eq!(std::fs::read(again.join("study.csv")).unwrap(), kept_csv);
+    assert!(!again.join("seed-3").exists(), "nothing evolved into --out");
+    assert_eq!(std::fs::read(out.join("study.csv")).unwrap(), kept_csv);
+    let md = std::fs::read_to_string(again.join("study.md")).unwrap();
+    assert!(md.contains("seed-N/artifacts, measured; nothing evolved"), "{md}");
+    // A seed with none says where it looked.
+    fails_with(
+        &[
+            "study",
+            "--seeds",
+            "9",
+            "--champions",
+            out.to_str().unwrap(),
+            "--out",
+            again.to_str().unwrap(),
+        ],
+        "seed 9: no champions to measure",
+    );
 }
 
 #[test]

@@ -45,6 +45,7 @@ RULES = {
     "speed - 2 x coll.": lambda f, c, v: min(v / 0.75, 1) - 2 * c,
     "speed - 5 x coll.": lambda f, c, v: min(v / 0.75, 1) - 5 * c,
     "speed - 10 x coll.": lambda f, c, v: min(v / 0.75, 1) - 10 * c,
+    "speed - 40 x coll.": lambda f, c, v: min(v / 0.75, 1) - 40 * c,
 }
 
 

@@ -48,8 +48,8 @@ pub struct Args {
     #[arg(long)]
     threads: Option<usize>,
     /// Measure the champions kept in DIR/seed-N/artifacts (any run's, a
-    /// kept tuning run's say) instead of evolving: nothing is evolved, and
-    /// nothing is written into DIR; the tables go to --out.
+    /// kept tuning run's say) instead of evolving: nothing is evolved, the
+    /// seed folders are only read, and the tables go to --out.
     #[arg(long, value_name = "DIR")]
     champions: Option<PathBuf>,
 }

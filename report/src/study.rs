@@ -56,7 +56,7 @@ pub struct StudyConfig {
     pub threads: usize,
     /// Measure the champions kept in `DIR/seed-N/artifacts`, whatever run
     /// made them (a kept tuning run, say), instead of evolving or reusing
-    /// runs in `out`; nothing is written into `DIR`.
+    /// runs in `out`; the seed folders are only read.
     pub champions: Option<PathBuf>,
 }
 

@@ -31,29 +31,13 @@ cambrain="${CAMBRAIN:-$root/target/release/cambrain}"
 [ -x "$cambrain" ] || (cd "$root" && cargo build --release -p cambrain)
 export CAMBRAIN="$cambrain"
 read -r label_c label_v <<<"${LABELS:-control variant}"
-# UNTIL: a time of day (HH:MM, the next one to come: after midnight if it
-# has passed today) or any date that date -d reads.
-until=""
-if [ -n "${UNTIL:-}" ]; then
-  until=$(date -d "$UNTIL" +%s)
-  if [[ "$UNTIL" =~ ^[0-9]{1,2}:[0-9]{2}$ ]] && [ "$until" -le "$(date +%s)" ]; then
-    until=$((until + 86400))
-  fi
-fi
-
+# shellcheck source=survival-common.sh
+. "$tuning/survival-common.sh"
 # The kept rows of variant $1 for seeds first..last, as paths.
 rows() { for s in $(seq "$first" "$last"); do echo "$tuning/$1/seed-$s.csv"; done; }
-kept() { local n=0 f; while read -r f; do [ -f "$f" ] && n=$((n + 1)); done < <(rows "$1"); echo "$n"; }
-for seed in $(seq "$first" "$last"); do
-  for v in "$control" "$variant"; do
-    [ -f "$tuning/$v/seed-$seed.csv" ] && continue
-    if [ -n "$until" ] && [ "$(date +%s)" -ge "$until" ]; then
-      echo "$(date +%T) stopping before $v seed $seed (UNTIL=$UNTIL)"
-      break 2
-    fi
-    bash "$tuning/screen.sh" "$v" "$seed" "$seed" >/dev/null
-  done
-done
+kept() { kept_runs "$1" $(seq "$first" "$last"); }
+# shellcheck disable=SC2046 # the seeds are words
+screen_arms "$control $variant" $(seq "$first" "$last")
 n_control=$(kept "$control") n_variant=$(kept "$variant")
 total=$((last - first + 1))
 echo "kept: $n_control of $total $control seeds, $n_variant of $total $variant seeds"

@@ -2,6 +2,45 @@
 # Avoiding Obstacle tuning runs, the training survival arenas and the
 # network files of a parameter grid. Each needs $cambrain, $out and $root.
 
+# The time after which no seed starts, from UNTIL (a time of day HH:MM,
+# the next one to come: after midnight if it has passed today, or any date
+# that date -d reads), into $until (empty: none).
+until_of() {
+  until=""
+  if [ -n "${UNTIL:-}" ]; then
+    until=$(date -d "$UNTIL" +%s)
+    if [[ "$UNTIL" =~ ^[0-9]{1,2}:[0-9]{2}$ ]] && [ "$until" -le "$(date +%s)" ]; then
+      until=$((until + 86400))
+    fi
+  fi
+}
+
+# For each seed in turn, each arm not yet kept in $tuning/ARM/seed-S.csv by
+# screen.sh, in the order given; none starts after UNTIL.
+screen_arms() { # "ARMS" SEED...
+  local arms="$1" seed v
+  shift
+  until_of
+  for seed in "$@"; do
+    for v in $arms; do
+      [ -f "$tuning/$v/seed-$seed.csv" ] && continue
+      if [ -n "$until" ] && [ "$(date +%s)" -ge "$until" ]; then
+        echo "$(date +%T) stopping before $v seed $seed (UNTIL=$UNTIL)"
+        return 0
+      fi
+      bash "$tuning/screen.sh" "$v" "$seed" "$seed" >/dev/null
+    done
+  done
+}
+
+# How many of the arms' seeds are kept.
+kept_runs() { # "ARMS" SEED...
+  local arms="$1" n=0 v s
+  shift
+  for v in $arms; do for s in "$@"; do [ -f "$tuning/$v/seed-$s.csv" ] && n=$((n + 1)); done; done
+  echo "$n"
+}
+
 # Tuning runs 101 and 102 in $out/run-N (`cambrain run --seed N --no-survive`),
 # made if missing.
 tuning_runs() {

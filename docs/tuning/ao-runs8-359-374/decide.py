@@ -23,9 +23,7 @@ Reported, deciding nothing: the room collisions' one-sided exact
 signed-rank test, the four-arena rows, the random policy, survival by
 arena, the champions' validation figures.
 """
-import glob
 import importlib.util
-import json
 import os
 import statistics
 import sys
@@ -37,16 +35,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 TUNING = os.path.dirname(HERE)
 
 
-def load(name, path):
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-confirm = load("confirm", os.path.join(TUNING, "confirm-121-140", "decide.py"))
-by_side = load("by_side", os.path.join(TUNING, "ao-by-side-311-326", "decide.py"))
-survival, study = by_side.survival, by_side.study
+# The last Avoiding Obstacle test's decide.py, whose readers this one
+# shares: the signed-rank test, the survival counts, the study rows and the
+# champions' validation figures.
+spec = importlib.util.spec_from_file_location("runs4", os.path.join(TUNING, "ao-runs4-bar-327-342", "decide.py"))
+runs4 = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(runs4)
+confirm, survival, study, validation = runs4.confirm, runs4.survival, runs4.study, runs4.validation
 
 
 def braitenberg(path):
@@ -54,12 +49,6 @@ def braitenberg(path):
 
     with open(path, newline="") as f:
         return next(r for r in csv.DictReader(f) if r["seed"] == "braitenberg")
-
-
-def validation(arm, seed):
-    """The champion's validation figure, as its artifact records it."""
-    (path,) = glob.glob(os.path.join(TUNING, arm, f"seed-{seed}", "artifacts", "avoid_obstacle-*.json"))
-    return json.load(open(path))["stages"][-1].get("validation")
 
 
 def verdict(wide, base, kept, maes, rand):

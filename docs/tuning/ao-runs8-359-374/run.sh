@@ -28,25 +28,12 @@ cambrain="${CAMBRAIN:-$root/target/release/cambrain}"
 export CAMBRAIN="$cambrain"
 arms="ao-runs4-bar ao-runs8-bar"
 seeds="$(seq 359 374)"
-until=""
-if [ -n "${UNTIL:-}" ]; then
-  until=$(date -d "$UNTIL" +%s)
-  if [[ "$UNTIL" =~ ^[0-9]{1,2}:[0-9]{2}$ ]] && [ "$until" -le "$(date +%s)" ]; then
-    until=$((until + 86400))
-  fi
-fi
-for seed in $seeds; do
-  for v in $arms; do
-    [ -f "$tuning/$v/seed-$seed.csv" ] && continue
-    if [ -n "$until" ] && [ "$(date +%s)" -ge "$until" ]; then
-      echo "$(date +%T) stopping before $v seed $seed (UNTIL=$UNTIL)"
-      break 2
-    fi
-    bash "$tuning/screen.sh" "$v" "$seed" "$seed" >/dev/null
-  done
-done
-n=0
-for v in $arms; do for s in $seeds; do [ -f "$tuning/$v/seed-$s.csv" ] && n=$((n + 1)); done; done
+# shellcheck source=../survival-common.sh
+. "$tuning/survival-common.sh"
+# shellcheck disable=SC2086 # the seeds are words
+screen_arms "$arms" $seeds
+# shellcheck disable=SC2086
+n=$(kept_runs "$arms" $seeds)
 echo "kept: $n of 32 runs"
 [ "$n" = 32 ] || exit 0
 mkdir -p "$out"
@@ -56,7 +43,5 @@ for v in $arms; do
   [ -f "$out/wide-$v/study.csv" ] || "$cambrain" study --seeds 359-374 --material tuning --arenas 20 \
     --champions "$tuning/$v" --out "$out/wide-$v" >/dev/null 2>"$out/wide-$v.log"
 done
-# shellcheck source=../survival-common.sh
-. "$tuning/survival-common.sh"
 ao_survival "$arms" 359 374 920 921 922 923
 python3 "$here/decide.py" "$out" "$tuning/ao-runs4-bar-359-374.csv" "$tuning/ao-runs8-bar-359-374.csv"

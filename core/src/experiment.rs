@@ -747,9 +747,9 @@ mod tests {
         assert!(e.modules[1].stages[0].task.worlds[0].lamps().len() == 1);
     }
 
-    /// The shipped file's own GA table for Avoiding Obstacle: four searches
-    /// of 100 apart.
-    const AVOID_GA: &str = "[module.ga]\npopulation = 400\nmigrants = 0\n\n";
+    /// The shipped file's own GA table for Avoiding Obstacle: eight
+    /// searches of 100 apart.
+    const AVOID_GA: &str = "[module.ga]\npopulation = 800\nislands = 8\nmigrants = 0\n\n";
 
     /// The shipped file without Avoiding Obstacle's GA table, with `extra`
     /// lines added to that module (which has no brain of its own), before
@@ -925,10 +925,11 @@ mod tests {
         };
         assert_eq!(e.modules[1].ga, follow);
         assert_eq!(Experiment::default_experiment().modules[1].ga, follow);
-        // And for Avoiding Obstacle: four searches of 100, the experiment's
+        // And for Avoiding Obstacle: eight searches of 100, the experiment's
         // rates.
         let avoid = GaParams {
-            population: 400,
+            population: 800,
+            islands: 8,
             migrants: 0,
             ..base
         };

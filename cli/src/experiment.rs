@@ -73,8 +73,12 @@ pub fn run(cmd: Command) -> Result<()> {
             } else {
                 format!("; fitness {}", spelled(&s.task.fitness))
             };
+            let from = match s.min_generations {
+                0 => String::new(),
+                n => format!(", counted from generation {n}"),
+            };
             println!(
-                "  stage {k} {:?}: {} trials x {} steps in {arenas}; target {} (validated over {} trials), at most {} generations{scored}",
+                "  stage {k} {:?}: {} trials x {} steps in {arenas}; target {} (validated over {} trials{from}), at most {} generations{scored}",
                 s.name, s.task.trials, s.task.steps, s.target, s.validation_trials, s.max_generations
             );
             most += s.max_generations as u64 * m.ga.population as u64;

@@ -842,7 +842,8 @@ impl Engine {
         match std::mem::take(&mut self.state.phase) {
             Phase::Train => {
                 let report = self.report(&values, None);
-                let reached = report.best >= target;
+                // Not before the stage's `min_generations` have run.
+                let reached = report.best >= target && g + 1 >= stage.min_generations;
                 if validation_trials > 0 && (reached || (capped && last_stage)) {
                     // Re-evaluate before believing the target, or to choose
                     // the champion.

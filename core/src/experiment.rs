@@ -97,6 +97,13 @@ pub struct StageSpec {
     pub target: f64,
     /// ...or after this many generations.
     pub max_generations: u32,
+    /// The target counts only from this many generations on (default 0:
+    /// from the first). A stage that reaches its target sooner goes on
+    /// breeding, without validation rounds, until its generation
+    /// `min_generations - 1` closes; a last stage then still ends on its
+    /// first validated crossing, or at `max_generations`.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub min_generations: u32,
     /// Sensor and motor noise. Default true.
     #[serde(default = "yes")]
     pub noise: bool,
@@ -132,6 +139,10 @@ impl StageSpec {
     pub fn validation_trials(&self) -> u32 {
         self.validation_trials.unwrap_or((2 * self.trials).max(20))
     }
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 fn yes() -> bool {
@@ -221,6 +232,8 @@ pub struct Stage {
     pub target: f64,
     /// Generation cap.
     pub max_generations: u32,
+    /// Generations before the target counts.
+    pub min_generations: u32,
 }
 
 /// A module ready to run.
@@ -363,6 +376,7 @@ impl Experiment {
             }
             for ss in e.modules.iter_mut().flat_map(|m| m.stages.iter_mut()) {
                 ss.max_generations = ss.max_generations.min(2);
+                ss.min_generations = ss.min_generations.min(ss.max_generations);
                 ss.steps = ss.steps.min(120);
                 ss.trials = 1;
                 ss.validation_trials = Some(2);
@@ -446,6 +460,7 @@ impl Experiment {
                     validation_fitness: ss.validation_fitness.or(ss.fitness).unwrap_or(ms.fitness),
                     target: ss.target,
                     max_generations: ss.max_generations,
+                    min_generations: ss.min_generations,
                 });
             }
             if let Some(from) = &ms.start_from {
@@ -624,6 +639,15 @@ fn validate(e: &ExperimentSpec) -> Result<(), (String, String)> {
             let at = |x: &str| format!("module[{m}].stage[{s}].{x}");
             if ss.max_generations == 0 {
                 return f(&at("max_generations"), "0: at least 1".into());
+            }
+            if ss.min_generations > ss.max_generations {
+                return f(
+                    &at("min_generations"),
+                    format!(
+                        "{}: at most max_generations ({})",
+                        ss.min_generations, ss.max_generations
+                    ),
+                );
             }
             if !(ss.target.is_finite()) {
                 return f(&at("target"), format!("{}: a number", ss.target));

@@ -155,7 +155,12 @@ fn stale_results_and_foreign_checkpoints_are_refused() {
 /// One module: a file stage, then a generated family of rooms, corridors and
 /// mazes redrawn every 2 generations; 2 islands.
 fn generated(seed: u64, validation: &str) -> Experiment {
-    let text = format!(
+    Experiment::parse(&generated_text(seed, validation), "gen.toml", None).unwrap()
+}
+
+/// [`generated`]'s file.
+fn generated_text(seed: u64, validation: &str) -> String {
+    format!(
         r#"
 name = "gen"
 seed = {seed}
@@ -188,8 +193,7 @@ target = 0.9
 max_generations = 5
 {validation}
 "#
-    );
-    Experiment::parse(&text, "gen.toml", None).unwrap()
+    )
 }
 
 /// Feeds every pending job of the current round `f(job)` and advances.
@@ -325,6 +329,55 @@ fn the_champion_is_the_best_on_validation_not_on_training() {
     assert_eq!(v.candidates, vec![(0.03, 0.6), (0.07, 0.3), (0.06, 0.2)]);
     assert_eq!(v.worlds.len(), 3);
     assert_eq!(summary.modules["avoid_obstacle"].fitness, 0.6);
+}
+
+/// `min_generations`: a stage whose best crosses its target sooner goes on
+/// breeding, with no validation round, until that many generations have
+/// run; from then on the target counts as before.
+#[test]
+fn a_target_counts_only_from_min_generations_on() {
+    let mut e = Engine::new(generated(3, "min_generations = 3"), "r");
+    feed(&mut e, |_| 0.0);
+    feed(&mut e, |_| 0.0);
+    assert_eq!(e.checkpoint().stage, 1, "on to the generated family");
+    // Generations 0 and 1 cross the target on training: no validation.
+    for g in 0..2 {
+        let adv = feed(&mut e, |j| if j.index == 4 { 0.99 } else { 0.1 });
+        assert!(matches!(adv, Advance::Generation(ref r) if r.best == 0.99 && r.validation.is_none()));
+        assert_eq!((e.checkpoint().stage, e.checkpoint().generation), (1, g + 1));
+        assert!(
+            e.pending().iter().all(|j| j.generation == g + 1),
+            "training, not validating"
+        );
+    }
+    // Generation 2, the third: the crossing is validated, and holds.
+    feed(&mut e, |j| if j.index == 4 { 0.99 } else { 0.1 });
+    let jobs = e.pending();
+    assert_eq!(jobs.len(), 3, "validate_top");
+    assert!(jobs.iter().all(|j| j.generation == 2 | VALIDATION_ROUND));
+    let adv = feed(&mut e, |_| 0.95);
+    let Advance::Finished(_, artifact, _) = adv else {
+        panic!("not finished")
+    };
+    assert_eq!(artifact.stages[1].generations, 3);
+    // Without it the same run validates, and ends, at the first crossing.
+    let mut e = Engine::new(generated(3, ""), "r");
+    feed(&mut e, |_| 0.0);
+    feed(&mut e, |_| 0.0);
+    feed(&mut e, |j| if j.index == 4 { 0.99 } else { 0.1 });
+    assert!(e.pending().iter().all(|j| j.generation == VALIDATION_ROUND));
+    let Advance::Finished(_, artifact, _) = feed(&mut e, |_| 0.95) else {
+        panic!("not finished")
+    };
+    assert_eq!(artifact.stages[1].generations, 1);
+    // More than max_generations is refused, naming the key.
+    let msg = Experiment::parse(&generated_text(3, "min_generations = 6"), "gen.toml", None)
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        msg.contains("module[0].stage[1].min_generations") && msg.contains("at most max_generations (5)"),
+        "{msg}"
+    );
 }
 
 /// `validation_arenas` and `validation_fitness`: the validation rounds

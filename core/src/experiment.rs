@@ -769,14 +769,6 @@ mod tests {
             (ModuleInputs::LightAndIrBySideStall, Fitness::ReachLight)
         );
         assert!(e.modules[1].stages[0].task.worlds[0].lamps().len() == 1);
-        // Only Following Light's last stage searches on past its first
-        // crossing: its target counts from generation 40.
-        let from: Vec<Vec<u32>> = e
-            .modules
-            .iter()
-            .map(|m| m.stages.iter().map(|s| s.min_generations).collect())
-            .collect();
-        assert_eq!(from, [vec![0, 0, 0], vec![0, 0, 40]]);
     }
 
     /// The shipped file's own GA table for Avoiding Obstacle: eight

@@ -764,7 +764,7 @@ fn experiment_check_prints_the_schedule_or_names_what_is_wrong() {
         "module follow_light ([12, 17, 1] space; inputs light_and_ir_by_side_stall, fitness reach_light)",
         "its own GA: population 800 in 8 island(s)",
         "its own GA: population 400 in 4 island(s)",
-        "(validated over 384 trials, counted from generation 40), at most 100 generations",
+        "(validated over 384 trials), at most 100 generations",
         // 110 generations of Avoiding Obstacle's 800, 160 of Following Light's 400.
         "at most 152000 training evaluations",
         "(validated over 384 trials), at most 60 generations",
